@@ -1,0 +1,614 @@
+//! Exact limit evaluation (the Bfr layer): local refinement of a face's neighbourhood until
+//! the point lies in a box-spline sub-patch, and the limit masks at control vertices.
+
+use crate::boxspline;
+use crate::mesh::ControlMesh;
+use crate::region::{Region, RegionOverflow, REGION_VERTICES};
+use crate::rules::{VertexTag, MAX_VALENCE, REGULAR_GAMMA};
+use crate::scalar::{add, cross, normalize, scale, sub, Scalar, Vec3};
+
+/// Why a limit evaluation failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EvalError {
+    /// The face number is not below the mesh's face count.
+    FaceOutOfRange {
+        /// The face asked for.
+        face: u32,
+    },
+    /// `u < 0`, `v < 0`, `u + v > 1`, or a parameter is NaN.
+    PointOutsideFace,
+    /// The vertex number is not below the mesh's vertex count.
+    VertexOutOfRange {
+        /// The vertex asked for.
+        vertex: u32,
+    },
+    /// A neighbourhood exceeded the fixed region capacity (cannot happen for meshes that
+    /// passed validation; reported instead of a panic).
+    RegionOverflow,
+    /// A caller-provided buffer is too small.
+    Capacity {
+        /// Elements needed.
+        needed: usize,
+        /// Elements provided.
+        provided: usize,
+    },
+}
+
+impl From<RegionOverflow> for EvalError {
+    fn from(_: RegionOverflow) -> Self {
+        EvalError::RegionOverflow
+    }
+}
+
+impl core::fmt::Display for EvalError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            EvalError::FaceOutOfRange { face } => write!(f, "face {face} does not exist"),
+            EvalError::PointOutsideFace => {
+                write!(f, "point outside the face: need u >= 0, v >= 0, u + v <= 1")
+            }
+            EvalError::VertexOutOfRange { vertex } => write!(f, "vertex {vertex} does not exist"),
+            EvalError::RegionOverflow => write!(f, "local neighbourhood exceeds the fixed capacity"),
+            EvalError::Capacity { needed, provided } => write!(
+                f,
+                "capacity exceeded: buffer holds {provided} elements, {needed} are needed"
+            ),
+        }
+    }
+}
+
+/// A point of the limit surface with its parametric derivatives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitPoint<T> {
+    /// Position.
+    pub position: Vec3<T>,
+    /// `d/du`.
+    pub du: Vec3<T>,
+    /// `d/dv`.
+    pub dv: Vec3<T>,
+    /// `d2/du2`.
+    pub duu: Vec3<T>,
+    /// `d2/du dv`.
+    pub duv: Vec3<T>,
+    /// `d2/dv2`.
+    pub dvv: Vec3<T>,
+    /// The point is an irregular vertex (extraordinary, dart, irregular crease, corner):
+    /// there the parametric derivatives of the limit are 0 or unbounded, so `du`, `dv`
+    /// hold the limit-mask tangents toward the face's two other corners (they span the
+    /// exact tangent plane; for valence 6 and regular creases they are the derivatives)
+    /// and the second derivatives are zero.
+    pub singular: bool,
+}
+
+impl<T: Scalar> LimitPoint<T> {
+    /// Unit normal `du x dv / |du x dv|`.
+    pub fn normal(&self) -> Vec3<T> {
+        normalize(cross(self.du, self.dv))
+    }
+}
+
+/// Value and derivative weights of the final sub-patch over its local vertices:
+/// `[w, w_u, w_v, w_uu, w_uv, w_vv]` per local vertex, already in the face's `(u, v)`.
+pub(crate) struct LocalBasis<T> {
+    pub w: [[T; 6]; REGION_VERTICES],
+    pub n: usize,
+    pub singular: bool,
+}
+
+/// Where a lattice vertex of the box-spline stencil comes from.
+#[derive(Clone, Copy)]
+enum Src {
+    Real(u8),
+    /// The phantom `x_a + x_b - x_m` reflected across a crease.
+    Phantom(u8, u8, u8),
+}
+
+impl<T: Scalar> Region<T> {
+    fn is_smooth_regular(&self, x: u8) -> bool {
+        if self.tag[x as usize] != VertexTag::Smooth {
+            return false;
+        }
+        let (ring, len, faces) = self.ring(x);
+        len == 6 && faces == 6 && ring[..len].iter().all(|&p| self.edge_is_standard(x, p))
+    }
+
+    /// Crease vertex whose sector holding face 0's corner `slot` is regular (k = 3), with
+    /// Loop's rule on the sector's interior edges.
+    fn is_crease_regular(&self, slot: usize) -> bool {
+        let x = self.faces[0][slot];
+        if self.tag[x as usize] != VertexTag::Crease
+            || self.gamma[0][slot] != T::from_f64(REGULAR_GAMMA)
+        {
+            return false;
+        }
+        let (p, k, _) = self.sector(slot);
+        k == 3 && self.edge_is_standard(x, p[1]) && self.edge_is_standard(x, p[2])
+    }
+
+    /// The sector of face 0's corner `slot`: its vertices `p_0 .. p_k` counter-clockwise,
+    /// `k`, and the index of the face's next corner in it.
+    pub(crate) fn sector(&self, slot: usize) -> ([u8; MAX_VALENCE + 1], usize, usize) {
+        let x = self.faces[0][slot];
+        let y = self.faces[0][(slot + 1) % 3];
+        let (ring, len, faces) = self.ring(x);
+        // The fan as a list of `faces + 1` spokes (a closed fan repeats its first spoke).
+        let mut e = [0u8; MAX_VALENCE + 2];
+        e[..len].copy_from_slice(&ring[..len]);
+        let mut ne = len;
+        if faces == len && len > 0 {
+            e[len] = ring[0];
+            ne += 1;
+        }
+        let face_at = e[..ne.saturating_sub(1)]
+            .iter()
+            .position(|&p| p == y)
+            .unwrap_or(0);
+        let mut s = face_at;
+        while s > 0 && !self.is_crease(x, e[s]) {
+            s -= 1;
+        }
+        let mut t = face_at + 1;
+        while t + 1 < ne && !self.is_crease(x, e[t]) {
+            t += 1;
+        }
+        let t = t.min(ne.saturating_sub(1)).max(s);
+        let k = (t - s).min(MAX_VALENCE);
+        let mut out = [0u8; MAX_VALENCE + 1];
+        out[..=k].copy_from_slice(&e[s..=s + k]);
+        (out, k, face_at - s)
+    }
+
+    /// The box-spline stencil of face 0 if the patch is regular, with the rotation `r`
+    /// (lattice vertices 4, 5, 8 are face corners `r, r + 1, r + 2`).
+    fn regular_stencil(&self) -> Option<(usize, [Src; 12])> {
+        use Src::{Phantom, Real};
+        for r in 0..3 {
+            let s4 = r;
+            let s5 = (r + 1) % 3;
+            let s8 = (r + 2) % 3;
+            let (v4, v5, v8) = (self.faces[0][s4], self.faces[0][s5], self.faces[0][s8]);
+            let sm4 = self.is_smooth_regular(v4);
+            let sm5 = self.is_smooth_regular(v5);
+            let sm8 = self.is_smooth_regular(v8);
+            if sm4 && sm5 && sm8 {
+                let v9 = self.opp(v8, v5)?;
+                let v7 = self.opp(v4, v8)?;
+                let v1 = self.opp(v5, v4)?;
+                let v0 = self.opp(v1, v4)?;
+                let v3 = self.opp(v4, v7)?;
+                let v2 = self.opp(v5, v1)?;
+                let v6 = self.opp(v9, v5)?;
+                let v10 = self.opp(v7, v8)?;
+                let v11 = self.opp(v8, v9)?;
+                let st = [v0, v1, v2, v3, v4, v5, v6, v7, v8, v9, v10, v11].map(Real);
+                return Some((r, st));
+            }
+            // One crease edge along 4-5.
+            if sm8
+                && self.crease[0] & (1 << s4) != 0
+                && self.is_crease_regular(s4)
+                && self.is_crease_regular(s5)
+                && self.edge_is_standard(v4, v8)
+                && self.edge_is_standard(v5, v8)
+            {
+                let v7 = self.opp(v4, v8)?;
+                let v3 = self.opp(v4, v7)?;
+                let v9 = self.opp(v8, v5)?;
+                let v6 = self.opp(v9, v5)?;
+                let v10 = self.opp(v7, v8)?;
+                let v11 = self.opp(v8, v9)?;
+                if !self.is_crease(v4, v3) || !self.is_crease(v5, v6) {
+                    continue;
+                }
+                let st = [
+                    Phantom(v3, v4, v7),
+                    Phantom(v4, v5, v8),
+                    Phantom(v5, v6, v9),
+                    Real(v3),
+                    Real(v4),
+                    Real(v5),
+                    Real(v6),
+                    Real(v7),
+                    Real(v8),
+                    Real(v9),
+                    Real(v10),
+                    Real(v11),
+                ];
+                return Some((r, st));
+            }
+            // One crease vertex at 4, crease running 1-4-7.
+            if sm5 && sm8 && self.crease[0] == 0 && self.is_crease_regular(s4) {
+                let v7 = self.opp(v4, v8)?;
+                let v1 = self.opp(v5, v4)?;
+                if !self.is_crease(v4, v7) || !self.is_crease(v4, v1) {
+                    continue;
+                }
+                let v9 = self.opp(v8, v5)?;
+                let v2 = self.opp(v5, v1)?;
+                let v6 = self.opp(v9, v5)?;
+                let v10 = self.opp(v7, v8)?;
+                let v11 = self.opp(v8, v9)?;
+                let st = [
+                    Phantom(v1, v4, v5),
+                    Real(v1),
+                    Real(v2),
+                    Phantom(v4, v7, v8),
+                    Real(v4),
+                    Real(v5),
+                    Real(v6),
+                    Real(v7),
+                    Real(v8),
+                    Real(v9),
+                    Real(v10),
+                    Real(v11),
+                ];
+                return Some((r, st));
+            }
+        }
+        None
+    }
+
+    /// Whether face 0's corner `slot` is a vertex that local refinement never makes
+    /// regular: extraordinary, dart, irregular crease sector, or corner.
+    fn is_singular_corner(&self, slot: usize) -> bool {
+        let x = self.faces[0][slot];
+        match self.tag[x as usize] {
+            VertexTag::Corner | VertexTag::Dart => true,
+            VertexTag::Smooth => {
+                let (_, len, _) = self.ring(x);
+                len != 6
+            }
+            VertexTag::Crease => self.gamma[0][slot] != T::from_f64(REGULAR_GAMMA),
+        }
+    }
+
+    /// Limit-mask weights at face 0's corner `slot`: position, and the tangents toward
+    /// the face's next and previous corners (`D_a`, `D_b`), as `[w, D_a, D_b]` rows.
+    pub(crate) fn vertex_masks(&self, slot: usize, out: &mut [[T; 3]; REGION_VERTICES]) {
+        for o in out.iter_mut() {
+            *o = [T::ZERO; 3];
+        }
+        let x = self.faces[0][slot];
+        let xi = x as usize;
+        let pi = core::f64::consts::PI;
+        match self.tag[xi] {
+            VertexTag::Smooth | VertexTag::Dart => {
+                let (ring, n, _) = self.ring(x);
+                let y = self.faces[0][(slot + 1) % 3];
+                let j0 = ring[..n].iter().position(|&p| p == y).unwrap_or(0);
+                let w: T = self.beta.limit_ring_weight(n);
+                out[xi][0] = T::ONE - T::from_usize(n) * w;
+                let c = 2.0 / n as f64;
+                for m in 0..n {
+                    let p = ring[(j0 + m) % n] as usize;
+                    out[p][0] += w;
+                    let ang = 2.0 * pi * m as f64 / n as f64;
+                    out[p][1] += T::from_f64(c * libm::cos(ang));
+                    out[p][2] += T::from_f64(c * libm::cos(ang - 2.0 * pi / n as f64));
+                }
+            }
+            VertexTag::Crease | VertexTag::Corner => {
+                let (p, k, j) = self.sector(slot);
+                let tag = self.tag[xi];
+                let p0 = p[0] as usize;
+                let pk = p[k] as usize;
+                if tag == VertexTag::Crease {
+                    // Position: the B-spline limit of the crease through x.
+                    let (ring, len, _) = self.ring(x);
+                    out[xi][0] = T::from_f64(2.0 / 3.0);
+                    for &q in &ring[..len] {
+                        if self.is_crease(x, q) {
+                            out[q as usize][0] += T::from_f64(1.0 / 6.0);
+                        }
+                    }
+                } else {
+                    out[xi][0] = T::ONE;
+                }
+                // Tangent basis (L_a, L_c) of the sector and the angle of each ring vertex.
+                let g = self.gamma[0][slot].to_f64();
+                let theta_geom = libm::acos((2.0 - 4.0 * g).clamp(-1.0, 1.0));
+                let mut la = [0.0f64; REGION_VERTICES];
+                let mut lc = [0.0f64; REGION_VERTICES];
+                let theta;
+                let corner_form = tag == VertexTag::Corner
+                    && k >= 1
+                    && (k == 1 || libm::fabs(libm::sin(theta_geom * k as f64)) > 1e-6);
+                if corner_form {
+                    // T(phi) = [(p0 - c) sin(alpha - phi) + (pk - c) sin(phi)] / sin(alpha):
+                    // with phi = i theta, expressed on the basis a = p0 - c, b = pk - c.
+                    theta = if k == 1 { pi / 2.0 } else { theta_geom };
+                    let alpha = if k == 1 { pi / 2.0 } else { theta * k as f64 };
+                    // Store a = p0 - c in la and b = pk - c in lc; the angles are mapped
+                    // below through the sine weights.
+                    la[p0] += 1.0;
+                    la[xi] -= 1.0;
+                    lc[pk] += 1.0;
+                    lc[xi] -= 1.0;
+                    let sa = libm::sin(alpha);
+                    let tangent = |phi: f64| -> (f64, f64) {
+                        (libm::sin(alpha - phi) / sa, libm::sin(phi) / sa)
+                    };
+                    let (a1, b1) = tangent(j as f64 * theta);
+                    let (a2, b2) = tangent((j + 1) as f64 * theta);
+                    for q in 0..self.nv {
+                        out[q][1] = T::from_f64(a1 * la[q] + b1 * lc[q]);
+                        out[q][2] = T::from_f64(a2 * la[q] + b2 * lc[q]);
+                    }
+                    return;
+                }
+                theta = pi / k as f64;
+                la[p0] += 0.5;
+                la[pk] -= 0.5;
+                if k >= 2 {
+                    let st = libm::sin(theta);
+                    let mut sum = 0.0;
+                    for i in 1..k {
+                        sum += libm::sin(i as f64 * theta);
+                    }
+                    let e = st / 4.0 - (1.0 + libm::cos(theta)) / 4.0 * sum;
+                    let nrm = 2.0 / k as f64;
+                    lc[xi] += -st * nrm;
+                    lc[p0] += e * nrm;
+                    lc[pk] += e * nrm;
+                    for i in 1..k {
+                        lc[p[i] as usize] += libm::sin(i as f64 * theta) * nrm;
+                    }
+                } else {
+                    // A one-face sector has no interior: its far corner gives the direction.
+                    let y = self.faces[0][(slot + 2) % 3] as usize;
+                    lc[y] += 1.0;
+                    lc[xi] -= 1.0;
+                }
+                let (c1, s1) = (libm::cos(j as f64 * theta), libm::sin(j as f64 * theta));
+                let (c2, s2) = (
+                    libm::cos((j + 1) as f64 * theta),
+                    libm::sin((j + 1) as f64 * theta),
+                );
+                for q in 0..self.nv {
+                    out[q][1] = T::from_f64(c1 * la[q] + s1 * lc[q]);
+                    out[q][2] = T::from_f64(c2 * la[q] + s2 * lc[q]);
+                }
+            }
+        }
+    }
+}
+
+/// Which child of the face holds `(u, v)`, the point's coordinates in it, and the factor
+/// `d(child coords) / d(parent coords)` (2 for corner children, -2 for the middle one).
+fn locate<T: Scalar>(u: T, v: T) -> (usize, T, T, T) {
+    let half = T::from_f64(0.5);
+    let two = T::from_f64(2.0);
+    if u >= half {
+        (1, two * u - T::ONE, two * v, two)
+    } else if v >= half {
+        (2, two * u, two * v - T::ONE, two)
+    } else if u + v <= half {
+        (0, two * u, two * v, two)
+    } else {
+        (3, T::ONE - two * u, T::ONE - two * v, -two)
+    }
+}
+
+/// Evaluates the basis of `region`'s face 0 at `(u, v)`, refining `payload` (`dim`
+/// scalars per local vertex, held in `buf_a`; `buf_b` is scratch of the same size) along
+/// the way. Returns the basis and which buffer holds the final payload (false: `buf_a`).
+pub(crate) fn evaluate_local<T: Scalar>(
+    region: &Region<T>,
+    u: T,
+    v: T,
+    dim: usize,
+    buf_a: &mut [T],
+    buf_b: &mut [T],
+) -> Result<(LocalBasis<T>, bool), EvalError> {
+    let mut cur = region.clone();
+    let (mut u, mut v) = (u, v);
+    let mut factor = T::ONE;
+    let mut in_b = false;
+    let cap = T::MANTISSA_BITS as usize + 4;
+    let mut depth = 0;
+    loop {
+        if let Some((r, st)) = cur.regular_stencil() {
+            let basis = box_basis(&cur, r, &st, u, v, factor);
+            return Ok((basis, in_b));
+        }
+        // The point is exactly on an irregular corner, or too close to tell apart.
+        let zero = T::ZERO;
+        let corner = if u == zero && v == zero {
+            Some(0)
+        } else if u == T::ONE && v == zero {
+            Some(1)
+        } else if u == zero && v == T::ONE {
+            Some(2)
+        } else {
+            None
+        };
+        let singular_here = corner.filter(|&c| cur.is_singular_corner(c));
+        if singular_here.is_some() || depth >= cap {
+            let slot = singular_here.unwrap_or_else(|| {
+                let w0 = T::ONE - u - v;
+                if w0 >= u && w0 >= v {
+                    0
+                } else if u >= v {
+                    1
+                } else {
+                    2
+                }
+            });
+            return Ok((vertex_basis(&cur, slot, factor), in_b));
+        }
+        let (child, cu, cv, f) = locate(u, v);
+        let (next, rules) = cur.refine(child)?;
+        if in_b {
+            rules.apply(buf_b, buf_a, dim);
+        } else {
+            rules.apply(buf_a, buf_b, dim);
+        }
+        in_b = !in_b;
+        cur = next;
+        u = cu;
+        v = cv;
+        factor *= f;
+        depth += 1;
+    }
+}
+
+fn box_basis<T: Scalar>(
+    region: &Region<T>,
+    r: usize,
+    st: &[Src; 12],
+    u: T,
+    v: T,
+    factor: T,
+) -> LocalBasis<T> {
+    // Lattice coordinates of the rotated patch and the Jacobian d(s, t) / d(u, v).
+    let one = T::ONE;
+    let z = T::ZERO;
+    let (s, t, su, sv, tu, tv) = match r {
+        0 => (u, v, one, z, z, one),
+        1 => (v, one - u - v, z, one, -one, -one),
+        _ => (one - u - v, u, -one, -one, one, z),
+    };
+    let b = boxspline::basis(s, t);
+    let f2 = factor * factor;
+    let mut out = LocalBasis {
+        w: [[T::ZERO; 6]; REGION_VERTICES],
+        n: region.nv,
+        singular: false,
+    };
+    for i in 0..12 {
+        let [w, ws, wt, wss, wst, wtt] = b[i];
+        let row = [
+            w,
+            factor * (su * ws + tu * wt),
+            factor * (sv * ws + tv * wt),
+            f2 * (su * su * wss + T::from_f64(2.0) * su * tu * wst + tu * tu * wtt),
+            f2 * (su * sv * wss + (su * tv + sv * tu) * wst + tu * tv * wtt),
+            f2 * (sv * sv * wss + T::from_f64(2.0) * sv * tv * wst + tv * tv * wtt),
+        ];
+        match st[i] {
+            Src::Real(a) => {
+                for k in 0..6 {
+                    out.w[a as usize][k] += row[k];
+                }
+            }
+            Src::Phantom(a, bb, m) => {
+                for k in 0..6 {
+                    out.w[a as usize][k] += row[k];
+                    out.w[bb as usize][k] += row[k];
+                    out.w[m as usize][k] -= row[k];
+                }
+            }
+        }
+    }
+    out
+}
+
+fn vertex_basis<T: Scalar>(region: &Region<T>, slot: usize, factor: T) -> LocalBasis<T> {
+    let mut m = [[T::ZERO; 3]; REGION_VERTICES];
+    region.vertex_masks(slot, &mut m);
+    let mut out = LocalBasis {
+        w: [[T::ZERO; 6]; REGION_VERTICES],
+        n: region.nv,
+        singular: true,
+    };
+    // D_a, D_b are derivatives along the edges toward the next and previous corners;
+    // express them as d/du, d/dv of the face (see the module docs for the convention).
+    for q in 0..region.nv {
+        let (da, db) = (m[q][1], m[q][2]);
+        let (fu, fv) = match slot {
+            0 => (da, db),
+            1 => (-db, da - db),
+            _ => (db - da, -da),
+        };
+        out.w[q][0] = m[q][0];
+        out.w[q][1] = factor * fu;
+        out.w[q][2] = factor * fv;
+    }
+    out
+}
+
+fn check_point<T: Scalar>(u: T, v: T) -> Result<(), EvalError> {
+    if !(u.is_finite() && v.is_finite()) || u < T::ZERO || v < T::ZERO || u + v > T::ONE {
+        return Err(EvalError::PointOutsideFace);
+    }
+    Ok(())
+}
+
+/// Evaluates the limit surface of `mesh` on face `face` at `(u, v)`: `(0, 0)` is the
+/// face's first vertex, `(1, 0)` its second, `(0, 1)` its third.
+///
+/// Exact for every configuration: the face's neighbourhood is refined with the extended
+/// Loop rules until the point lies in a quartic box-spline sub-patch (regular interior,
+/// regular crease edge, or regular crease vertex, with phantom vertices across the
+/// crease). At most `MANTISSA_BITS + 4` levels are taken; a point that close to an
+/// irregular vertex is that vertex, evaluated by its limit masks.
+pub fn evaluate<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    face: usize,
+    u: T,
+    v: T,
+) -> Result<LimitPoint<T>, EvalError> {
+    if face >= mesh.face_count() {
+        return Err(EvalError::FaceOutOfRange { face: face as u32 });
+    }
+    check_point(u, v)?;
+    let region = Region::from_mesh(mesh, face)?;
+    let mut a = [T::ZERO; 3 * REGION_VERTICES];
+    let mut b = [T::ZERO; 3 * REGION_VERTICES];
+    let pos = mesh.positions();
+    for i in 0..region.vertex_count() {
+        a[3 * i..3 * i + 3].copy_from_slice(&pos[region.origin(i) as usize]);
+    }
+    let (basis, in_b) = evaluate_local(&region, u, v, 3, &mut a, &mut b)?;
+    let data = if in_b { &b } else { &a };
+    let mut acc = [[T::ZERO; 3]; 6];
+    for q in 0..basis.n {
+        for k in 0..6 {
+            let w = basis.w[q][k];
+            if w != T::ZERO {
+                for d in 0..3 {
+                    acc[k][d] += w * data[3 * q + d];
+                }
+            }
+        }
+    }
+    Ok(LimitPoint {
+        position: acc[0],
+        du: acc[1],
+        dv: acc[2],
+        duu: acc[3],
+        duv: acc[4],
+        dvv: acc[5],
+        singular: basis.singular,
+    })
+}
+
+/// The limit position and unit normal at control vertex `v` (limit masks: Loop's for
+/// interior vertices, the cubic B-spline's along creases, the vertex itself at corners;
+/// at a crease or corner inside the mesh, the normal of the sector of its first face).
+pub fn vertex_limit<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    v: u32,
+) -> Result<(Vec3<T>, Vec3<T>), EvalError> {
+    if v as usize >= mesh.vertex_count() {
+        return Err(EvalError::VertexOutOfRange { vertex: v });
+    }
+    let h = mesh.vertex_edge(v);
+    let face = (h / 3) as usize;
+    let slot = (h % 3) as usize;
+    let region = Region::from_mesh(mesh, face)?;
+    let mut m = [[T::ZERO; 3]; REGION_VERTICES];
+    region.vertex_masks(slot, &mut m);
+    let pos = mesh.positions();
+    let mut p = [T::ZERO; 3];
+    let mut ta = [T::ZERO; 3];
+    let mut tb = [T::ZERO; 3];
+    for q in 0..region.vertex_count() {
+        let x = pos[region.origin(q) as usize];
+        p = add(p, scale(m[q][0], x));
+        ta = add(ta, scale(m[q][1], x));
+        tb = add(tb, scale(m[q][2], x));
+    }
+    let _ = sub::<T>;
+    Ok((p, normalize(cross(ta, tb))))
+}

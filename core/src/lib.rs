@@ -1,0 +1,49 @@
+//! # soapfilm-core
+//!
+//! The engine of soapfilm: extended Loop subdivision surfaces (Biermann, Levin & Zorin
+//! 2000) with fixed B-spline boundaries, evaluated exactly, in `#![no_std]` Rust with no
+//! heap. Every buffer is the caller's, sized by functions that say how much a mesh of a
+//! given size needs; every failure is a small `Copy` error naming the element at fault.
+//!
+//! ## Layers, in the order data flows through them
+//!
+//! | module | owns | OpenSubdiv's analogue |
+//! |---|---|---|
+//! | [`scalar`] | `f32`/`f64` behind one trait, math through `libm` | — |
+//! | [`rules`] | Loop/Warren `beta`, Biermann's `gamma`, limit-mask weights | Sdc |
+//! | [`mesh`] | validated triangles, half-edges, crease edges, vertex tags, sector gammas | Vtr (topology) |
+//! | [`refine`] | one level of extended Loop or midpoint refinement of a whole mesh | Vtr (refinement) |
+//! | [`region`] | a face's neighbourhood and its refinement toward one child | — |
+//! | [`boxspline`] | the twelve quartic box-spline basis functions | Far patch basis |
+//! | [`eval`] | exact limit points and derivatives, vertex limit masks | Bfr |
+//! | [`tables`] | stencil tables: weights over control vertices at fixed parameter points | Far stencil tables |
+//!
+//! ## Exactness
+//!
+//! A face is evaluated by refining its neighbourhood (only the faces touching its corners)
+//! until the parameter point lies in a sub-patch that is a quartic box spline: regular
+//! interior, a regular crease edge, or a regular crease vertex (the last two with phantom
+//! vertices reflected across the crease). A point at distance `d` from an irregular
+//! vertex needs about `log2(1/d)` levels; a point on an irregular vertex (or within
+//! `2^-(mantissa bits + 4)` of it) is evaluated by that vertex's limit masks.
+//!
+//! ## Reproducibility
+//!
+//! All transcendental functions come from `libm`; arithmetic is plain IEEE-754 in a fixed
+//! order, so `f32` results are the same bits on x86-64 and on Cortex-M.
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod boxspline;
+pub mod eval;
+pub mod mesh;
+pub mod refine;
+pub mod region;
+pub mod rules;
+pub mod scalar;
+pub mod tables;
+
+pub use eval::{evaluate, vertex_limit, EvalError, LimitPoint};
+pub use mesh::{ControlMesh, MeshError, MeshLayout, TagOptions};
+pub use rules::{Beta, VertexTag, MAX_VALENCE};
+pub use scalar::{Scalar, Vec3};

@@ -1,0 +1,648 @@
+//! The tagged control mesh (topology and tags): triangles, half-edge adjacency, crease
+//! edges, vertex tags and per-sector gammas, all in storage the caller provides.
+
+use crate::rules::{gamma_of_theta, sector_theta, Beta, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
+use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
+
+/// Marks "no half-edge" (a mesh-boundary edge has no twin).
+pub const NONE: u32 = u32::MAX;
+
+const FLAG_CREASE: u8 = 1;
+
+/// Why a control mesh was rejected. Small and `Copy`: it names the element at fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshError {
+    /// The mesh has no faces.
+    Empty,
+    /// More vertices or faces than `u32` indices can address.
+    TooLarge,
+    /// A caller-provided buffer is shorter than [`MeshLayout`] says.
+    Capacity {
+        /// Which buffer: "words", "bytes", "scalars".
+        buffer: &'static str,
+        /// Elements needed.
+        needed: usize,
+        /// Elements provided.
+        provided: usize,
+    },
+    /// A face refers to a vertex that does not exist.
+    IndexOutOfRange {
+        /// Face number (0-based).
+        face: u32,
+        /// The offending index.
+        index: u32,
+    },
+    /// A face uses the same vertex twice.
+    RepeatedIndex {
+        /// Face number.
+        face: u32,
+    },
+    /// A coordinate is NaN or infinite.
+    NonFinite {
+        /// Vertex number.
+        vertex: u32,
+    },
+    /// More than two faces share an edge.
+    NonManifoldEdge {
+        /// One end.
+        a: u32,
+        /// The other end.
+        b: u32,
+    },
+    /// Two faces share an edge with the same direction: their orientations disagree.
+    InconsistentOrientation {
+        /// One end.
+        a: u32,
+        /// The other end.
+        b: u32,
+    },
+    /// The faces around a vertex form more than one fan (a "bow tie").
+    NonManifoldVertex {
+        /// Vertex number.
+        vertex: u32,
+    },
+    /// A vertex belongs to no face.
+    UnusedVertex {
+        /// Vertex number.
+        vertex: u32,
+    },
+    /// A vertex has more edges than [`MAX_VALENCE`], or an interior vertex fewer than 3.
+    UnsupportedValence {
+        /// Vertex number.
+        vertex: u32,
+        /// Its number of edges.
+        valence: u32,
+    },
+    /// A crease asked for by the caller is not an edge of the mesh.
+    NotAnEdge {
+        /// One end.
+        a: u32,
+        /// The other end.
+        b: u32,
+    },
+    /// A corner asked for by the caller is not a vertex of the mesh.
+    NotAVertex {
+        /// The index given.
+        vertex: u32,
+    },
+    /// A corner angle given by the caller is not in `(0, 2 pi)`.
+    BadCornerAngle {
+        /// Vertex number.
+        vertex: u32,
+    },
+}
+
+impl core::fmt::Display for MeshError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            MeshError::Empty => write!(f, "the mesh has no faces"),
+            MeshError::TooLarge => write!(f, "the mesh is too large for 32-bit indices"),
+            MeshError::Capacity {
+                buffer,
+                needed,
+                provided,
+            } => write!(
+                f,
+                "capacity exceeded: the {buffer} buffer holds {provided} elements, {needed} are needed"
+            ),
+            MeshError::IndexOutOfRange { face, index } => {
+                write!(f, "face {face} refers to vertex {index}, which does not exist")
+            }
+            MeshError::RepeatedIndex { face } => write!(f, "face {face} repeats a vertex"),
+            MeshError::NonFinite { vertex } => {
+                write!(f, "vertex {vertex} has a NaN or infinite coordinate")
+            }
+            MeshError::NonManifoldEdge { a, b } => {
+                write!(f, "non-manifold edge {a}-{b}: more than two faces share it")
+            }
+            MeshError::InconsistentOrientation { a, b } => write!(
+                f,
+                "inconsistent orientation: the two faces at edge {a}-{b} run the same way"
+            ),
+            MeshError::NonManifoldVertex { vertex } => write!(
+                f,
+                "non-manifold vertex {vertex}: its faces form more than one fan"
+            ),
+            MeshError::UnusedVertex { vertex } => {
+                write!(f, "vertex {vertex} belongs to no face")
+            }
+            MeshError::UnsupportedValence { vertex, valence } => write!(
+                f,
+                "vertex {vertex} has {valence} edges; supported: 3..={MAX_VALENCE} (interior), 2..={MAX_VALENCE} (boundary)"
+            ),
+            MeshError::NotAnEdge { a, b } => write!(f, "crease {a}-{b} is not an edge of the mesh"),
+            MeshError::NotAVertex { vertex } => write!(f, "corner {vertex} is not a vertex of the mesh"),
+            MeshError::BadCornerAngle { vertex } => {
+                write!(f, "corner angle at vertex {vertex} is not in (0, 2 pi)")
+            }
+        }
+    }
+}
+
+/// How much storage a mesh of `vertices` vertices and `faces` triangles needs.
+///
+/// The three buffers handed to [`ControlMesh::new`] must hold at least [`Self::words`]
+/// `u32`s, [`Self::bytes`] bytes and [`Self::scalars`] scalars. In bytes that is
+/// `4 * (9 F + V) + (V + 3 F) + size_of::<T>() * 3 F`, besides the caller's own positions
+/// (`3 V` scalars) and faces (`3 F` indices): about 64 bytes per face in `f64`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshLayout {
+    /// Number of vertices.
+    pub vertices: usize,
+    /// Number of triangles.
+    pub faces: usize,
+}
+
+impl MeshLayout {
+    /// The layout of a mesh with `vertices` vertices and `faces` triangles.
+    pub const fn new(vertices: usize, faces: usize) -> Self {
+        MeshLayout { vertices, faces }
+    }
+    /// `u32` words: twins (3F), the face list (3F), sort scratch (3F), one half-edge per
+    /// vertex (V).
+    pub const fn words(&self) -> usize {
+        9 * self.faces + self.vertices
+    }
+    /// Bytes: a tag per vertex (V) and flags per half-edge (3F).
+    pub const fn bytes(&self) -> usize {
+        self.vertices + 3 * self.faces
+    }
+    /// Scalars: one gamma per face corner (3F).
+    pub const fn scalars(&self) -> usize {
+        3 * self.faces
+    }
+    /// Total bytes of the three buffers for scalar type `T`.
+    pub const fn total_bytes<T>(&self) -> usize {
+        4 * self.words() + self.bytes() + core::mem::size_of::<T>() * self.scalars()
+    }
+}
+
+/// Tags the caller adds on top of the automatic ones.
+///
+/// Automatic tags: every mesh-boundary edge is a crease; a boundary vertex with one
+/// face, and any vertex with three or more crease edges, is a corner.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TagOptions<'t> {
+    /// Extra crease edges, as vertex pairs (either order).
+    pub creases: &'t [[u32; 2]],
+    /// Extra corner vertices.
+    pub corners: &'t [u32],
+    /// Corner sector angles (radians, in `(0, 2 pi)`) replacing the angle measured on
+    /// the control mesh, per vertex. The angle applies to every sector of that corner.
+    pub corner_angles: &'t [(u32, f64)],
+    /// The interior weight.
+    pub beta: Beta,
+}
+
+/// A validated, tagged triangle control mesh over caller-provided storage.
+///
+/// Positions stay the caller's to change between evaluations (the flow moves them);
+/// topology and tags are fixed once built.
+pub struct ControlMesh<'a, T: Scalar> {
+    positions: &'a mut [Vec3<T>],
+    faces: &'a mut [u32],
+    twins: &'a mut [u32],
+    vertex_edge: &'a mut [u32],
+    tags: &'a mut [u8],
+    flags: &'a mut [u8],
+    gammas: &'a mut [T],
+    beta: Beta,
+}
+
+fn tag_to_u8(t: VertexTag) -> u8 {
+    match t {
+        VertexTag::Smooth => 0,
+        VertexTag::Dart => 1,
+        VertexTag::Crease => 2,
+        VertexTag::Corner => 3,
+    }
+}
+fn tag_from_u8(b: u8) -> VertexTag {
+    match b {
+        1 => VertexTag::Dart,
+        2 => VertexTag::Crease,
+        3 => VertexTag::Corner,
+        _ => VertexTag::Smooth,
+    }
+}
+
+fn take<'b, X>(
+    buf: &mut &'b mut [X],
+    n: usize,
+    name: &'static str,
+    total: usize,
+) -> Result<&'b mut [X], MeshError> {
+    let b = core::mem::take(buf);
+    if b.len() < n {
+        return Err(MeshError::Capacity {
+            buffer: name,
+            needed: total,
+            provided: total - (n - b.len()).min(total),
+        });
+    }
+    let (head, tail) = b.split_at_mut(n);
+    *buf = tail;
+    Ok(head)
+}
+
+impl<'a, T: Scalar> ControlMesh<'a, T> {
+    /// Validates `faces` (triangles of indices into `positions`, counter-clockwise seen
+    /// from the side the normals point to), tags the mesh and builds its adjacency.
+    ///
+    /// `words`, `bytes` and `scalars` must be at least as long as [`MeshLayout`] says
+    /// for this mesh. Nothing is allocated; errors name the element at fault.
+    pub fn new(
+        positions: &'a mut [Vec3<T>],
+        faces: &[[u32; 3]],
+        words: &'a mut [u32],
+        bytes: &'a mut [u8],
+        scalars: &'a mut [T],
+        tags: &TagOptions<'_>,
+    ) -> Result<Self, MeshError> {
+        let nv = positions.len();
+        let nf = faces.len();
+        if nf == 0 {
+            return Err(MeshError::Empty);
+        }
+        if nv >= (u32::MAX / 4) as usize || nf >= (u32::MAX / 4) as usize {
+            return Err(MeshError::TooLarge);
+        }
+        let layout = MeshLayout::new(nv, nf);
+        if words.len() < layout.words() {
+            return Err(MeshError::Capacity {
+                buffer: "words",
+                needed: layout.words(),
+                provided: words.len(),
+            });
+        }
+        if bytes.len() < layout.bytes() {
+            return Err(MeshError::Capacity {
+                buffer: "bytes",
+                needed: layout.bytes(),
+                provided: bytes.len(),
+            });
+        }
+        if scalars.len() < layout.scalars() {
+            return Err(MeshError::Capacity {
+                buffer: "scalars",
+                needed: layout.scalars(),
+                provided: scalars.len(),
+            });
+        }
+        for (i, p) in positions.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
+                return Err(MeshError::NonFinite { vertex: i as u32 });
+            }
+        }
+        let wl = layout.words();
+        let mut w: &mut [u32] = words;
+        let twins = take(&mut w, 3 * nf, "words", wl)?;
+        let face_list = take(&mut w, 3 * nf, "words", wl)?;
+        let order = take(&mut w, 3 * nf, "words", wl)?;
+        let vertex_edge = take(&mut w, nv, "words", wl)?;
+        let bl = layout.bytes();
+        let mut b: &mut [u8] = bytes;
+        let vtags = take(&mut b, nv, "bytes", bl)?;
+        let flags = take(&mut b, 3 * nf, "bytes", bl)?;
+        let mut s: &mut [T] = scalars;
+        let gammas = take(&mut s, 3 * nf, "scalars", 3 * nf)?;
+
+        for (f, tri) in faces.iter().enumerate() {
+            for &i in tri {
+                if i as usize >= nv {
+                    return Err(MeshError::IndexOutOfRange {
+                        face: f as u32,
+                        index: i,
+                    });
+                }
+            }
+            if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                return Err(MeshError::RepeatedIndex { face: f as u32 });
+            }
+            face_list[3 * f..3 * f + 3].copy_from_slice(tri);
+        }
+
+        // Twins: sort half-edges by their undirected key, then pair neighbours.
+        let key = |h: u32| -> u64 {
+            let h = h as usize;
+            let a = face_list[h] as u64;
+            let bb = face_list[3 * (h / 3) + (h % 3 + 1) % 3] as u64;
+            if a < bb {
+                (a << 32) | bb
+            } else {
+                (bb << 32) | a
+            }
+        };
+        for (i, o) in order.iter_mut().enumerate() {
+            *o = i as u32;
+        }
+        order.sort_unstable_by_key(|&h| (key(h), h));
+        for t in twins.iter_mut() {
+            *t = NONE;
+        }
+        let mut i = 0;
+        while i < order.len() {
+            let k = key(order[i]);
+            let mut j = i + 1;
+            while j < order.len() && key(order[j]) == k {
+                j += 1;
+            }
+            let (a, bb) = ((k >> 32) as u32, k as u32);
+            match j - i {
+                1 => {}
+                2 => {
+                    let (h1, h2) = (order[i] as usize, order[i + 1] as usize);
+                    if face_list[h1] == face_list[h2] {
+                        return Err(MeshError::InconsistentOrientation { a, b: bb });
+                    }
+                    twins[h1] = h2 as u32;
+                    twins[h2] = h1 as u32;
+                }
+                _ => return Err(MeshError::NonManifoldEdge { a, b: bb }),
+            }
+            i = j;
+        }
+
+        // Incident face counts (in `order`, reused as scratch) and a start half-edge per
+        // vertex: a boundary vertex starts at its outgoing boundary half-edge.
+        for o in order.iter_mut().take(nv) {
+            *o = 0;
+        }
+        for v in vertex_edge.iter_mut() {
+            *v = NONE;
+        }
+        for h in 0..3 * nf {
+            let v = face_list[h] as usize;
+            order[v] += 1;
+            if vertex_edge[v] == NONE || twins[h] == NONE {
+                vertex_edge[v] = h as u32;
+            }
+        }
+        let mut mesh = ControlMesh {
+            positions,
+            faces: face_list,
+            twins,
+            vertex_edge,
+            tags: vtags,
+            flags,
+            gammas,
+            beta: tags.beta,
+        };
+        for v in 0..nv {
+            if mesh.vertex_edge[v] == NONE {
+                return Err(MeshError::UnusedVertex { vertex: v as u32 });
+            }
+            let (faces_in_fan, boundary) = mesh.fan_size(v as u32);
+            if faces_in_fan != order[v] as usize {
+                return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
+            }
+            let valence = faces_in_fan + usize::from(boundary);
+            if valence > MAX_VALENCE || (!boundary && valence < 3) {
+                return Err(MeshError::UnsupportedValence {
+                    vertex: v as u32,
+                    valence: valence as u32,
+                });
+            }
+        }
+        // Crease flags: boundary edges, then the caller's.
+        for h in 0..3 * nf {
+            mesh.flags[h] = if mesh.twins[h] == NONE { FLAG_CREASE } else { 0 };
+        }
+        for &[a, bb] in tags.creases {
+            let h = mesh.find_half_edge(a, bb).ok_or(MeshError::NotAnEdge { a, b: bb })?;
+            mesh.flags[h as usize] |= FLAG_CREASE;
+            let t = mesh.twins[h as usize];
+            if t != NONE {
+                mesh.flags[t as usize] |= FLAG_CREASE;
+            }
+        }
+        for &c in tags.corners {
+            if c as usize >= nv {
+                return Err(MeshError::NotAVertex { vertex: c });
+            }
+        }
+        for &(c, ang) in tags.corner_angles {
+            if c as usize >= nv {
+                return Err(MeshError::NotAVertex { vertex: c });
+            }
+            if !(ang > 0.0 && ang < 2.0 * core::f64::consts::PI) {
+                return Err(MeshError::BadCornerAngle { vertex: c });
+            }
+        }
+        // Vertex tags.
+        for v in 0..nv {
+            let (nfaces, boundary) = mesh.fan_size(v as u32);
+            let mut creases = 0usize;
+            mesh.for_each_outgoing(v as u32, |m, h| {
+                if m.flags[h as usize] & FLAG_CREASE != 0 {
+                    creases += 1;
+                }
+                // The incoming boundary edge of the last face is a crease too.
+                let p = prev(h);
+                if m.twins[p as usize] == NONE {
+                    creases += 1;
+                }
+            });
+            let tag = if tags.corners.contains(&(v as u32))
+                || (boundary && nfaces == 1)
+                || creases >= 3
+            {
+                VertexTag::Corner
+            } else if creases == 2 {
+                VertexTag::Crease
+            } else if creases == 1 {
+                VertexTag::Dart
+            } else {
+                VertexTag::Smooth
+            };
+            mesh.tags[v] = tag_to_u8(tag);
+        }
+        // Sector gammas per face corner.
+        for g in mesh.gammas.iter_mut() {
+            *g = T::from_f64(REGULAR_GAMMA);
+        }
+        for v in 0..nv as u32 {
+            let tag = mesh.tag(v);
+            if !tag.is_tagged() {
+                continue;
+            }
+            let override_angle = tags
+                .corner_angles
+                .iter()
+                .find(|(c, _)| *c == v)
+                .map(|(_, a)| *a);
+            mesh.assign_sector_gammas(v, tag, override_angle);
+        }
+        Ok(mesh)
+    }
+
+    /// Number of control vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+    /// Number of triangles.
+    pub fn face_count(&self) -> usize {
+        self.faces.len() / 3
+    }
+    /// The interior weight this mesh was built with.
+    pub fn beta(&self) -> Beta {
+        self.beta
+    }
+    /// Control point positions.
+    pub fn positions(&self) -> &[Vec3<T>] {
+        self.positions
+    }
+    /// Control point positions, to move (topology and tags stay).
+    pub fn positions_mut(&mut self) -> &mut [Vec3<T>] {
+        self.positions
+    }
+    /// The three vertices of face `f`.
+    pub fn face(&self, f: usize) -> [u32; 3] {
+        [self.faces[3 * f], self.faces[3 * f + 1], self.faces[3 * f + 2]]
+    }
+    /// The tag of vertex `v`.
+    pub fn tag(&self, v: u32) -> VertexTag {
+        tag_from_u8(self.tags[v as usize])
+    }
+    /// Whether half-edge `h` (corner `h % 3` of face `h / 3`, running to the next corner)
+    /// lies on a crease.
+    pub fn is_crease(&self, h: u32) -> bool {
+        self.flags[h as usize] & FLAG_CREASE != 0
+    }
+    /// The gamma of the sector holding face corner `h` (meaningful at tagged vertices).
+    pub fn corner_gamma(&self, h: u32) -> T {
+        self.gammas[h as usize]
+    }
+    /// The twin of half-edge `h`, or [`NONE`] on the mesh boundary.
+    pub fn twin(&self, h: u32) -> u32 {
+        self.twins[h as usize]
+    }
+    /// The vertex half-edge `h` starts from.
+    pub fn origin(&self, h: u32) -> u32 {
+        self.faces[h as usize]
+    }
+    /// The vertex half-edge `h` points to.
+    pub fn target(&self, h: u32) -> u32 {
+        self.faces[next(h) as usize]
+    }
+    /// The first outgoing half-edge of `v` (for a boundary vertex, its boundary edge).
+    pub fn vertex_edge(&self, v: u32) -> u32 {
+        self.vertex_edge[v as usize]
+    }
+    /// Whether `v` lies on the mesh boundary.
+    pub fn is_boundary_vertex(&self, v: u32) -> bool {
+        self.twins[self.vertex_edge[v as usize] as usize] == NONE
+    }
+
+    /// Calls `f` for each outgoing half-edge of `v`, counter-clockwise, starting at
+    /// [`Self::vertex_edge`]; returns the number visited.
+    pub fn for_each_outgoing(&self, v: u32, mut f: impl FnMut(&Self, u32)) -> usize {
+        let start = self.vertex_edge[v as usize];
+        let mut h = start;
+        let mut count = 0;
+        loop {
+            f(self, h);
+            count += 1;
+            let t = self.twins[prev(h) as usize];
+            if t == NONE || t == start || count > 4 * MAX_VALENCE {
+                break;
+            }
+            h = t;
+        }
+        count
+    }
+
+    fn fan_size(&self, v: u32) -> (usize, bool) {
+        let n = self.for_each_outgoing(v, |_, _| {});
+        (n, self.is_boundary_vertex(v))
+    }
+
+    /// The half-edge running from `a` to `b`, or its reverse if only that exists.
+    pub fn find_half_edge(&self, a: u32, b: u32) -> Option<u32> {
+        if a as usize >= self.vertex_count() || b as usize >= self.vertex_count() {
+            return None;
+        }
+        let mut found = None;
+        self.for_each_outgoing(a, |m, h| {
+            if m.target(h) == b {
+                found = Some(h);
+            }
+            let p = prev(h);
+            if m.origin(p) == b && found.is_none() {
+                found = Some(p);
+            }
+        });
+        found
+    }
+
+    fn assign_sector_gammas(&mut self, v: u32, tag: VertexTag, override_angle: Option<f64>) {
+        // Start the walk at a crease edge so that sectors are contiguous runs.
+        let mut ring = [NONE; 4 * MAX_VALENCE];
+        let mut n = 0;
+        self.for_each_outgoing(v, |_, h| {
+            if n < ring.len() {
+                ring[n] = h;
+                n += 1;
+            }
+        });
+        let start = (0..n).find(|&i| self.is_crease(ring[i])).unwrap_or(0);
+        let mut i = 0;
+        while i < n {
+            // A sector: faces from ring[start+i] until the next crease half-edge.
+            let mut k = 0;
+            let mut alpha = 0.0f64;
+            let mut j = i;
+            loop {
+                let h = ring[(start + j) % n];
+                alpha += self.corner_angle(h);
+                k += 1;
+                j += 1;
+                if j >= n || self.is_crease(ring[(start + j) % n]) {
+                    break;
+                }
+            }
+            let alpha = override_angle.unwrap_or(alpha);
+            // A crease sector of three faces is the regular case: exactly Loop's 3/8.
+            let gamma = if tag == VertexTag::Crease && k == 3 {
+                T::from_f64(REGULAR_GAMMA)
+            } else {
+                T::from_f64(gamma_of_theta(sector_theta(tag, k, alpha)))
+            };
+            for jj in i..j {
+                self.gammas[ring[(start + jj) % n] as usize] = gamma;
+            }
+            i = j;
+        }
+    }
+
+    /// The angle of face corner `h` on the control mesh (radians).
+    fn corner_angle(&self, h: u32) -> f64 {
+        let p = |i: u32| {
+            let q = self.positions[i as usize];
+            [q[0].to_f64(), q[1].to_f64(), q[2].to_f64()]
+        };
+        let o = p(self.origin(h));
+        let e1 = sub(p(self.target(h)), o);
+        let e2 = sub(p(self.origin(prev(h))), o);
+        libm::atan2(norm(cross(e1, e2)), dot(e1, e2))
+    }
+}
+
+/// The next half-edge in the same face.
+#[inline]
+pub fn next(h: u32) -> u32 {
+    if h % 3 == 2 {
+        h - 2
+    } else {
+        h + 1
+    }
+}
+/// The previous half-edge in the same face.
+#[inline]
+pub fn prev(h: u32) -> u32 {
+    if h % 3 == 0 {
+        h + 2
+    } else {
+        h - 1
+    }
+}

@@ -1,0 +1,1 @@
+//! One level of refinement of a whole mesh.

@@ -1,0 +1,469 @@
+//! The local neighbourhood of one face (its corners' one-rings) and its refinement toward
+//! one of the four children: the engine behind exact evaluation and stencil tables.
+
+use crate::mesh::ControlMesh;
+use crate::rules::{interior_edge_weights, Beta, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
+use crate::scalar::Scalar;
+
+/// Most vertices a region can hold: the union of three closed one-rings.
+pub const REGION_VERTICES: usize = 3 * MAX_VALENCE + 4;
+/// Most faces a region can hold: the faces around three vertices.
+pub const REGION_FACES: usize = 3 * MAX_VALENCE;
+/// Most parents one refined vertex depends on (an interior vertex and its ring).
+pub const MAX_RULE: usize = MAX_VALENCE + 1;
+
+/// A face's neighbourhood. Face 0 is the face itself, with local vertices 0, 1, 2 as its
+/// corners in order; those three have complete one-rings, outer vertices need not.
+#[derive(Clone)]
+pub struct Region<T: Scalar> {
+    pub(crate) nv: usize,
+    pub(crate) nf: usize,
+    pub(crate) faces: [[u8; 3]; REGION_FACES],
+    /// Bit `i` set: edge `(faces[f][i], faces[f][i + 1])` is a crease.
+    pub(crate) crease: [u8; REGION_FACES],
+    /// Sector gamma at each face corner.
+    pub(crate) gamma: [[T; 3]; REGION_FACES],
+    pub(crate) tag: [VertexTag; REGION_VERTICES],
+    /// Global control vertex of each local vertex (level 0 only).
+    pub(crate) origin: [u32; REGION_VERTICES],
+    pub(crate) beta: Beta,
+}
+
+/// The refinement of a region toward one child: for each new local vertex, its weights
+/// over the parent's local vertices.
+pub struct Rules<T: Scalar> {
+    pub(crate) n: usize,
+    pub(crate) len: [u8; REGION_VERTICES],
+    pub(crate) idx: [[u8; MAX_RULE]; REGION_VERTICES],
+    pub(crate) w: [[T; MAX_RULE]; REGION_VERTICES],
+}
+
+/// Errors of region construction: only a configuration beyond the fixed capacities.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RegionOverflow;
+
+/// A vertex of the refined mesh: a vertex point (`a == b`) or an edge point.
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct ChildVertex {
+    a: u8,
+    b: u8,
+}
+fn vp(a: u8) -> ChildVertex {
+    ChildVertex { a, b: a }
+}
+fn ep(a: u8, b: u8) -> ChildVertex {
+    if a < b {
+        ChildVertex { a, b }
+    } else {
+        ChildVertex { a: b, b: a }
+    }
+}
+
+impl<T: Scalar> Region<T> {
+    fn empty(beta: Beta) -> Self {
+        Region {
+            nv: 0,
+            nf: 0,
+            faces: [[0; 3]; REGION_FACES],
+            crease: [0; REGION_FACES],
+            gamma: [[T::ZERO; 3]; REGION_FACES],
+            tag: [VertexTag::Smooth; REGION_VERTICES],
+            origin: [0; REGION_VERTICES],
+            beta,
+        }
+    }
+
+    /// The neighbourhood of `face` in `mesh`: all faces touching one of its corners.
+    pub fn from_mesh(mesh: &ControlMesh<'_, T>, face: usize) -> Result<Self, RegionOverflow> {
+        let mut r = Region::empty(mesh.beta());
+        let corners = mesh.face(face);
+        for &c in &corners {
+            r.local_vertex(mesh, c)?;
+        }
+        r.push_face(mesh, 3 * face as u32)?;
+        for &c in &corners {
+            let mut overflow = false;
+            mesh.for_each_outgoing(c, |m, h| {
+                let f = h / 3;
+                if f as usize != face && !r.has_global_face(m, f) && r.push_face(m, 3 * f).is_err()
+                {
+                    overflow = true;
+                }
+            });
+            if overflow {
+                return Err(RegionOverflow);
+            }
+        }
+        Ok(r)
+    }
+
+    fn has_global_face(&self, mesh: &ControlMesh<'_, T>, f: u32) -> bool {
+        let g = mesh.face(f as usize);
+        (0..self.nf).any(|i| {
+            let l = self.faces[i];
+            (0..3).all(|k| self.origin[l[k] as usize] == g[k])
+        })
+    }
+
+    fn local_vertex(&mut self, mesh: &ControlMesh<'_, T>, g: u32) -> Result<u8, RegionOverflow> {
+        if let Some(i) = (0..self.nv).find(|&i| self.origin[i] == g) {
+            return Ok(i as u8);
+        }
+        if self.nv >= REGION_VERTICES {
+            return Err(RegionOverflow);
+        }
+        self.origin[self.nv] = g;
+        self.tag[self.nv] = mesh.tag(g);
+        self.nv += 1;
+        Ok((self.nv - 1) as u8)
+    }
+
+    fn push_face(&mut self, mesh: &ControlMesh<'_, T>, h0: u32) -> Result<(), RegionOverflow> {
+        if self.nf >= REGION_FACES {
+            return Err(RegionOverflow);
+        }
+        let g = mesh.face((h0 / 3) as usize);
+        let mut l = [0u8; 3];
+        let mut bits = 0u8;
+        let mut gam = [T::ZERO; 3];
+        for k in 0..3 {
+            l[k] = self.local_vertex(mesh, g[k])?;
+            if mesh.is_crease(h0 + k as u32) {
+                bits |= 1 << k;
+            }
+            gam[k] = mesh.corner_gamma(h0 + k as u32);
+        }
+        self.faces[self.nf] = l;
+        self.crease[self.nf] = bits;
+        self.gamma[self.nf] = gam;
+        self.nf += 1;
+        Ok(())
+    }
+
+    /// Number of local vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.nv
+    }
+    /// Global control vertex of local vertex `i` (meaningful at level 0).
+    pub fn origin(&self, i: usize) -> u32 {
+        self.origin[i]
+    }
+
+    /// The vertex `z` of the face `(x, y, z)` holding the directed edge `x -> y`.
+    pub(crate) fn opp(&self, x: u8, y: u8) -> Option<u8> {
+        for f in &self.faces[..self.nf] {
+            for k in 0..3 {
+                if f[k] == x && f[(k + 1) % 3] == y {
+                    return Some(f[(k + 2) % 3]);
+                }
+            }
+        }
+        None
+    }
+
+    /// Face and corner slot holding the directed edge `x -> y`.
+    fn find_directed(&self, x: u8, y: u8) -> Option<(usize, usize)> {
+        for (fi, f) in self.faces[..self.nf].iter().enumerate() {
+            for k in 0..3 {
+                if f[k] == x && f[(k + 1) % 3] == y {
+                    return Some((fi, k));
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether edge `{x, y}` is a crease (false if it is not in the region).
+    pub(crate) fn is_crease(&self, x: u8, y: u8) -> bool {
+        if let Some((f, k)) = self.find_directed(x, y).or_else(|| self.find_directed(y, x)) {
+            self.crease[f] & (1 << k) != 0
+        } else {
+            false
+        }
+    }
+
+    /// Gamma of the sector of `x` holding edge `{x, y}`.
+    pub(crate) fn gamma_at(&self, x: u8, y: u8) -> T {
+        if let Some((f, k)) = self.find_directed(x, y) {
+            return self.gamma[f][k];
+        }
+        if let Some((f, k)) = self.find_directed(y, x) {
+            return self.gamma[f][(k + 1) % 3];
+        }
+        T::from_f64(REGULAR_GAMMA)
+    }
+
+    /// The one-ring of `x` in counter-clockwise order, starting for a vertex on a crease
+    /// or boundary at the first neighbour of the fan (for a crease vertex inside the
+    /// mesh, at a crease edge). Returns `(ring, len, faces)`; `faces == len` when closed.
+    pub(crate) fn ring(&self, x: u8) -> ([u8; MAX_VALENCE + 1], usize, usize) {
+        let mut ring = [0u8; MAX_VALENCE + 1];
+        // Any neighbour to begin with.
+        let mut first = None;
+        for f in &self.faces[..self.nf] {
+            for k in 0..3 {
+                if f[k] == x {
+                    first = Some(f[(k + 1) % 3]);
+                }
+            }
+        }
+        let Some(mut y) = first else {
+            return (ring, 0, 0);
+        };
+        // Walk clockwise to the start of the fan (or once around).
+        let y0 = y;
+        for _ in 0..=MAX_VALENCE {
+            match self.opp(y, x) {
+                Some(w) if w != y0 => y = w,
+                Some(_) => {
+                    // Closed fan: begin at a crease edge if there is one, for sectors.
+                    y = y0;
+                    let mut c = y0;
+                    for _ in 0..=MAX_VALENCE {
+                        if self.is_crease(x, c) {
+                            y = c;
+                            break;
+                        }
+                        match self.opp(x, c) {
+                            Some(n) if n != y0 => c = n,
+                            _ => break,
+                        }
+                    }
+                    break;
+                }
+                None => break,
+            }
+        }
+        let start = y;
+        let mut len = 0;
+        let mut faces = 0;
+        ring[0] = start;
+        len += 1;
+        let mut cur = start;
+        for _ in 0..=MAX_VALENCE {
+            match self.opp(x, cur) {
+                Some(n) => {
+                    faces += 1;
+                    if n == start {
+                        break;
+                    }
+                    if len > MAX_VALENCE {
+                        break;
+                    }
+                    ring[len] = n;
+                    len += 1;
+                    cur = n;
+                }
+                None => break,
+            }
+        }
+        (ring, len, faces)
+    }
+
+    /// The edge rule for `{a, b}`: weights of `a`, `b` and of the two opposite vertices.
+    pub(crate) fn edge_rule(&self, a: u8, b: u8) -> (T, T, Option<u8>, Option<u8>) {
+        let c = self.opp(a, b);
+        let d = self.opp(b, a);
+        if self.is_crease(a, b) || c.is_none() || d.is_none() {
+            let h = T::from_f64(0.5);
+            return (h, h, None, None);
+        }
+        let ta = self.tag[a as usize].is_tagged();
+        let tb = self.tag[b as usize].is_tagged();
+        let (wa, wb) = interior_edge_weights(ta, self.gamma_at(a, b), tb, self.gamma_at(b, a));
+        (wa, wb, c, d)
+    }
+
+    /// Whether the edge rule of `{a, b}` is Loop's `3/8, 3/8, 1/8, 1/8`.
+    pub(crate) fn edge_is_standard(&self, a: u8, b: u8) -> bool {
+        let (wa, wb, c, d) = self.edge_rule(a, b);
+        let s = T::from_f64(0.375);
+        c.is_some() && d.is_some() && wa == s && wb == s
+    }
+
+    /// Refines toward child `child` of face 0 (0, 1, 2: the corner children at local
+    /// vertices 0, 1, 2; 3: the middle child), producing the child's region and the
+    /// weights of its vertices over this region's vertices.
+    pub fn refine(&self, child: usize) -> Result<(Region<T>, Rules<T>), RegionOverflow> {
+        let target: [ChildVertex; 3] = match child {
+            0 => [vp(0), ep(0, 1), ep(0, 2)],
+            1 => [ep(0, 1), vp(1), ep(1, 2)],
+            2 => [ep(0, 2), ep(1, 2), vp(2)],
+            _ => [ep(1, 2), ep(0, 2), ep(0, 1)],
+        };
+        let mut out = Region::empty(self.beta);
+        let mut ids = [vp(0); REGION_VERTICES];
+        // The target child first, so that its corners become local vertices 0, 1, 2.
+        let (vs, cbits, gam) = child_face(self, 0, child);
+        // Rotate the target child so that its corners come in `target` order.
+        let r = (0..3).find(|&r| vs[r] == target[0]).unwrap_or(0);
+        let rot = |i: usize| (i + r) % 3;
+        let vs = [vs[rot(0)], vs[rot(1)], vs[rot(2)]];
+        let cbits = (0..3).fold(0u8, |acc, i| acc | (((cbits >> rot(i)) & 1) << i));
+        let gam = [gam[rot(0)], gam[rot(1)], gam[rot(2)]];
+        push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+        for fi in 0..self.nf {
+            for ci in 0..4 {
+                if fi == 0 && ci == child {
+                    continue;
+                }
+                let (vs, cbits, gam) = child_face(self, fi, ci);
+                if vs.iter().any(|v| target.contains(v)) {
+                    push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+                }
+            }
+        }
+        // Rules for every new vertex.
+        let mut rules = Rules {
+            n: out.nv,
+            len: [0; REGION_VERTICES],
+            idx: [[0; MAX_RULE]; REGION_VERTICES],
+            w: [[T::ZERO; MAX_RULE]; REGION_VERTICES],
+        };
+        for i in 0..out.nv {
+            self.rule_for(ids[i], &mut rules, i);
+        }
+        Ok((out, rules))
+    }
+
+    fn rule_for(&self, cv: ChildVertex, rules: &mut Rules<T>, i: usize) {
+        let push = |rules: &mut Rules<T>, j: u8, w: T| {
+            let n = rules.len[i] as usize;
+            if n < MAX_RULE {
+                rules.idx[i][n] = j;
+                rules.w[i][n] = w;
+                rules.len[i] += 1;
+            }
+        };
+        if cv.a == cv.b {
+            let a = cv.a;
+            match self.tag[a as usize] {
+                VertexTag::Corner => push(rules, a, T::ONE),
+                VertexTag::Crease => {
+                    let (ring, len, _) = self.ring(a);
+                    let mut ends = [a; 2];
+                    let mut m = 0;
+                    for &p in &ring[..len] {
+                        if self.is_crease(a, p) && m < 2 {
+                            ends[m] = p;
+                            m += 1;
+                        }
+                    }
+                    push(rules, a, T::from_f64(0.75));
+                    push(rules, ends[0], T::from_f64(0.125));
+                    push(rules, ends[1], T::from_f64(0.125));
+                }
+                VertexTag::Smooth | VertexTag::Dart => {
+                    let (ring, len, _) = self.ring(a);
+                    let beta: T = self.beta.weight(len);
+                    push(rules, a, T::ONE - T::from_usize(len) * beta);
+                    for &p in &ring[..len] {
+                        push(rules, p, beta);
+                    }
+                }
+            }
+        } else {
+            let (wa, wb, c, d) = self.edge_rule(cv.a, cv.b);
+            push(rules, cv.a, wa);
+            push(rules, cv.b, wb);
+            if let (Some(c), Some(d)) = (c, d) {
+                push(rules, c, T::from_f64(0.125));
+                push(rules, d, T::from_f64(0.125));
+            }
+        }
+    }
+}
+
+fn child_face<T: Scalar>(
+    parent: &Region<T>,
+    fi: usize,
+    ci: usize,
+) -> ([ChildVertex; 3], u8, [T; 3]) {
+    let f = parent.faces[fi];
+    let bits = parent.crease[fi];
+    let cr = |k: usize| (bits >> k) & 1;
+    let g = T::from_f64(REGULAR_GAMMA);
+    match ci {
+        0..=2 => {
+            let k = ci;
+            let a = f[k];
+            let b = f[(k + 1) % 3];
+            let c = f[(k + 2) % 3];
+            // Child (VP a, EP ab, EP ca): its edges lie on ab, inside, on ca.
+            (
+                [vp(a), ep(a, b), ep(c, a)],
+                cr(k) | (cr((k + 2) % 3) << 2),
+                [parent.gamma[fi][k], g, g],
+            )
+        }
+        _ => ([ep(f[1], f[2]), ep(f[2], f[0]), ep(f[0], f[1])], 0, [g; 3]),
+    }
+}
+
+fn push_child<T: Scalar>(
+    parent: &Region<T>,
+    out: &mut Region<T>,
+    ids: &mut [ChildVertex; REGION_VERTICES],
+    vs: [ChildVertex; 3],
+    cbits: u8,
+    gam: [T; 3],
+) -> Result<(), RegionOverflow> {
+    if out.nf >= REGION_FACES {
+        return Err(RegionOverflow);
+    }
+    let mut l = [0u8; 3];
+    for k in 0..3 {
+        l[k] = out_vertex(out, ids, vs[k], parent)?;
+    }
+    out.faces[out.nf] = l;
+    out.crease[out.nf] = cbits;
+    out.gamma[out.nf] = gam;
+    out.nf += 1;
+    Ok(())
+}
+
+fn out_vertex<T: Scalar>(
+    out: &mut Region<T>,
+    ids: &mut [ChildVertex; REGION_VERTICES],
+    cv: ChildVertex,
+    parent: &Region<T>,
+) -> Result<u8, RegionOverflow> {
+    if let Some(i) = (0..out.nv).find(|&i| ids[i] == cv) {
+        return Ok(i as u8);
+    }
+    if out.nv >= REGION_VERTICES {
+        return Err(RegionOverflow);
+    }
+    ids[out.nv] = cv;
+    out.tag[out.nv] = if cv.a == cv.b {
+        parent.tag[cv.a as usize]
+    } else if parent.is_crease(cv.a, cv.b) {
+        VertexTag::Crease
+    } else {
+        VertexTag::Smooth
+    };
+    out.origin[out.nv] = u32::MAX;
+    out.nv += 1;
+    Ok((out.nv - 1) as u8)
+}
+
+impl<T: Scalar> Rules<T> {
+    /// Applies the rules to per-vertex data of `dim` scalars each: `new[i] = sum w old[j]`.
+    pub fn apply(&self, old: &[T], new: &mut [T], dim: usize) {
+        for i in 0..self.n {
+            let row = &mut new[i * dim..(i + 1) * dim];
+            for x in row.iter_mut() {
+                *x = T::ZERO;
+            }
+            for k in 0..self.len[i] as usize {
+                let j = self.idx[i][k] as usize;
+                let w = self.w[i][k];
+                let src = &old[j * dim..(j + 1) * dim];
+                for d in 0..dim {
+                    row[d] += w * src[d];
+                }
+            }
+        }
+    }
+}
+

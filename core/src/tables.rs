@@ -1,0 +1,1 @@
+//! Stencil tables.
