@@ -5,7 +5,7 @@ use crate::boxspline;
 use crate::mesh::ControlMesh;
 use crate::region::{Region, RegionOverflow, REGION_VERTICES};
 use crate::rules::{VertexTag, MAX_VALENCE, REGULAR_GAMMA};
-use crate::scalar::{add, cross, normalize, scale, sub, Scalar, Vec3};
+use crate::scalar::{add, cross, normalize, scale, Scalar, Vec3};
 
 /// Why a limit evaluation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -422,7 +422,9 @@ pub(crate) fn evaluate_local<T: Scalar>(
         } else {
             None
         };
-        let singular_here = corner.filter(|&c| cur.is_singular_corner(c));
+        // Limit masks need standard edge rules around the vertex, which holds from
+        // level 1 on (a tagged neighbour's gamma may enter the rules at level 0).
+        let singular_here = corner.filter(|&c| depth >= 1 && cur.is_singular_corner(c));
         if singular_here.is_some() || depth >= cap {
             let slot = singular_here.unwrap_or_else(|| {
                 let w0 = T::ONE - u - v;
@@ -597,18 +599,26 @@ pub fn vertex_limit<T: Scalar>(
     let face = (h / 3) as usize;
     let slot = (h % 3) as usize;
     let region = Region::from_mesh(mesh, face)?;
-    let mut m = [[T::ZERO; 3]; REGION_VERTICES];
-    region.vertex_masks(slot, &mut m);
+    // One level of local refinement first: the masks assume standard edge rules around
+    // the vertex, which a tagged neighbour's gamma can break at level 0.
+    let (child, rules) = region.refine(slot)?;
     let pos = mesh.positions();
+    let mut a = [T::ZERO; 3 * REGION_VERTICES];
+    let mut b = [T::ZERO; 3 * REGION_VERTICES];
+    for q in 0..region.vertex_count() {
+        a[3 * q..3 * q + 3].copy_from_slice(&pos[region.origin(q) as usize]);
+    }
+    rules.apply(&a, &mut b, 3);
+    let mut m = [[T::ZERO; 3]; REGION_VERTICES];
+    child.vertex_masks(slot, &mut m);
     let mut p = [T::ZERO; 3];
     let mut ta = [T::ZERO; 3];
     let mut tb = [T::ZERO; 3];
-    for q in 0..region.vertex_count() {
-        let x = pos[region.origin(q) as usize];
+    for q in 0..child.vertex_count() {
+        let x = [b[3 * q], b[3 * q + 1], b[3 * q + 2]];
         p = add(p, scale(m[q][0], x));
         ta = add(ta, scale(m[q][1], x));
         tb = add(tb, scale(m[q][2], x));
     }
-    let _ = sub::<T>;
     Ok((p, normalize(cross(ta, tb))))
 }

@@ -259,6 +259,20 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         scalars: &'a mut [T],
         tags: &TagOptions<'_>,
     ) -> Result<Self, MeshError> {
+        let mut mesh = Self::build_topology(positions, faces, words, bytes, scalars, tags.beta)?;
+        mesh.tag_automatically(tags)?;
+        Ok(mesh)
+    }
+
+    /// Validation and adjacency, without tags.
+    pub(crate) fn build_topology(
+        positions: &'a mut [Vec3<T>],
+        faces: &[[u32; 3]],
+        words: &'a mut [u32],
+        bytes: &'a mut [u8],
+        scalars: &'a mut [T],
+        beta: Beta,
+    ) -> Result<Self, MeshError> {
         let nv = positions.len();
         let nf = faces.len();
         if nf == 0 {
@@ -378,7 +392,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
                 vertex_edge[v] = h as u32;
             }
         }
-        let mut mesh = ControlMesh {
+        let mesh = ControlMesh {
             positions,
             faces: face_list,
             twins,
@@ -386,7 +400,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             tags: vtags,
             flags,
             gammas,
-            beta: tags.beta,
+            beta,
         };
         for v in 0..nv {
             if mesh.vertex_edge[v] == NONE {
@@ -404,6 +418,36 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
                 });
             }
         }
+        Ok(mesh)
+    }
+
+    /// Sets the tags of a refined mesh: `crease(h)` for each half-edge, `tag(v)` for each
+    /// vertex, `gamma(h)` for each face corner.
+    pub(crate) fn set_tags(
+        &mut self,
+        crease: impl Fn(u32) -> bool,
+        tag: impl Fn(u32) -> VertexTag,
+        gamma: impl Fn(u32) -> T,
+    ) {
+        for h in 0..self.flags.len() as u32 {
+            self.flags[h as usize] = if crease(h) { FLAG_CREASE } else { 0 };
+            self.gammas[h as usize] = gamma(h);
+        }
+        for v in 0..self.tags.len() as u32 {
+            self.tags[v as usize] = tag_to_u8(tag(v));
+        }
+    }
+
+    pub(crate) fn set_vertex_tag(&mut self, v: u32, tag: VertexTag) {
+        self.tags[v as usize] = tag_to_u8(tag);
+    }
+
+    /// Boundary edges and the caller's edges become creases; vertex tags and sector
+    /// gammas follow from them and from the geometry.
+    fn tag_automatically(&mut self, tags: &TagOptions<'_>) -> Result<(), MeshError> {
+        let mesh = self;
+        let nv = mesh.vertex_count();
+        let nf = mesh.face_count();
         // Crease flags: boundary edges, then the caller's.
         for h in 0..3 * nf {
             mesh.flags[h] = if mesh.twins[h] == NONE { FLAG_CREASE } else { 0 };
@@ -473,7 +517,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
                 .map(|(_, a)| *a);
             mesh.assign_sector_gammas(v, tag, override_angle);
         }
-        Ok(mesh)
+        Ok(())
     }
 
     /// Number of control vertices.

@@ -1,1 +1,242 @@
-//! Stencil tables.
+//! Stencil tables (the Far layer): for fixed parameter points, the weights of every
+//! control vertex in the limit position and derivatives, built once, reused as points move.
+//!
+//! A table is compressed rows: `offsets[p] .. offsets[p + 1]` index the entries of point
+//! `p`, each a control vertex and six weights `[w, w_u, w_v, w_uu, w_uv, w_vv]`. A point in
+//! a regular patch has 12 entries; near an irregular vertex, up to the size of the face's
+//! neighbourhood (at most [`REGION_VERTICES`]). Memory: `4 (P + 1)` bytes of offsets plus
+//! `4 + 6 size_of::<T>()` bytes per entry: 52 bytes per entry in `f64`, 28 in `f32`.
+
+use crate::eval::{evaluate_local, EvalError, LimitPoint};
+use crate::mesh::ControlMesh;
+use crate::region::{Region, REGION_VERTICES};
+use crate::scalar::{Scalar, Vec3};
+
+/// Scratch for computing one stencil: two `REGION_VERTICES^2` weight blocks
+/// (43 KiB in `f64`, 22 KiB in `f32`). Keep one and reuse it.
+pub struct StencilWorkspace<T: Scalar> {
+    a: [T; REGION_VERTICES * REGION_VERTICES],
+    b: [T; REGION_VERTICES * REGION_VERTICES],
+}
+
+impl<T: Scalar> StencilWorkspace<T> {
+    /// A zeroed workspace.
+    pub fn new() -> Self {
+        StencilWorkspace {
+            a: [T::ZERO; REGION_VERTICES * REGION_VERTICES],
+            b: [T::ZERO; REGION_VERTICES * REGION_VERTICES],
+        }
+    }
+}
+
+impl<T: Scalar> Default for StencilWorkspace<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// One parameter point: a face and `(u, v)` in it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FacePoint<T> {
+    /// Face number.
+    pub face: u32,
+    /// First parameter.
+    pub u: T,
+    /// Second parameter.
+    pub v: T,
+}
+
+/// The stencil of one point: writes its control vertices and weights into `vertices`,
+/// `weights` (at least [`REGION_VERTICES`] long) and returns the number of entries.
+/// Entries whose six weights are all zero are left out; the order is fixed by the mesh.
+pub fn point_stencil<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    point: FacePoint<T>,
+    vertices: &mut [u32],
+    weights: &mut [[T; 6]],
+    ws: &mut StencilWorkspace<T>,
+) -> Result<(usize, bool), EvalError> {
+    let face = point.face as usize;
+    if face >= mesh.face_count() {
+        return Err(EvalError::FaceOutOfRange { face: point.face });
+    }
+    let (u, v) = (point.u, point.v);
+    if !(u.is_finite() && v.is_finite()) || u < T::ZERO || v < T::ZERO || u + v > T::ONE {
+        return Err(EvalError::PointOutsideFace);
+    }
+    let region = Region::from_mesh(mesh, face)?;
+    let n0 = region.vertex_count();
+    if vertices.len() < n0 || weights.len() < n0 {
+        return Err(EvalError::Capacity {
+            needed: n0,
+            provided: vertices.len().min(weights.len()),
+        });
+    }
+    let dim = n0;
+    for x in ws.a[..n0 * dim].iter_mut() {
+        *x = T::ZERO;
+    }
+    for i in 0..n0 {
+        ws.a[i * dim + i] = T::ONE;
+    }
+    let (basis, in_b) = evaluate_local(&region, u, v, dim, &mut ws.a, &mut ws.b)?;
+    let data = if in_b { &ws.b } else { &ws.a };
+    let mut acc = [[T::ZERO; 6]; REGION_VERTICES];
+    for q in 0..basis.n {
+        for k in 0..6 {
+            let w = basis.w[q][k];
+            if w != T::ZERO {
+                let row = &data[q * dim..(q + 1) * dim];
+                for j in 0..n0 {
+                    acc[j][k] += w * row[j];
+                }
+            }
+        }
+    }
+    let mut n = 0;
+    for j in 0..n0 {
+        if acc[j].iter().any(|&x| x != T::ZERO) {
+            vertices[n] = region.origin(j);
+            weights[n] = acc[j];
+            n += 1;
+        }
+    }
+    Ok((n, basis.singular))
+}
+
+/// Stencils for many points in caller storage.
+pub struct StencilTable<'a, T: Scalar> {
+    offsets: &'a mut [u32],
+    vertices: &'a mut [u32],
+    weights: &'a mut [[T; 6]],
+    points: usize,
+}
+
+/// Why a table could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TableError {
+    /// A point could not be evaluated.
+    Eval {
+        /// The point's index.
+        point: u32,
+        /// Why.
+        error: EvalError,
+    },
+    /// The entry buffers are full; `needed_at_least` entries would be needed.
+    Capacity {
+        /// Entries needed so far (a lower bound).
+        needed_at_least: usize,
+        /// Entries provided.
+        provided: usize,
+    },
+    /// `offsets` must hold one more element than there are points.
+    OffsetsTooShort,
+}
+
+impl core::fmt::Display for TableError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            TableError::Eval { point, error } => write!(f, "point {point}: {error}"),
+            TableError::Capacity {
+                needed_at_least,
+                provided,
+            } => write!(
+                f,
+                "stencil table capacity exceeded: {provided} entries provided, at least {needed_at_least} needed"
+            ),
+            TableError::OffsetsTooShort => write!(f, "offsets buffer shorter than points + 1"),
+        }
+    }
+}
+
+impl<'a, T: Scalar> StencilTable<'a, T> {
+    /// The most entries a table of `points` points can need: `REGION_VERTICES` each.
+    /// Regular points need 12; [`Self::build`] reports the exact count by its result.
+    pub const fn max_entries(points: usize) -> usize {
+        points * REGION_VERTICES
+    }
+
+    /// Builds the stencils of `points`; `offsets` needs `points.len() + 1` elements,
+    /// `vertices` and `weights` one element per entry.
+    pub fn build(
+        mesh: &ControlMesh<'_, T>,
+        points: &[FacePoint<T>],
+        offsets: &'a mut [u32],
+        vertices: &'a mut [u32],
+        weights: &'a mut [[T; 6]],
+        ws: &mut StencilWorkspace<T>,
+    ) -> Result<Self, TableError> {
+        if offsets.len() < points.len() + 1 {
+            return Err(TableError::OffsetsTooShort);
+        }
+        let cap = vertices.len().min(weights.len());
+        let mut vbuf = [0u32; REGION_VERTICES];
+        let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
+        let mut at = 0usize;
+        offsets[0] = 0;
+        for (i, p) in points.iter().enumerate() {
+            let (n, _) = point_stencil(mesh, *p, &mut vbuf, &mut wbuf, ws).map_err(|error| {
+                TableError::Eval {
+                    point: i as u32,
+                    error,
+                }
+            })?;
+            if at + n > cap {
+                return Err(TableError::Capacity {
+                    needed_at_least: at + n,
+                    provided: cap,
+                });
+            }
+            vertices[at..at + n].copy_from_slice(&vbuf[..n]);
+            weights[at..at + n].copy_from_slice(&wbuf[..n]);
+            at += n;
+            offsets[i + 1] = at as u32;
+        }
+        Ok(StencilTable {
+            offsets,
+            vertices,
+            weights,
+            points: points.len(),
+        })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points
+    }
+    /// Whether the table has no points.
+    pub fn is_empty(&self) -> bool {
+        self.points == 0
+    }
+    /// Total entries.
+    pub fn entries(&self) -> usize {
+        self.offsets[self.points] as usize
+    }
+    /// The entries of point `p`: control vertices and their six weights.
+    pub fn row(&self, p: usize) -> (&[u32], &[[T; 6]]) {
+        let (a, b) = (self.offsets[p] as usize, self.offsets[p + 1] as usize);
+        (&self.vertices[a..b], &self.weights[a..b])
+    }
+    /// The limit point `p` for control points `positions` (dot products only).
+    pub fn evaluate(&self, positions: &[Vec3<T>], p: usize) -> LimitPoint<T> {
+        let (vs, ws) = self.row(p);
+        let mut acc = [[T::ZERO; 3]; 6];
+        for (&v, w) in vs.iter().zip(ws) {
+            let x = positions[v as usize];
+            for k in 0..6 {
+                for d in 0..3 {
+                    acc[k][d] += w[k] * x[d];
+                }
+            }
+        }
+        LimitPoint {
+            position: acc[0],
+            du: acc[1],
+            dv: acc[2],
+            duu: acc[3],
+            duv: acc[4],
+            dvv: acc[5],
+            singular: false,
+        }
+    }
+}

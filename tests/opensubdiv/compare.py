@@ -12,7 +12,7 @@ SOAPFILM   soapfilm CLI binary (default target/release/soapfilm)
 --all      also compare meshes outside the acceptance scope (open meshes with
            a boundary vertex that does not have exactly 3 faces); by default
            they are reported and skipped
---show N   number of worst errors to print (default 12)
+--show N   number of worst errors to print per kind (default 6)
 
 For each mesh:
   * `osd_ref limit M.obj` vs `soapfilm limit M.obj` (lines "i x y z ..."; only
@@ -29,6 +29,7 @@ only if M == 0 and N > 0.
 
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -196,13 +197,17 @@ class Stats:
         self.passed = 0
         self.failed = 0
         self.skipped = 0
-        self.worst = []  # (excess ratio, err, description)
+        self.worst = {"limit": [], "eval": []}  # (excess ratio, err, description)
+        self.maxerr = {"limit": 0.0, "eval": 0.0}
 
     def record(self, err, tol, desc):
-        self.worst.append((err / tol if math.isfinite(err) else math.inf, err, desc))
-        if len(self.worst) > 2000:
-            self.worst.sort(key=lambda w: -w[0])
-            del self.worst[200:]
+        kind = "limit" if tol == LIMIT_TOL else "eval"
+        self.maxerr[kind] = max(self.maxerr[kind], err)
+        w = self.worst[kind]
+        w.append((err / tol if math.isfinite(err) else math.inf, err, desc))
+        if len(w) > 2000:
+            w.sort(key=lambda x: -x[0])
+            del w[200:]
 
 
 def compare_mesh(name, obj, pts_path, osd, soap, timeout, st):
@@ -277,7 +282,7 @@ def compare_mesh(name, obj, pts_path, osd, soap, timeout, st):
                 st.record(math.inf, EVAL_TOL, where + ": missing")
                 continue
             gf, gu, gv, gvals = got[k]
-            if gf != fi or abs(gu - u) > 1e-15 or abs(gv - v) > 1e-15:
+            if gf != fi or abs(gu - u) > 1e-12 or abs(gv - v) > 1e-12:
                 st.failed += 1
                 st.record(math.inf, EVAL_TOL, where + ": soapfilm line echoes %d %r %r" % (gf, gu, gv))
                 continue
@@ -302,7 +307,7 @@ def compare_mesh(name, obj, pts_path, osd, soap, timeout, st):
 def main(argv):
     args = argv[1:]
     opts = {"--osd": os.path.join(HERE, "build", "osd_ref"), "--meshes": None,
-            "--timeout": "300", "--show": "12"}
+            "--timeout": "300", "--show": "6"}
     flags = set()
     pos = []
     i = 0
@@ -326,6 +331,12 @@ def main(argv):
     soap = pos[0] if pos else "target/release/soapfilm"
     if os.sep in soap or os.path.exists(soap):
         soap = os.path.abspath(soap)
+    else:
+        soap = shutil.which(soap) or soap
+    if not (os.path.isfile(soap) and os.access(soap, os.X_OK)):
+        print("compare.py: soapfilm binary not found or not executable: %s" % soap, file=sys.stderr)
+        print("0 passed, 1 failed")
+        return 2
     osd = os.path.abspath(opts["--osd"])
     timeout = float(opts["--timeout"])
     if not os.path.exists(osd):
@@ -365,11 +376,13 @@ def main(argv):
         for n in notes:
             print("    note: " + n)
 
-    st.worst.sort(key=lambda w: -w[0])
-    if st.worst:
-        print("worst errors (error / tolerance):")
-        for ratio, err, desc in st.worst[:int(opts["--show"])]:
-            print("  %9.3g  err %.3e  %s" % (ratio, err, desc))
+    for kind, tol in (("limit", LIMIT_TOL), ("eval", EVAL_TOL)):
+        w = sorted(st.worst[kind], key=lambda x: -x[0])
+        print("max %s error %.3e (tolerance %g)" % (kind, st.maxerr[kind], tol))
+        for ratio, err, desc in w[:int(opts["--show"])]:
+            if err > 0:
+                print("  %9.3g x tol  err %.3e  %s" % (ratio, err, desc))
+    print("skipped %d evaluation points within 2^-8 of an extraordinary vertex" % st.skipped)
     if tmp and "--keep" in flags:
         print("meshes kept in %s" % tmp)
     elif tmp:

@@ -103,7 +103,7 @@ def main(argv):
         near = [(f, u, v) for (f, u, v) in pts if compare.ev_distance(faces[f], u, v, evflag) <= EXCL
                 and (u, v) not in ((0, 0), (1, 0), (0, 1))]
         # step shrinks near EVs, where higher derivatives blow up
-        step = lambda f, u, v: min(1e-3, compare.ev_distance(faces[f], u, v, evflag) / 128)
+        step = lambda f, u, v: min(1e-3, compare.ev_distance(faces[f], u, v, evflag) / 1024)
         fdp = [(f, u, v, step(f, u, v)) for (f, u, v) in far]
         fdp = [(f, u, v, h) for (f, u, v, h) in fdp
                if u - 2 * h >= 0 and v - 2 * h >= 0 and u + v + 4 * h <= 1]
