@@ -389,9 +389,25 @@ fn locate<T: Scalar>(u: T, v: T) -> (usize, T, T, T) {
     }
 }
 
+/// Subtracts row 0 from every row of `data` (`n` rows of `dim`) and adds it to `offset`.
+///
+/// The refinement rules are affine, so data relative to a nearby point refine the same
+/// way; keeping rows small keeps round-off small where derivatives are scaled by `2^L`.
+fn recenter<T: Scalar>(data: &mut [T], n: usize, dim: usize, offset: &mut [T]) {
+    for d in 0..dim {
+        let r = data[d];
+        offset[d] += r;
+        for q in 0..n {
+            data[q * dim + d] -= r;
+        }
+    }
+}
+
 /// Evaluates the basis of `region`'s face 0 at `(u, v)`, refining `payload` (`dim`
 /// scalars per local vertex, held in `buf_a`; `buf_b` is scratch of the same size) along
-/// the way. Returns the basis and which buffer holds the final payload (false: `buf_a`).
+/// the way. The payload is kept relative to `offset` (`dim` scalars, zero on entry): the
+/// value is `offset + sum w q`, derivatives `sum w' q` (the offset is constant). Returns
+/// the basis and which buffer holds the final payload (false: `buf_a`).
 pub(crate) fn evaluate_local<T: Scalar>(
     region: &Region<T>,
     u: T,
@@ -399,7 +415,9 @@ pub(crate) fn evaluate_local<T: Scalar>(
     dim: usize,
     buf_a: &mut [T],
     buf_b: &mut [T],
+    offset: &mut [T],
 ) -> Result<(LocalBasis<T>, bool), EvalError> {
+    recenter(buf_a, region.vertex_count(), dim, offset);
     let mut cur = region.clone();
     let (mut u, mut v) = (u, v);
     let mut factor = T::ONE;
@@ -442,8 +460,10 @@ pub(crate) fn evaluate_local<T: Scalar>(
         let (next, rules) = cur.refine(child)?;
         if in_b {
             rules.apply(buf_b, buf_a, dim);
+            recenter(buf_a, next.vertex_count(), dim, offset);
         } else {
             rules.apply(buf_a, buf_b, dim);
+            recenter(buf_b, next.vertex_count(), dim, offset);
         }
         in_b = !in_b;
         cur = next;
@@ -561,7 +581,8 @@ pub fn evaluate<T: Scalar>(
     for i in 0..region.vertex_count() {
         a[3 * i..3 * i + 3].copy_from_slice(&pos[region.origin(i) as usize]);
     }
-    let (basis, in_b) = evaluate_local(&region, u, v, 3, &mut a, &mut b)?;
+    let mut offset = [T::ZERO; 3];
+    let (basis, in_b) = evaluate_local(&region, u, v, 3, &mut a, &mut b, &mut offset)?;
     let data = if in_b { &b } else { &a };
     let mut acc = [[T::ZERO; 3]; 6];
     for q in 0..basis.n {
@@ -575,7 +596,7 @@ pub fn evaluate<T: Scalar>(
         }
     }
     Ok(LimitPoint {
-        position: acc[0],
+        position: add(offset, acc[0]),
         du: acc[1],
         dv: acc[2],
         duu: acc[3],

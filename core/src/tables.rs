@@ -79,9 +79,14 @@ pub fn point_stencil<T: Scalar>(
     for i in 0..n0 {
         ws.a[i * dim + i] = T::ONE;
     }
-    let (basis, in_b) = evaluate_local(&region, u, v, dim, &mut ws.a, &mut ws.b)?;
+    let mut offset = [T::ZERO; REGION_VERTICES];
+    let (basis, in_b) =
+        evaluate_local(&region, u, v, dim, &mut ws.a, &mut ws.b, &mut offset[..dim])?;
     let data = if in_b { &ws.b } else { &ws.a };
     let mut acc = [[T::ZERO; 6]; REGION_VERTICES];
+    for j in 0..n0 {
+        acc[j][0] = offset[j];
+    }
     for q in 0..basis.n {
         for k in 0..6 {
             let w = basis.w[q][k];

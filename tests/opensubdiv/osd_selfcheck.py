@@ -61,7 +61,8 @@ def main(argv):
     if len(argv) > 2:
         mdir = argv[2]
     else:
-        mdir = tempfile.mkdtemp(prefix="osdmeshes_")
+        tmp = tempfile.TemporaryDirectory(prefix="osdmeshes_")
+        mdir = tmp.name
         run([sys.executable, os.path.join(here, "gen_meshes.py"), mdir])
     names = sorted(n[:-4] for n in os.listdir(mdir) if n.endswith(".obj"))
     worst = {"corners": 0.0, "dyadic": 0.0, "fd": 0.0, "levels": 0.0,
