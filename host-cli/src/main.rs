@@ -1,1 +1,243 @@
-fn main() {}
+//! The `soapfilm` command: a thin layer over `soapfilm-core` that reads meshes, tags them,
+//! and prints limit points, vertex limits and normals.
+
+mod obj;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use soapfilm_core::mesh::{ControlMesh, MeshLayout, TagOptions};
+use soapfilm_core::{evaluate, vertex_limit, Beta, Scalar};
+use std::fmt::Display;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "soapfilm", version, about = "Minimal subdivision surfaces with fixed B-spline boundaries")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Precision {
+    F32,
+    F64,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum BetaArg {
+    Loop,
+    Warren,
+}
+
+#[derive(clap::Args)]
+struct MeshArgs {
+    /// Triangle control mesh (OBJ).
+    mesh: PathBuf,
+    /// Scalar type of the computation.
+    #[arg(long, value_enum, default_value = "f64")]
+    precision: Precision,
+    /// Extra corner vertices (0-based), comma separated.
+    #[arg(long, value_delimiter = ',')]
+    corner: Vec<u32>,
+    /// Extra crease edges as `a-b` pairs of 0-based vertices, comma separated.
+    #[arg(long, value_delimiter = ',')]
+    crease: Vec<String>,
+    /// Interior vertex weight.
+    #[arg(long, value_enum, default_value = "loop")]
+    beta: BetaArg,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the limit position and normal of every control vertex: `i x y z nx ny nz`.
+    Limit {
+        #[command(flatten)]
+        mesh: MeshArgs,
+    },
+    /// Evaluate the limit surface at points read from a file of `face u v` lines; print
+    /// `face u v px py pz sx sy sz tx ty tz` (position, d/du, d/dv).
+    Eval {
+        #[command(flatten)]
+        mesh: MeshArgs,
+        /// File of `face u v` lines (0-based faces in file order).
+        #[arg(long)]
+        points: PathBuf,
+        /// Also print the second derivatives d2/du2, d2/dudv, d2/dv2 (9 more numbers).
+        #[arg(long)]
+        second: bool,
+    },
+}
+
+fn parse_creases(list: &[String]) -> Result<Vec<[u32; 2]>> {
+    list.iter()
+        .map(|s| {
+            let (a, b) = s
+                .split_once('-')
+                .with_context(|| format!("crease `{s}`: expected `a-b`"))?;
+            Ok([
+                a.trim().parse().with_context(|| format!("crease `{s}`: bad vertex"))?,
+                b.trim().parse().with_context(|| format!("crease `{s}`: bad vertex"))?,
+            ])
+        })
+        .collect()
+}
+
+/// Owned storage for one control mesh.
+struct Storage<T: Scalar> {
+    positions: Vec<[T; 3]>,
+    faces: Vec<[u32; 3]>,
+    words: Vec<u32>,
+    bytes: Vec<u8>,
+    scalars: Vec<T>,
+}
+
+impl<T: Scalar> Storage<T> {
+    fn new(m: &obj::ObjMesh) -> Self {
+        let l = MeshLayout::new(m.positions.len(), m.faces.len());
+        Storage {
+            positions: m.positions.iter().map(|p| p.map(T::from_f64)).collect(),
+            faces: m.faces.clone(),
+            words: vec![0; l.words()],
+            bytes: vec![0; l.bytes()],
+            scalars: vec![T::ZERO; l.scalars()],
+        }
+    }
+}
+
+fn with_mesh<T: Scalar + Display>(
+    args: &MeshArgs,
+    f: impl FnOnce(&ControlMesh<'_, T>) -> Result<()>,
+) -> Result<()> {
+    let data = obj::read(&args.mesh)?;
+    let creases = parse_creases(&args.crease)?;
+    let tags = TagOptions {
+        creases: &creases,
+        corners: &args.corner,
+        corner_angles: &[],
+        beta: match args.beta {
+            BetaArg::Loop => Beta::Loop,
+            BetaArg::Warren => Beta::Warren,
+        },
+    };
+    let mut s = Storage::<T>::new(&data);
+    let mesh = ControlMesh::new(
+        &mut s.positions,
+        &s.faces,
+        &mut s.words,
+        &mut s.bytes,
+        &mut s.scalars,
+        &tags,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", args.mesh.display()))?;
+    f(&mesh)
+}
+
+fn run_limit<T: Scalar + Display>(mesh: &ControlMesh<'_, T>) -> Result<()> {
+    let out = std::io::stdout();
+    let mut w = BufWriter::new(out.lock());
+    for v in 0..mesh.vertex_count() as u32 {
+        let (p, n) = vertex_limit(mesh, v).map_err(|e| anyhow::anyhow!("vertex {v}: {e}"))?;
+        writeln!(w, "{v} {} {} {} {} {} {}", p[0], p[1], p[2], n[0], n[1], n[2])?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn run_eval<T: Scalar + Display + std::str::FromStr>(
+    mesh: &ControlMesh<'_, T>,
+    points: &PathBuf,
+    second: bool,
+) -> Result<()> {
+    let text = std::fs::read_to_string(points)
+        .with_context(|| format!("{}: cannot read", points.display()))?;
+    // Parse everything first: a bad line fails the run before anything is printed.
+    let mut pts = vec![];
+    for (i, raw) in text.lines().enumerate() {
+        let l = raw.split('#').next().unwrap_or("").trim();
+        if l.is_empty() {
+            continue;
+        }
+        let toks: Vec<&str> = l.split_whitespace().collect();
+        if toks.len() != 3 {
+            bail!("{}:{}: expected `face u v`", points.display(), i + 1);
+        }
+        let face: usize = toks[0]
+            .parse()
+            .with_context(|| format!("{}:{}: bad face number", points.display(), i + 1))?;
+        let u: T = toks[1]
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{}:{}: bad u", points.display(), i + 1))?;
+        let v: T = toks[2]
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{}:{}: bad v", points.display(), i + 1))?;
+        if face >= mesh.face_count() {
+            bail!(
+                "{}:{}: face {face} does not exist (the mesh has {} faces)",
+                points.display(),
+                i + 1,
+                mesh.face_count()
+            );
+        }
+        if !(u >= T::ZERO && v >= T::ZERO && u + v <= T::ONE) {
+            bail!(
+                "{}:{}: point ({}, {}) is outside the face (need u >= 0, v >= 0, u + v <= 1)",
+                points.display(),
+                i + 1,
+                toks[1],
+                toks[2]
+            );
+        }
+        pts.push((face, u, v, toks[1].to_string(), toks[2].to_string()));
+    }
+    let mut lines = Vec::with_capacity(pts.len());
+    for (i, (face, u, v, _, _)) in pts.iter().enumerate() {
+        let lp = evaluate(mesh, *face, *u, *v)
+            .map_err(|e| anyhow::anyhow!("{}: point {}: {e}", points.display(), i + 1))?;
+        let mut s = format!("{face} {u} {v}");
+        let mut vecs = vec![lp.position, lp.du, lp.dv];
+        if second {
+            vecs.extend([lp.duu, lp.duv, lp.dvv]);
+        }
+        for x in vecs {
+            s.push_str(&format!(" {} {} {}", x[0], x[1], x[2]));
+        }
+        lines.push(s);
+    }
+    let out = std::io::stdout();
+    let mut w = BufWriter::new(out.lock());
+    for l in lines {
+        writeln!(w, "{l}")?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Limit { mesh } => match mesh.precision {
+            Precision::F64 => with_mesh::<f64>(&mesh, run_limit),
+            Precision::F32 => with_mesh::<f32>(&mesh, run_limit),
+        },
+        Command::Eval {
+            mesh,
+            points,
+            second,
+        } => match mesh.precision {
+            Precision::F64 => with_mesh::<f64>(&mesh, |m| run_eval(m, &points, second)),
+            Precision::F32 => with_mesh::<f32>(&mesh, |m| run_eval(m, &points, second)),
+        },
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("soapfilm: error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

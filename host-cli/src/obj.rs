@@ -1,0 +1,91 @@
+//! Reading triangle control meshes from Wavefront OBJ: `v` and `f` records in file order
+//! (so vertex and face numbers match the file), with line-numbered errors.
+
+use anyhow::{bail, Context, Result};
+use std::path::Path;
+
+/// A mesh as read from a file.
+pub struct ObjMesh {
+    /// Vertex positions, in file order.
+    pub positions: Vec<[f64; 3]>,
+    /// Triangles, 0-based, in file order.
+    pub faces: Vec<[u32; 3]>,
+}
+
+fn parse_index(tok: &str, nv: usize, line: usize) -> Result<u32> {
+    let first = tok.split('/').next().unwrap_or("");
+    let i: i64 = first
+        .parse()
+        .with_context(|| format!("line {line}: bad vertex index `{tok}`"))?;
+    let idx = if i > 0 {
+        i - 1
+    } else if i < 0 {
+        nv as i64 + i
+    } else {
+        bail!("line {line}: vertex index 0 (OBJ indices start at 1)");
+    };
+    if idx < 0 || idx as usize >= nv {
+        bail!("line {line}: vertex index {i} out of range (the file has {nv} vertices so far)");
+    }
+    Ok(idx as u32)
+}
+
+/// Parses OBJ text. Only triangles are accepted; `vt`, `vn`, `o`, `g`, `s`, `usemtl`,
+/// `mtllib` and comments are ignored.
+pub fn parse(text: &str) -> Result<ObjMesh> {
+    let mut positions = vec![];
+    let mut faces = vec![];
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let l = raw.split('#').next().unwrap_or("").trim();
+        if l.is_empty() {
+            continue;
+        }
+        let mut it = l.split_whitespace();
+        match it.next() {
+            Some("v") => {
+                let mut p = [0.0f64; 3];
+                for (k, slot) in p.iter_mut().enumerate() {
+                    let tok = it
+                        .next()
+                        .with_context(|| format!("line {line}: vertex needs 3 coordinates"))?;
+                    *slot = tok.parse().with_context(|| {
+                        format!("line {line}: coordinate {} `{tok}` is not a number", k + 1)
+                    })?;
+                    if !slot.is_finite() {
+                        bail!("line {line}: coordinate {} is not finite", k + 1);
+                    }
+                }
+                positions.push(p);
+            }
+            Some("f") => {
+                let toks: Vec<&str> = it.collect();
+                if toks.len() != 3 {
+                    bail!(
+                        "line {line}: face with {} vertices; only triangles are supported",
+                        toks.len()
+                    );
+                }
+                let mut f = [0u32; 3];
+                for k in 0..3 {
+                    f[k] = parse_index(toks[k], positions.len(), line)?;
+                }
+                faces.push(f);
+            }
+            Some("vt" | "vn" | "vp" | "o" | "g" | "s" | "usemtl" | "mtllib" | "l") => {}
+            Some(other) => bail!("line {line}: unknown OBJ record `{other}`"),
+            None => {}
+        }
+    }
+    if faces.is_empty() {
+        bail!("no faces");
+    }
+    Ok(ObjMesh { positions, faces })
+}
+
+/// Reads and parses an OBJ file.
+pub fn read(path: &Path) -> Result<ObjMesh> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    parse(&text).with_context(|| format!("{}", path.display()))
+}
