@@ -48,7 +48,9 @@ impl core::fmt::Display for EvalError {
                 write!(f, "point outside the face: need u >= 0, v >= 0, u + v <= 1")
             }
             EvalError::VertexOutOfRange { vertex } => write!(f, "vertex {vertex} does not exist"),
-            EvalError::RegionOverflow => write!(f, "local neighbourhood exceeds the fixed capacity"),
+            EvalError::RegionOverflow => {
+                write!(f, "local neighbourhood exceeds the fixed capacity")
+            }
             EvalError::Capacity { needed, provided } => write!(
                 f,
                 "capacity exceeded: buffer holds {provided} elements, {needed} are needed"

@@ -47,3 +47,6 @@ pub use eval::{evaluate, vertex_limit, EvalError, LimitPoint};
 pub use mesh::{ControlMesh, MeshError, MeshLayout, TagOptions};
 pub use rules::{Beta, VertexTag, MAX_VALENCE};
 pub use scalar::{Scalar, Vec3};
+
+#[cfg(test)]
+mod tests;

@@ -450,10 +450,16 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         let nf = mesh.face_count();
         // Crease flags: boundary edges, then the caller's.
         for h in 0..3 * nf {
-            mesh.flags[h] = if mesh.twins[h] == NONE { FLAG_CREASE } else { 0 };
+            mesh.flags[h] = if mesh.twins[h] == NONE {
+                FLAG_CREASE
+            } else {
+                0
+            };
         }
         for &[a, bb] in tags.creases {
-            let h = mesh.find_half_edge(a, bb).ok_or(MeshError::NotAnEdge { a, b: bb })?;
+            let h = mesh
+                .find_half_edge(a, bb)
+                .ok_or(MeshError::NotAnEdge { a, b: bb })?;
             mesh.flags[h as usize] |= FLAG_CREASE;
             let t = mesh.twins[h as usize];
             if t != NONE {
@@ -542,7 +548,11 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
     }
     /// The three vertices of face `f`.
     pub fn face(&self, f: usize) -> [u32; 3] {
-        [self.faces[3 * f], self.faces[3 * f + 1], self.faces[3 * f + 2]]
+        [
+            self.faces[3 * f],
+            self.faces[3 * f + 1],
+            self.faces[3 * f + 2],
+        ]
     }
     /// The tag of vertex `v`.
     pub fn tag(&self, v: u32) -> VertexTag {

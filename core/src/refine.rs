@@ -175,14 +175,8 @@ pub fn refine<'b, T: Scalar>(
         faces[4 * f + 2] = [v[2], ca, bc];
         faces[4 * f + 3] = [bc, ca, ab];
     }
-    let mut child = ControlMesh::build_topology(
-        positions,
-        faces,
-        words,
-        bytes,
-        scalars,
-        parent.beta(),
-    )?;
+    let mut child =
+        ControlMesh::build_topology(positions, faces, words, bytes, scalars, parent.beta())?;
     // Tags: child half-edges along parent edges inherit creases; vertex points keep
     // their tag and their corner's gamma; points on crease edges are regular creases.
     child.set_tags(
@@ -227,4 +221,3 @@ pub fn refine<'b, T: Scalar>(
     }
     Ok(child)
 }
-

@@ -175,7 +175,10 @@ impl<T: Scalar> Region<T> {
 
     /// Whether edge `{x, y}` is a crease (false if it is not in the region).
     pub(crate) fn is_crease(&self, x: u8, y: u8) -> bool {
-        if let Some((f, k)) = self.find_directed(x, y).or_else(|| self.find_directed(y, x)) {
+        if let Some((f, k)) = self
+            .find_directed(x, y)
+            .or_else(|| self.find_directed(y, x))
+        {
             self.crease[f] & (1 << k) != 0
         } else {
             false
@@ -466,4 +469,3 @@ impl<T: Scalar> Rules<T> {
         }
     }
 }
-

@@ -13,7 +13,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "soapfilm", version, about = "Minimal subdivision surfaces with fixed B-spline boundaries")]
+#[command(
+    name = "soapfilm",
+    version,
+    about = "Minimal subdivision surfaces with fixed B-spline boundaries"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -77,8 +81,12 @@ fn parse_creases(list: &[String]) -> Result<Vec<[u32; 2]>> {
                 .split_once('-')
                 .with_context(|| format!("crease `{s}`: expected `a-b`"))?;
             Ok([
-                a.trim().parse().with_context(|| format!("crease `{s}`: bad vertex"))?,
-                b.trim().parse().with_context(|| format!("crease `{s}`: bad vertex"))?,
+                a.trim()
+                    .parse()
+                    .with_context(|| format!("crease `{s}`: bad vertex"))?,
+                b.trim()
+                    .parse()
+                    .with_context(|| format!("crease `{s}`: bad vertex"))?,
             ])
         })
         .collect()
@@ -139,7 +147,11 @@ fn run_limit<T: Scalar + Display>(mesh: &ControlMesh<'_, T>) -> Result<()> {
     let mut w = BufWriter::new(out.lock());
     for v in 0..mesh.vertex_count() as u32 {
         let (p, n) = vertex_limit(mesh, v).map_err(|e| anyhow::anyhow!("vertex {v}: {e}"))?;
-        writeln!(w, "{v} {} {} {} {} {} {}", p[0], p[1], p[2], n[0], n[1], n[2])?;
+        writeln!(
+            w,
+            "{v} {} {} {} {} {} {}",
+            p[0], p[1], p[2], n[0], n[1], n[2]
+        )?;
     }
     w.flush()?;
     Ok(())

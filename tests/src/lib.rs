@@ -30,11 +30,7 @@ impl<T: Scalar> Store<T> {
     pub fn new(data: &MeshData) -> Self {
         let l = MeshLayout::new(data.positions.len(), data.faces.len());
         Store {
-            positions: data
-                .positions
-                .iter()
-                .map(|p| p.map(T::from_f64))
-                .collect(),
+            positions: data.positions.iter().map(|p| p.map(T::from_f64)).collect(),
             faces: data.faces.clone(),
             words: vec![0; l.words()],
             bytes: vec![0; l.bytes()],
@@ -55,9 +51,9 @@ impl<T: Scalar> Store<T> {
 }
 
 fn orient_outward(positions: &[[f64; 3]], faces: &mut [[u32; 3]]) {
-    let c = positions.iter().fold([0.0; 3], |a, p| {
-        [a[0] + p[0], a[1] + p[1], a[2] + p[2]]
-    });
+    let c = positions
+        .iter()
+        .fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
     let n = positions.len() as f64;
     let c = [c[0] / n, c[1] / n, c[2] / n];
     for f in faces.iter_mut() {
@@ -237,7 +233,11 @@ pub fn open_fan(n: usize, k_faces: usize) -> MeshData {
     }
     let mut faces = vec![];
     for i in 0..k_faces as u32 {
-        let j = if k_faces == n { (i + 1) % n as u32 } else { i + 1 };
+        let j = if k_faces == n {
+            (i + 1) % n as u32
+        } else {
+            i + 1
+        };
         faces.push([0, 1 + i, 1 + j]);
     }
     MeshData { positions, faces }

@@ -8,15 +8,33 @@ use soapfilm_core::tables::{point_stencil, FacePoint, StencilWorkspace};
 use soapfilm_core::{evaluate, ControlMesh, VertexTag};
 use soapfilm_tests::*;
 
-fn sample_meshes() -> Vec<(&'static str, MeshData, Vec<[u32; 2]>, Vec<u32>)> {
+/// A named mesh with its extra creases and corners.
+type Sample = (&'static str, MeshData, Vec<[u32; 2]>, Vec<u32>);
+
+fn sample_meshes() -> Vec<Sample> {
     let g = grid(4, 4, |x, y| 0.2 * (x - 2.0) * (y - 1.5));
     let crease: Vec<[u32; 2]> = (10..14).map(|i| [i, i + 1]).collect();
     vec![
-        ("tetrahedron", perturb(tetrahedron(), 0.1, 1), vec![], vec![]),
-        ("icosahedron", perturb(icosahedron(), 0.1, 2), vec![], vec![]),
+        (
+            "tetrahedron",
+            perturb(tetrahedron(), 0.1, 1),
+            vec![],
+            vec![],
+        ),
+        (
+            "icosahedron",
+            perturb(icosahedron(), 0.1, 2),
+            vec![],
+            vec![],
+        ),
         ("bipyramid 9", perturb(bipyramid(9), 0.1, 3), vec![], vec![]),
         ("torus", perturb(torus(6, 5), 0.05, 4), vec![], vec![]),
-        ("grid", grid(4, 3, |x, y| 0.1 * x * y - 0.05 * x * x), vec![], vec![]),
+        (
+            "grid",
+            grid(4, 3, |x, y| 0.1 * x * y - 0.05 * x * x),
+            vec![],
+            vec![],
+        ),
         ("fan k=1", open_fan(7, 1), vec![], vec![]),
         ("fan k=2", open_fan(7, 2), vec![], vec![]),
         ("fan k=4", open_fan(7, 4), vec![], vec![]),
@@ -60,14 +78,22 @@ fn partition_of_unity_linear_precision_non_negativity() {
     let mut verts = [0u32; 64];
     let mut wts = [[0.0f64; 6]; 64];
     for (name, data, creases, corners) in sample_meshes() {
-        let tags = TagOptions { creases: &creases, corners: &corners, ..Default::default() };
+        let tags = TagOptions {
+            creases: &creases,
+            corners: &corners,
+            ..Default::default()
+        };
         let mut store = Store::<f64>::new(&data);
         let mesh = store.mesh(&tags).unwrap();
         let mut worst = [0.0f64; 3];
         for (f, u, v) in sample_points(mesh.face_count(), 7) {
             let (n, singular) = point_stencil(
                 &mesh,
-                FacePoint { face: f as u32, u, v },
+                FacePoint {
+                    face: f as u32,
+                    u,
+                    v,
+                },
                 &mut verts,
                 &mut wts,
                 &mut ws,
@@ -82,7 +108,11 @@ fn partition_of_unity_linear_precision_non_negativity() {
                         lin[k][d] += wts[i][k] * mesh.positions()[verts[i] as usize][d];
                     }
                 }
-                assert!(wts[i][0] >= -1e-14, "{name}: negative basis value {} at {f} {u} {v}", wts[i][0]);
+                assert!(
+                    wts[i][0] >= -1e-14,
+                    "{name}: negative basis value {} at {f} {u} {v}",
+                    wts[i][0]
+                );
             }
             worst[0] = worst[0].max((sum[0] - 1.0).abs());
             let kmax = if singular { 3 } else { 6 };
@@ -97,7 +127,10 @@ fn partition_of_unity_linear_precision_non_negativity() {
                 worst[2] = worst[2].max((lin[1][d] - lp.du[d]).abs());
             }
         }
-        println!("{name}: unity {:.1e}, derivative sums {:.1e}, table vs direct {:.1e}", worst[0], worst[1], worst[2]);
+        println!(
+            "{name}: unity {:.1e}, derivative sums {:.1e}, table vs direct {:.1e}",
+            worst[0], worst[1], worst[2]
+        );
         assert!(worst[0] < 1e-13, "{name}: sum of basis {}", worst[0]);
         assert!(worst[1] < 1e-9, "{name}: derivative sums {}", worst[1]);
         assert!(worst[2] < 1e-11, "{name}: table vs direct {}", worst[2]);
@@ -155,7 +188,11 @@ fn boundary_chains(mesh: &ControlMesh<'_, f64>) -> Vec<Vec<u32>> {
     }
     let mut chains = vec![];
     let mut seen = std::collections::HashSet::new();
-    let corners: Vec<u32> = next_of.keys().copied().filter(|&v| mesh.tag(v) == VertexTag::Corner).collect();
+    let corners: Vec<u32> = next_of
+        .keys()
+        .copied()
+        .filter(|&v| mesh.tag(v) == VertexTag::Corner)
+        .collect();
     for &c in &corners {
         let mut chain = vec![c];
         let mut v = c;
@@ -223,7 +260,11 @@ fn on_edge(mesh: &ControlMesh<'_, f64>, a: u32, b: u32, t: f64) -> (usize, f64, 
 #[test]
 fn boundary_is_the_cubic_bspline_of_its_polygon() {
     for (name, data, creases, corners) in sample_meshes() {
-        let tags = TagOptions { creases: &creases, corners: &corners, ..Default::default() };
+        let tags = TagOptions {
+            creases: &creases,
+            corners: &corners,
+            ..Default::default()
+        };
         let data = perturb(data, 0.05, 11);
         let mut store = Store::<f64>::new(&data);
         let mesh = store.mesh(&tags).unwrap();
@@ -247,25 +288,41 @@ fn boundary_is_the_cubic_bspline_of_its_polygon() {
                 }
             };
             for i in 0..m {
-                let p = [ctrl(i as isize - 1), ctrl(i as isize), ctrl(i as isize + 1), ctrl(i as isize + 2)];
+                let p = [
+                    ctrl(i as isize - 1),
+                    ctrl(i as isize),
+                    ctrl(i as isize + 1),
+                    ctrl(i as isize + 2),
+                ];
                 for t in [0.0, 0.001, 0.1, 0.25, 0.5, 0.77, 0.999, 1.0] {
                     let (f, u, v) = on_edge(&mesh, chain[i], chain[i + 1], t);
                     let lp = evaluate(&mesh, f, u, v).unwrap();
                     let b = bspline(p, t);
-                    worst = worst.max((0..3).map(|d| (b[d] - lp.position[d]).abs()).fold(0.0, f64::max));
+                    worst = worst.max(
+                        (0..3)
+                            .map(|d| (b[d] - lp.position[d]).abs())
+                            .fold(0.0, f64::max),
+                    );
                     count += 1;
                 }
             }
         }
         println!("{name}: {count} boundary points, worst {worst:.2e}");
-        assert!(worst < 1e-12, "{name}: boundary off the B-spline by {worst}");
+        assert!(
+            worst < 1e-12,
+            "{name}: boundary off the B-spline by {worst}"
+        );
     }
 }
 
 #[test]
 fn derivatives_agree_with_finite_differences() {
     for (name, data, creases, corners) in sample_meshes() {
-        let tags = TagOptions { creases: &creases, corners: &corners, ..Default::default() };
+        let tags = TagOptions {
+            creases: &creases,
+            corners: &corners,
+            ..Default::default()
+        };
         let mut store = Store::<f64>::new(&data);
         let mesh = store.mesh(&tags).unwrap();
         let mut r = Rng::new(5);
@@ -274,7 +331,11 @@ fn derivatives_agree_with_finite_differences() {
         for f in 0..mesh.face_count() {
             for i in 0..6 {
                 // Interior points, some near corners, away from the edges by > 2h.
-                let s = if i < 3 { 0.05 + 0.9 * r.next_f64() } else { 0.02 * r.next_f64() + 1e-3 };
+                let s = if i < 3 {
+                    0.05 + 0.9 * r.next_f64()
+                } else {
+                    0.02 * r.next_f64() + 1e-3
+                };
                 let (mut u, mut v) = (s * r.next_f64(), s * r.next_f64());
                 if u + v > 1.0 - 1e-3 {
                     u *= 0.5;
@@ -284,7 +345,10 @@ fn derivatives_agree_with_finite_differences() {
                 // Near an irregular corner the limit is only C1 there: the step shrinks
                 // with the distance to the nearest corner, as truncation error demands.
                 let w = 1.0 - u - v;
-                let near = (u * u + v * v).sqrt().min(((1.0 - u).powi(2) + v * v).sqrt()).min((u * u + (1.0 - v).powi(2)).sqrt());
+                let near = (u * u + v * v)
+                    .sqrt()
+                    .min(((1.0 - u).powi(2) + v * v).sqrt())
+                    .min((u * u + (1.0 - v).powi(2)).sqrt());
                 let h = (h * near.min(1.0) * 10.0).min(h).min(0.3 * u.min(v).min(w));
                 let e = |u: f64, v: f64| evaluate(&mesh, f, u, v).unwrap();
                 let c = e(u, v);
@@ -293,7 +357,9 @@ fn derivatives_agree_with_finite_differences() {
                     let fdu = (pu.position[d] - mu.position[d]) / (2.0 * h);
                     let fdv = (pv.position[d] - mv.position[d]) / (2.0 * h);
                     let scale = 1.0 + c.du[d].abs().max(c.dv[d].abs());
-                    worst[0] = worst[0].max((fdu - c.du[d]).abs() / scale).max((fdv - c.dv[d]).abs() / scale);
+                    worst[0] = worst[0]
+                        .max((fdu - c.du[d]).abs() / scale)
+                        .max((fdv - c.dv[d]).abs() / scale);
                     let fduu = (pu.du[d] - mu.du[d]) / (2.0 * h);
                     let fduv = (pv.du[d] - mv.du[d]) / (2.0 * h);
                     let fdvv = (pv.dv[d] - mv.dv[d]) / (2.0 * h);
@@ -306,15 +372,27 @@ fn derivatives_agree_with_finite_differences() {
             }
         }
         println!("{name}: first {:.1e}, second {:.1e}", worst[0], worst[1]);
-        assert!(worst[0] < 1e-6, "{name}: first derivatives off by {}", worst[0]);
-        assert!(worst[1] < 1e-4, "{name}: second derivatives off by {}", worst[1]);
+        assert!(
+            worst[0] < 1e-6,
+            "{name}: first derivatives off by {}",
+            worst[0]
+        );
+        assert!(
+            worst[1] < 1e-4,
+            "{name}: second derivatives off by {}",
+            worst[1]
+        );
     }
 }
 
 #[test]
 fn c1_across_every_shared_edge() {
     for (name, data, creases, corners) in sample_meshes() {
-        let tags = TagOptions { creases: &creases, corners: &corners, ..Default::default() };
+        let tags = TagOptions {
+            creases: &creases,
+            corners: &corners,
+            ..Default::default()
+        };
         let mut store = Store::<f64>::new(&data);
         let mesh = store.mesh(&tags).unwrap();
         let nf = mesh.face_count() as u32;
@@ -328,17 +406,27 @@ fn c1_across_every_shared_edge() {
             for s in [1e-4, 0.01, 0.2, 0.5, 0.9, 0.9999] {
                 let (f1, u1, v1) = {
                     let f = (h / 3) as usize;
-                    match h % 3 { 0 => (f, s, 0.0), 1 => (f, 1.0 - s, s), _ => (f, 0.0, 1.0 - s) }
+                    match h % 3 {
+                        0 => (f, s, 0.0),
+                        1 => (f, 1.0 - s, s),
+                        _ => (f, 0.0, 1.0 - s),
+                    }
                 };
                 // Same point from the twin's face: the twin runs b -> a.
                 let (f2, u2, v2) = {
                     let f = (t / 3) as usize;
                     let s = 1.0 - s;
-                    match t % 3 { 0 => (f, s, 0.0), 1 => (f, 1.0 - s, s), _ => (f, 0.0, 1.0 - s) }
+                    match t % 3 {
+                        0 => (f, s, 0.0),
+                        1 => (f, 1.0 - s, s),
+                        _ => (f, 0.0, 1.0 - s),
+                    }
                 };
                 let p1 = evaluate(&mesh, f1, u1, v1).unwrap();
                 let p2 = evaluate(&mesh, f2, u2, v2).unwrap();
-                let dp = (0..3).map(|d| (p1.position[d] - p2.position[d]).abs()).fold(0.0, f64::max);
+                let dp = (0..3)
+                    .map(|d| (p1.position[d] - p2.position[d]).abs())
+                    .fold(0.0, f64::max);
                 worst[0] = worst[0].max(dp);
                 if !mesh.is_crease(h) {
                     let (n1, n2) = (p1.normal(), p2.normal());
@@ -348,9 +436,20 @@ fn c1_across_every_shared_edge() {
                 let _ = (a, b);
             }
         }
-        println!("{name}: position jump {:.1e}, normal jump {:.1e}", worst[0], worst[1]);
-        assert!(worst[0] < 1e-12, "{name}: positions differ across an edge by {}", worst[0]);
-        assert!(worst[1] < 1e-10, "{name}: normals differ across an edge by {}", worst[1]);
+        println!(
+            "{name}: position jump {:.1e}, normal jump {:.1e}",
+            worst[0], worst[1]
+        );
+        assert!(
+            worst[0] < 1e-12,
+            "{name}: positions differ across an edge by {}",
+            worst[0]
+        );
+        assert!(
+            worst[1] < 1e-10,
+            "{name}: normals differ across an edge by {}",
+            worst[1]
+        );
     }
 }
 
@@ -369,7 +468,11 @@ fn refinement_converges_to_the_limit() {
                 let v = fine.face(cf)[0];
                 let p = fine.positions()[v as usize];
                 let lp = evaluate(&base, *f0 as usize, uv[0][0], uv[0][1]).unwrap();
-                worst = worst.max((0..3).map(|d| (p[d] - lp.position[d]).abs()).fold(0.0, f64::max));
+                worst = worst.max(
+                    (0..3)
+                        .map(|d| (p[d] - lp.position[d]).abs())
+                        .fold(0.0, f64::max),
+                );
             }
             worst
         });
@@ -385,7 +488,11 @@ fn refinement_converges_to_the_limit() {
 #[test]
 fn f32_agrees_with_f64() {
     for (name, data, creases, corners) in sample_meshes() {
-        let tags = TagOptions { creases: &creases, corners: &corners, ..Default::default() };
+        let tags = TagOptions {
+            creases: &creases,
+            corners: &corners,
+            ..Default::default()
+        };
         let mut s64 = Store::<f64>::new(&data);
         let mut s32 = Store::<f32>::new(&data);
         let m64 = s64.mesh(&tags).unwrap();

@@ -1,0 +1,214 @@
+//! Unit tests of the core: box-spline table checks, rule constants, mesh validation.
+
+extern crate std;
+use crate::boxspline::basis;
+use crate::mesh::{ControlMesh, MeshError, MeshLayout, TagOptions};
+use crate::rules::{gamma_of_theta, Beta};
+use std::vec;
+use std::vec::Vec;
+
+const LATTICE: [[f64; 2]; 12] = [
+    [0.0, -1.0],
+    [1.0, -1.0],
+    [2.0, -1.0],
+    [-1.0, 0.0],
+    [0.0, 0.0],
+    [1.0, 0.0],
+    [2.0, 0.0],
+    [-1.0, 1.0],
+    [0.0, 1.0],
+    [1.0, 1.0],
+    [-1.0, 2.0],
+    [0.0, 2.0],
+];
+
+#[test]
+fn box_spline_partition_positivity_linear_precision() {
+    let n = 40;
+    for i in 0..=n {
+        for j in 0..=(n - i) {
+            let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
+            let b = basis::<f64>(s, t);
+            let mut sum = [0.0; 6];
+            let mut lin = [[0.0; 2]; 3];
+            for (k, row) in b.iter().enumerate() {
+                assert!(row[0] >= -1e-16, "B{k}({s},{t}) = {}", row[0]);
+                for d in 0..6 {
+                    sum[d] += row[d];
+                }
+                for c in 0..2 {
+                    lin[0][c] += row[0] * LATTICE[k][c];
+                    lin[1][c] += row[1] * LATTICE[k][c];
+                    lin[2][c] += row[2] * LATTICE[k][c];
+                }
+            }
+            assert!((sum[0] - 1.0).abs() < 1e-15);
+            for d in 1..6 {
+                assert!(sum[d].abs() < 1e-14, "derivative {d} sums to {}", sum[d]);
+            }
+            assert!((lin[0][0] - s).abs() < 1e-15 && (lin[0][1] - t).abs() < 1e-15);
+            assert!((lin[1][0] - 1.0).abs() < 1e-14 && lin[1][1].abs() < 1e-14);
+            assert!(lin[2][0].abs() < 1e-14 && (lin[2][1] - 1.0).abs() < 1e-14);
+        }
+    }
+    let b = basis::<f64>(0.0, 0.0);
+    assert_eq!(b[4][0], 0.5);
+    for k in [0, 1, 3, 5, 7, 8] {
+        assert!((b[k][0] - 1.0 / 12.0).abs() < 1e-16);
+    }
+    for k in [2, 6, 9, 10, 11] {
+        assert_eq!(b[k][0], 0.0);
+    }
+}
+
+#[test]
+fn box_spline_derivatives_match_finite_differences() {
+    let h = 1e-6;
+    for &(s, t) in &[(0.2, 0.3), (0.6, 0.1), (0.05, 0.9)] {
+        let c = basis::<f64>(s, t);
+        let (ps, ms) = (basis::<f64>(s + h, t), basis::<f64>(s - h, t));
+        let (pt, mt) = (basis::<f64>(s, t + h), basis::<f64>(s, t - h));
+        for k in 0..12 {
+            assert!(((ps[k][0] - ms[k][0]) / (2.0 * h) - c[k][1]).abs() < 1e-8);
+            assert!(((pt[k][0] - mt[k][0]) / (2.0 * h) - c[k][2]).abs() < 1e-8);
+            assert!(((ps[k][1] - ms[k][1]) / (2.0 * h) - c[k][3]).abs() < 1e-7);
+            assert!(((pt[k][1] - mt[k][1]) / (2.0 * h) - c[k][4]).abs() < 1e-7);
+            assert!(((pt[k][2] - mt[k][2]) / (2.0 * h) - c[k][5]).abs() < 1e-7);
+        }
+    }
+}
+
+#[test]
+fn gamma_values_of_math_md() {
+    let expect = [
+        (2, 0.5),
+        (3, 0.375),
+        (4, 0.323223),
+        (5, 0.297746),
+        (6, 0.283494),
+    ];
+    for (k, g) in expect {
+        let got = gamma_of_theta(core::f64::consts::PI / k as f64);
+        assert!((got - g).abs() < 5e-7, "k = {k}: {got}");
+    }
+    // Loop's beta for valence 6 is 1/16, Warren's 3/48.
+    assert!((Beta::Loop.weight::<f64>(6) - 1.0 / 16.0).abs() < 1e-16);
+    assert_eq!(Beta::Warren.weight::<f64>(3), 3.0 / 16.0);
+}
+
+fn build(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    tags: &TagOptions<'_>,
+) -> Result<(), MeshError> {
+    let l = MeshLayout::new(positions.len(), faces.len());
+    let mut p: Vec<[f64; 3]> = positions.to_vec();
+    let mut w = vec![0u32; l.words()];
+    let mut b = vec![0u8; l.bytes()];
+    let mut s = vec![0.0f64; l.scalars()];
+    ControlMesh::new(&mut p, faces, &mut w, &mut b, &mut s, tags).map(|_| ())
+}
+
+#[test]
+fn validation_names_the_problem() {
+    let sq = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let t = TagOptions::default();
+    assert_eq!(build(&sq, &[[0, 1, 2], [0, 2, 3]], &t), Ok(()));
+    assert_eq!(build(&sq, &[], &t), Err(MeshError::Empty));
+    assert_eq!(
+        build(&sq, &[[0, 1, 9]], &t),
+        Err(MeshError::IndexOutOfRange { face: 0, index: 9 })
+    );
+    assert_eq!(
+        build(&sq, &[[0, 1, 1]], &t),
+        Err(MeshError::RepeatedIndex { face: 0 })
+    );
+    assert_eq!(
+        build(&sq, &[[0, 1, 2], [0, 3, 2]], &t),
+        Err(MeshError::InconsistentOrientation { a: 0, b: 2 })
+    );
+    let five = [
+        [0.0; 3],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
+    assert_eq!(
+        build(&five, &[[0, 1, 2], [1, 0, 3], [0, 1, 4]], &t),
+        Err(MeshError::NonManifoldEdge { a: 0, b: 1 })
+    );
+    // Bow tie: two triangles sharing only vertex 0.
+    let bow = [
+        [0.0; 3],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [-1.0, -1.0, 0.0],
+    ];
+    assert_eq!(
+        build(&bow, &[[0, 1, 2], [0, 3, 4]], &t),
+        Err(MeshError::NonManifoldVertex { vertex: 0 })
+    );
+    let mut nan = sq;
+    nan[2][1] = f64::NAN;
+    assert_eq!(
+        build(&nan, &[[0, 1, 2], [0, 2, 3]], &t),
+        Err(MeshError::NonFinite { vertex: 2 })
+    );
+    assert_eq!(
+        build(&sq, &[[0, 1, 2]], &t),
+        Err(MeshError::UnusedVertex { vertex: 3 })
+    );
+    let bad_crease = TagOptions {
+        creases: &[[1, 3]],
+        ..Default::default()
+    };
+    assert_eq!(
+        build(&sq, &[[0, 1, 2], [0, 2, 3]], &bad_crease),
+        Err(MeshError::NotAnEdge { a: 1, b: 3 })
+    );
+    let bad_corner = TagOptions {
+        corners: &[7],
+        ..Default::default()
+    };
+    assert_eq!(
+        build(&sq, &[[0, 1, 2], [0, 2, 3]], &bad_corner),
+        Err(MeshError::NotAVertex { vertex: 7 })
+    );
+    // A fan of 17 triangles: the centre has 18 edges, above MAX_VALENCE.
+    let mut fan = vec![[0.0, 0.0, 0.0]];
+    let mut ff = vec![];
+    for i in 0..18 {
+        let a = i as f64 * 0.3;
+        fan.push([libm::cos(a), libm::sin(a), 0.0]);
+        if i > 0 {
+            ff.push([0, i as u32, i as u32 + 1]);
+        }
+    }
+    assert_eq!(
+        build(&fan, &ff, &t),
+        Err(MeshError::UnsupportedValence {
+            vertex: 0,
+            valence: 18
+        })
+    );
+    // Buffers too small.
+    let l = MeshLayout::new(4, 2);
+    let mut p = sq.to_vec();
+    let mut w = vec![0u32; l.words() - 1];
+    let mut b = vec![0u8; l.bytes()];
+    let mut s = vec![0.0f64; l.scalars()];
+    assert!(matches!(
+        ControlMesh::new(&mut p, &[[0, 1, 2], [0, 2, 3]], &mut w, &mut b, &mut s, &t),
+        Err(MeshError::Capacity {
+            buffer: "words",
+            ..
+        })
+    ));
+}

@@ -1,0 +1,211 @@
+//! The `soapfilm` command from outside: output formats, options, and one clear error with
+//! a non-zero exit code (and nothing on stdout) for every bad input.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_soapfilm"))
+}
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../data")
+        .join(name)
+}
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("soapfilm-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn numbers(line: &str) -> Vec<f64> {
+    line.split_whitespace()
+        .map(|t| t.parse().unwrap())
+        .collect()
+}
+
+const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0.5\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+
+#[test]
+fn limit_prints_one_line_per_vertex() {
+    let out = run(&["limit", data("saddle.obj").to_str().unwrap()]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 37);
+    for (i, l) in lines.iter().enumerate() {
+        let n = numbers(l);
+        assert_eq!(n.len(), 7);
+        assert_eq!(n[0], i as f64);
+        let len = (n[4] * n[4] + n[5] * n[5] + n[6] * n[6]).sqrt();
+        assert!(
+            (len - 1.0).abs() < 1e-12,
+            "normal of vertex {i} has length {len}"
+        );
+    }
+}
+
+#[test]
+fn eval_prints_position_and_derivatives() {
+    let mesh = data("saddle.obj");
+    let pts = data("saddle.points.txt");
+    let out = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let first = text.lines().next().unwrap();
+    assert_eq!(numbers(first).len(), 12);
+    let out2 = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+        "--second",
+    ]);
+    let text2 = String::from_utf8(out2.stdout).unwrap();
+    for (a, b) in text.lines().zip(text2.lines()) {
+        assert_eq!(numbers(b).len(), 21);
+        assert!(b.starts_with(a), "--second must only append numbers");
+    }
+    // Shortest round-trip form: parsing and printing again changes nothing.
+    for l in text.lines() {
+        for tok in l.split_whitespace().skip(3) {
+            let x: f64 = tok.parse().unwrap();
+            assert_eq!(format!("{x}"), tok);
+        }
+    }
+}
+
+#[test]
+fn f32_agrees_with_f64_to_f32_precision() {
+    let mesh = data("saddle.obj");
+    let pts = data("saddle.points.txt");
+    let a = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+    ]);
+    let b = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+        "--precision",
+        "f32",
+    ]);
+    assert!(b.status.success());
+    let (ta, tb) = (
+        String::from_utf8(a.stdout).unwrap(),
+        String::from_utf8(b.stdout).unwrap(),
+    );
+    let mut worst: f64 = 0.0;
+    for (la, lb) in ta.lines().zip(tb.lines()) {
+        for (x, y) in numbers(la).iter().zip(numbers(lb)) {
+            worst = worst.max((x - y).abs() / (1.0 + x.abs()));
+        }
+    }
+    assert!(worst < 1e-5, "f32 vs f64: {worst}");
+    assert!(worst > 0.0, "the f32 run must really run in f32");
+}
+
+#[test]
+fn creases_and_corners_change_the_surface() {
+    let mesh = tmp("square.obj", SQUARE);
+    let pts = tmp("square.txt", "0 0.3 0.3\n");
+    let plain = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+    ]);
+    let creased = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+        "--crease",
+        "0-2",
+    ]);
+    assert!(plain.status.success() && creased.status.success());
+    assert_ne!(plain.stdout, creased.stdout);
+}
+
+fn assert_fails(args: &[&str], needle: &str) {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "expected failure for {args:?}");
+    assert!(out.stdout.is_empty(), "no partial output for {args:?}");
+    assert!(
+        err.contains(needle),
+        "stderr `{err}` should mention `{needle}`"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+}
+
+#[test]
+fn bad_inputs_give_one_clear_error() {
+    let ok_pts = tmp("ok.txt", "0 0.1 0.1\n");
+    let p = ok_pts.to_str().unwrap();
+    let cases: Vec<(&str, &str, &str)> = vec![
+        (
+            "quad.obj",
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n",
+            "only triangles",
+        ),
+        (
+            "nan.obj",
+            "v 0 0 nan\nv 1 0 0\nv 1 1 0\nf 1 2 3\n",
+            "not finite",
+        ),
+        ("junk.obj", "v 0 0 0\nv 1 zero 0\n", "not a number"),
+        ("range.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\n", "out of range"),
+        ("empty.obj", "# nothing\n", "no faces"),
+        (
+            "nonmanifold.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
+            "non-manifold edge",
+        ),
+        (
+            "flipped.obj",
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 4 3\n",
+            "orientation",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let m = tmp(name, text);
+        assert_fails(&["eval", m.to_str().unwrap(), "--points", p], needle);
+        assert_fails(&["limit", m.to_str().unwrap()], needle);
+    }
+    assert_fails(&["limit", "/nonexistent/mesh.obj"], "cannot read");
+    let sq = tmp("sq.obj", SQUARE);
+    let s = sq.to_str().unwrap();
+    for (pts, needle) in [
+        ("0 0.8 0.3\n", "outside the face"),
+        ("0 -0.1 0.3\n", "outside the face"),
+        ("5 0.1 0.1\n", "does not exist"),
+        ("0 0.1\n", "expected `face u v`"),
+        ("0 x 0.1\n", "bad u"),
+    ] {
+        let q = tmp("q.txt", pts);
+        assert_fails(&["eval", s, "--points", q.to_str().unwrap()], needle);
+    }
+    assert_fails(&["limit", s, "--crease", "1-3"], "not an edge");
+    assert_fails(&["limit", s, "--corner", "9"], "not a vertex");
+}
