@@ -6,7 +6,7 @@ use crate::scalar::Scalar;
 /// The largest number of edges at a vertex that the engine supports.
 ///
 /// Interior vertices of valence 3..=16 and crease/corner vertices with up to 15 faces
-/// (16 edges) are accepted; anything above is [`crate::MeshError::ValenceTooHigh`].
+/// (16 edges) are accepted; anything above is [`crate::MeshError::UnsupportedValence`].
 pub const MAX_VALENCE: usize = 16;
 
 /// Which interior vertex weight `beta(n)` the refinement uses.

@@ -12,12 +12,19 @@
 //   osd_ref dyadic MESH.obj L
 //       -> "face u v x y z": exact limit positions of the level-L uniformly
 //          refined vertices with their base-face parameters (self-check)
+//   osd_ref [--level N] [--endcap ...] bench MESH.obj POINTS.txt [REPS]
+//       -> timing of CPU evaluation (per point: PatchMap::FindPatch +
+//          PatchTable::EvaluateBasis + combining the patch's points into
+//          position, dP/du, dP/dv) over all points, REPS times (default 5);
+//          the one-off refiner / patch table / patch map construction is timed
+//          separately (see tests/opensubdiv/bench.sh)
 //
 // Scheme: Sdc::SCHEME_LOOP, VTX_BOUNDARY_EDGE_ONLY.  Everything in double
 // precision (PrimvarRefinerReal<double>, double local-point stencils,
 // PatchTable::EvaluateBasis<double>).  Default isolation level 10 (the
 // maximum documented by Far::PatchTableFactory::Options).
 
+#include <opensubdiv/version.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
 #include <opensubdiv/far/primvarRefiner.h>
@@ -26,6 +33,8 @@
 #include <opensubdiv/far/patchMap.h>
 #include <opensubdiv/far/stencilTable.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -303,12 +312,136 @@ static void cmdDyadic(Mesh const &m, int L) {
     delete refiner;
 }
 
+// bench: throughput of OpenSubdiv's CPU evaluation at fixed points, for
+// comparison with soapfilm's `cargo bench -p soapfilm-tests --bench evaluation`
+// (tests/opensubdiv/bench.sh runs both on the same mesh and points).
+struct FacePoint { int face; double u, v; };
+
+static std::vector<FacePoint> readPoints(const char *path, int numFaces) {
+    std::ifstream in(path);
+    if (!in) die("cannot open ", path);
+    std::vector<FacePoint> pts;
+    std::string line;
+    int lineNo = 0;
+    while (std::getline(in, line)) {
+        ++lineNo;
+        std::size_t h = line.find('#');
+        if (h != std::string::npos) line.erase(h);
+        std::istringstream ss(line);
+        long face;
+        double u, v;
+        if (!(ss >> face)) continue;
+        if (!(ss >> u >> v)) die("bad points line ", std::to_string(lineNo));
+        if (face < 0 || face >= numFaces) die("face out of range on points line ", std::to_string(lineNo));
+        FacePoint p = {(int)face, u, v};
+        pts.push_back(p);
+    }
+    if (pts.empty()) die("no points in ", path);
+    return pts;
+}
+
+static double seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+}
+
+static void cmdBench(Mesh const &m, const char *pointsPath, int reps, int level,
+                     Far::PatchTableFactory::Options::EndCapType endcap) {
+    typedef std::chrono::steady_clock Clock;
+    if (reps < 1) reps = 1;
+    std::vector<FacePoint> pts = readPoints(pointsPath, m.numFaces());
+    const std::size_t np = pts.size();
+
+    // One-off construction (refiner, adaptive refinement, patch table, refined
+    // and local point values, patch map), timed a few times, best kept.
+    double build = 1e300;
+    Evaluator *ev = 0;
+    for (int r = 0; r < std::min(reps, 3); ++r) {
+        delete ev;
+        Clock::time_point t0 = Clock::now();
+        ev = new Evaluator(m, level, endcap);
+        build = std::min(build, seconds(t0, Clock::now()));
+    }
+
+    std::vector<double> times;
+    double checksum = 0.0;
+    for (int r = 0; r < reps; ++r) {
+        double s = 0.0;
+        Clock::time_point t0 = Clock::now();
+        for (std::size_t i = 0; i < np; ++i) {
+            double P[3], Du[3], Dv[3];
+            if (!ev->eval(pts[i].face, pts[i].u, pts[i].v, P, Du, Dv))
+                die("no patch found for point ", std::to_string(i));
+            s += P[0] + Du[1] + Dv[2];
+        }
+        times.push_back(seconds(t0, Clock::now()));
+        checksum = s;
+    }
+    std::sort(times.begin(), times.end());
+    double best = times.front(), median = times[times.size() / 2];
+
+    // The same with second derivatives (soapfilm always computes them).
+    std::vector<double> times2;
+    double checksum2 = 0.0;
+    for (int r = 0; r < reps; ++r) {
+        double s = 0.0;
+        Clock::time_point t0 = Clock::now();
+        for (std::size_t i = 0; i < np; ++i) {
+            Far::PatchMap::Handle const *h = ev->map->FindPatch(pts[i].face, pts[i].u, pts[i].v);
+            if (!h) die("no patch found for point ", std::to_string(i));
+            double w[6][20];
+            ev->table->EvaluateBasis(*h, pts[i].u, pts[i].v, w[0], w[1], w[2], w[3], w[4], w[5]);
+            Far::ConstIndexArray cvs = ev->table->GetPatchVertices(*h);
+            double acc[6][3] = {{0.0}};
+            for (int j = 0; j < cvs.size(); ++j) {
+                Vertex const &c = ev->points[cvs[j]];
+                for (int k = 0; k < 6; ++k)
+                    for (int d = 0; d < 3; ++d) acc[k][d] += w[k][j] * c.p[d];
+            }
+            s += acc[0][0] + acc[1][1] + acc[2][2] + acc[3][0] + acc[4][1] + acc[5][2];
+        }
+        times2.push_back(seconds(t0, Clock::now()));
+        checksum2 = s;
+    }
+    std::sort(times2.begin(), times2.end());
+
+    int nPatches = ev->table->GetNumPatchesTotal();
+    std::printf("OpenSubdiv %d.%d.%d CPU evaluation (double, single thread, %d reps)\n",
+                OPENSUBDIV_VERSION_MAJOR, OPENSUBDIV_VERSION_MINOR, OPENSUBDIV_VERSION_PATCH, reps);
+    std::printf("mesh: %zu vertices, %d faces; isolation level %d, %s end caps\n",
+                m.verts.size(), m.numFaces(), level,
+                endcap == Far::PatchTableFactory::Options::ENDCAP_GREGORY_BASIS ? "Gregory"
+                : endcap == Far::PatchTableFactory::Options::ENDCAP_BSPLINE_BASIS ? "B-spline"
+                : "linear");
+    std::printf("patch table: %d patches, %d refined + %d local points\n", nPatches,
+                ev->refiner->GetNumVerticesTotal(), ev->table->GetNumLocalPoints());
+    std::printf("points: %zu\n\n", np);
+    std::printf("%-34s %12s %12s %14s\n", "pass", "best", "median", "points/s (med)");
+    double rate = np / median;
+    char buf[64];
+    if (rate >= 1e6) std::snprintf(buf, sizeof buf, "%.2f M/s", rate / 1e6);
+    else std::snprintf(buf, sizeof buf, "%.1f k/s", rate / 1e3);
+    std::printf("%-34s %9.2f ms %9.2f ms %14s\n", "FindPatch+EvaluateBasis+combine",
+                best * 1e3, median * 1e3, buf);
+    double median2 = times2[times2.size() / 2], rate2 = np / median2;
+    if (rate2 >= 1e6) std::snprintf(buf, sizeof buf, "%.2f M/s", rate2 / 1e6);
+    else std::snprintf(buf, sizeof buf, "%.1f k/s", rate2 / 1e3);
+    std::printf("%-34s %9.2f ms %9.2f ms %14s\n", "  same, with 2nd derivatives",
+                times2.front() * 1e3, median2 * 1e3, buf);
+    std::printf("\none-off construction (refiner + adaptive refinement + patch table + "
+                "point values + patch map): %.1f ms\n", build * 1e3);
+    std::printf("checksums %.17g %.17g\n", checksum, checksum2);
+    std::printf("summary: points=%zu osd_pts_per_s=%.0f osd2_pts_per_s=%.0f osd_build_s=%.6f\n",
+                np, rate, rate2, build);
+    delete ev;
+}
+
 static void usage() {
     std::fprintf(stderr,
         "usage: osd_ref [--level N] [--endcap gregory|bspline|linear] limit MESH.obj\n"
         "       osd_ref [--level N] [--endcap ...] eval MESH.obj POINTS.txt\n"
         "       osd_ref [--level N] [--endcap ...] info MESH.obj\n"
-        "       osd_ref dyadic MESH.obj L    (self-check data, see source)\n");
+        "       osd_ref dyadic MESH.obj L    (self-check data, see source)\n"
+        "       osd_ref [--level N] [--endcap ...] bench MESH.obj POINTS.txt [REPS]\n");
     std::exit(2);
 }
 
@@ -338,6 +471,8 @@ int main(int argc, char **argv) {
     else if (args[0] == "eval" && args.size() == 3) cmdEval(m, args[2].c_str(), level, endcap);
     else if (args[0] == "info" && args.size() == 2) cmdInfo(m, level, endcap);
     else if (args[0] == "dyadic" && args.size() == 3) cmdDyadic(m, std::atoi(args[2].c_str()));
+    else if (args[0] == "bench" && (args.size() == 3 || args.size() == 4))
+        cmdBench(m, args[2].c_str(), args.size() == 4 ? std::atoi(args[3].c_str()) : 5, level, endcap);
     else usage();
     return 0;
 }
