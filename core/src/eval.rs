@@ -164,14 +164,17 @@ impl<T: Scalar> Region<T> {
     /// (lattice vertices 4, 5, 8 are face corners `r, r + 1, r + 2`).
     fn regular_stencil(&self) -> Option<(usize, [Src; 12])> {
         use Src::{Phantom, Real};
+        let smooth = [0, 1, 2].map(|k| self.is_smooth_regular(self.faces[0][k]));
+        let crease = [0, 1, 2].map(|k| !smooth[k] && self.is_crease_regular(k));
+        if !(0..3).all(|k| smooth[k] || crease[k]) {
+            return None;
+        }
         for r in 0..3 {
             let s4 = r;
             let s5 = (r + 1) % 3;
             let s8 = (r + 2) % 3;
             let (v4, v5, v8) = (self.faces[0][s4], self.faces[0][s5], self.faces[0][s8]);
-            let sm4 = self.is_smooth_regular(v4);
-            let sm5 = self.is_smooth_regular(v5);
-            let sm8 = self.is_smooth_regular(v8);
+            let (sm4, sm5, sm8) = (smooth[s4], smooth[s5], smooth[s8]);
             if sm4 && sm5 && sm8 {
                 let v9 = self.opp(v8, v5)?;
                 let v7 = self.opp(v4, v8)?;
@@ -188,8 +191,8 @@ impl<T: Scalar> Region<T> {
             // One crease edge along 4-5.
             if sm8
                 && self.crease[0] & (1 << s4) != 0
-                && self.is_crease_regular(s4)
-                && self.is_crease_regular(s5)
+                && crease[s4]
+                && crease[s5]
                 && self.edge_is_standard(v4, v8)
                 && self.edge_is_standard(v5, v8)
             {
@@ -219,7 +222,7 @@ impl<T: Scalar> Region<T> {
                 return Some((r, st));
             }
             // One crease vertex at 4, crease running 1-4-7.
-            if sm5 && sm8 && self.crease[0] == 0 && self.is_crease_regular(s4) {
+            if sm5 && sm8 && self.crease[0] == 0 && crease[s4] {
                 let v7 = self.opp(v4, v8)?;
                 let v1 = self.opp(v5, v4)?;
                 if !self.is_crease(v4, v7) || !self.is_crease(v4, v1) {
@@ -576,10 +579,33 @@ pub fn evaluate<T: Scalar>(
         return Err(EvalError::FaceOutOfRange { face: face as u32 });
     }
     check_point(u, v)?;
+    let pos = mesh.positions();
+    if mesh.is_regular_face(face) {
+        // One box-spline patch: no neighbourhood to build.
+        let st = mesh.regular_stencil(face);
+        let b = boxspline::basis(u, v);
+        let mut acc = [[T::ZERO; 3]; 6];
+        for i in 0..12 {
+            let x = pos[st[i] as usize];
+            for k in 0..6 {
+                for d in 0..3 {
+                    acc[k][d] += b[i][k] * x[d];
+                }
+            }
+        }
+        return Ok(LimitPoint {
+            position: acc[0],
+            du: acc[1],
+            dv: acc[2],
+            duu: acc[3],
+            duv: acc[4],
+            dvv: acc[5],
+            singular: false,
+        });
+    }
     let region = Region::from_mesh(mesh, face)?;
     let mut a = [T::ZERO; 3 * REGION_VERTICES];
     let mut b = [T::ZERO; 3 * REGION_VERTICES];
-    let pos = mesh.positions();
     for i in 0..region.vertex_count() {
         a[3 * i..3 * i + 3].copy_from_slice(&pos[region.origin(i) as usize]);
     }

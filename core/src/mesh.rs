@@ -143,7 +143,7 @@ impl core::fmt::Display for MeshError {
 ///
 /// The three buffers handed to [`ControlMesh::new`] must hold at least [`Self::words`]
 /// `u32`s, [`Self::bytes`] bytes and [`Self::scalars`] scalars. In bytes that is
-/// `4 * (9 F + V) + (V + 3 F) + size_of::<T>() * 3 F`, besides the caller's own positions
+/// `4 * (9 F + V) + (V + 4 F) + size_of::<T>() * 3 F`, besides the caller's own positions
 /// (`3 V` scalars) and faces (`3 F` indices): about 64 bytes per face in `f64`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MeshLayout {
@@ -163,9 +163,9 @@ impl MeshLayout {
     pub const fn words(&self) -> usize {
         9 * self.faces + self.vertices
     }
-    /// Bytes: a tag per vertex (V) and flags per half-edge (3F).
+    /// Bytes: a tag per vertex (V), flags per half-edge (3F), a class per face (F).
     pub const fn bytes(&self) -> usize {
-        self.vertices + 3 * self.faces
+        self.vertices + 4 * self.faces
     }
     /// Scalars: one gamma per face corner (3F).
     pub const fn scalars(&self) -> usize {
@@ -205,6 +205,7 @@ pub struct ControlMesh<'a, T: Scalar> {
     vertex_edge: &'a mut [u32],
     tags: &'a mut [u8],
     flags: &'a mut [u8],
+    face_class: &'a mut [u8],
     gammas: &'a mut [T],
     beta: Beta,
 }
@@ -318,6 +319,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         let mut b: &mut [u8] = bytes;
         let vtags = take(&mut b, nv, "bytes", bl)?;
         let flags = take(&mut b, 3 * nf, "bytes", bl)?;
+        let face_class = take(&mut b, nf, "bytes", bl)?;
         let mut s: &mut [T] = scalars;
         let gammas = take(&mut s, 3 * nf, "scalars", 3 * nf)?;
 
@@ -398,6 +400,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             twins,
             vertex_edge,
             tags: vtags,
+            face_class,
             flags,
             gammas,
             beta,
@@ -436,6 +439,61 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         for v in 0..self.tags.len() as u32 {
             self.tags[v as usize] = tag_to_u8(tag(v));
         }
+    }
+
+    /// Marks the faces that are one regular box-spline patch as they stand: three smooth
+    /// corners of valence 6 whose every edge follows Loop's rule (a tagged neighbour must
+    /// have the regular gamma 3/8). Call after the tags are final.
+    pub(crate) fn classify_faces(&mut self) {
+        for f in 0..self.face_count() {
+            let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[3 * f + k]));
+            self.face_class[f] = u8::from(regular);
+        }
+    }
+
+    fn is_regular_smooth_vertex(&self, v: u32) -> bool {
+        if self.tag(v) != VertexTag::Smooth || self.is_boundary_vertex(v) {
+            return false;
+        }
+        let mut ok = true;
+        let n = self.for_each_outgoing(v, |m, h| {
+            let p = m.target(h);
+            // The gamma of p's sector holding this edge is at p's corner of face h / 3.
+            if m.tag(p).is_tagged() && m.gammas[next(h) as usize] != T::from_f64(REGULAR_GAMMA) {
+                ok = false;
+            }
+        });
+        ok && n == 6
+    }
+
+    /// Whether face `f` is one regular box-spline patch (no refinement needed).
+    pub fn is_regular_face(&self, f: usize) -> bool {
+        self.face_class[f] != 0
+    }
+
+    /// The 12 control vertices of regular face `f` in box-spline order (MATH.md §4:
+    /// the face is the lattice triangle `(4, 5, 8)`).
+    pub fn regular_stencil(&self, f: usize) -> [u32; 12] {
+        let h0 = 3 * f as u32;
+        let h1 = next(h0);
+        let h2 = prev(h0);
+        let o = |h: u32| self.origin(h);
+        let tw = |h: u32| self.twins[h as usize];
+        let (t0, t1, t2) = (tw(h0), tw(h1), tw(h2));
+        [
+            o(prev(tw(next(t0)))),
+            o(prev(t0)),
+            o(prev(tw(prev(t0)))),
+            o(prev(tw(prev(t2)))),
+            o(h0),
+            o(h1),
+            o(prev(tw(next(t1)))),
+            o(prev(t2)),
+            o(h2),
+            o(prev(t1)),
+            o(prev(tw(next(t2)))),
+            o(prev(tw(prev(t1)))),
+        ]
     }
 
     pub(crate) fn set_vertex_tag(&mut self, v: u32, tag: VertexTag) {
@@ -523,6 +581,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
                 .map(|(_, a)| *a);
             mesh.assign_sector_gammas(v, tag, override_angle);
         }
+        mesh.classify_faces();
         Ok(())
     }
 

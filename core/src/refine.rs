@@ -219,5 +219,6 @@ pub fn refine<'b, T: Scalar>(
             child.set_vertex_tag(ev, VertexTag::Crease);
         }
     }
+    child.classify_faces();
     Ok(child)
 }

@@ -26,6 +26,8 @@ pub struct Region<T: Scalar> {
     pub(crate) tag: [VertexTag; REGION_VERTICES],
     /// Global control vertex of each local vertex (level 0 only).
     pub(crate) origin: [u32; REGION_VERTICES],
+    /// Global face of each local face (level 0 only).
+    pub(crate) face_origin: [u32; REGION_FACES],
     pub(crate) beta: Beta,
 }
 
@@ -69,6 +71,7 @@ impl<T: Scalar> Region<T> {
             gamma: [[T::ZERO; 3]; REGION_FACES],
             tag: [VertexTag::Smooth; REGION_VERTICES],
             origin: [0; REGION_VERTICES],
+            face_origin: [u32::MAX; REGION_FACES],
             beta,
         }
     }
@@ -97,12 +100,8 @@ impl<T: Scalar> Region<T> {
         Ok(r)
     }
 
-    fn has_global_face(&self, mesh: &ControlMesh<'_, T>, f: u32) -> bool {
-        let g = mesh.face(f as usize);
-        (0..self.nf).any(|i| {
-            let l = self.faces[i];
-            (0..3).all(|k| self.origin[l[k] as usize] == g[k])
-        })
+    fn has_global_face(&self, _mesh: &ControlMesh<'_, T>, f: u32) -> bool {
+        self.face_origin[..self.nf].contains(&f)
     }
 
     fn local_vertex(&mut self, mesh: &ControlMesh<'_, T>, g: u32) -> Result<u8, RegionOverflow> {
@@ -136,6 +135,7 @@ impl<T: Scalar> Region<T> {
         self.faces[self.nf] = l;
         self.crease[self.nf] = bits;
         self.gamma[self.nf] = gam;
+        self.face_origin[self.nf] = h0 / 3;
         self.nf += 1;
         Ok(())
     }

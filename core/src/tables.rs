@@ -64,6 +64,25 @@ pub fn point_stencil<T: Scalar>(
     if !(u.is_finite() && v.is_finite()) || u < T::ZERO || v < T::ZERO || u + v > T::ONE {
         return Err(EvalError::PointOutsideFace);
     }
+    if mesh.is_regular_face(face) {
+        if vertices.len() < 12 || weights.len() < 12 {
+            return Err(EvalError::Capacity {
+                needed: 12,
+                provided: vertices.len().min(weights.len()),
+            });
+        }
+        let st = mesh.regular_stencil(face);
+        let b = crate::boxspline::basis(u, v);
+        let mut n = 0;
+        for i in 0..12 {
+            if b[i].iter().any(|&x| x != T::ZERO) {
+                vertices[n] = st[i];
+                weights[n] = b[i];
+                n += 1;
+            }
+        }
+        return Ok((n, false));
+    }
     let region = Region::from_mesh(mesh, face)?;
     let n0 = region.vertex_count();
     if vertices.len() < n0 || weights.len() < n0 {
@@ -222,6 +241,21 @@ impl<'a, T: Scalar> StencilTable<'a, T> {
         let (a, b) = (self.offsets[p] as usize, self.offsets[p + 1] as usize);
         (&self.vertices[a..b], &self.weights[a..b])
     }
+    /// Position, `d/du` and `d/dv` of point `p` (half the work of [`Self::evaluate`]).
+    pub fn evaluate_first(&self, positions: &[Vec3<T>], p: usize) -> [Vec3<T>; 3] {
+        let (vs, ws) = self.row(p);
+        let mut acc = [[T::ZERO; 3]; 3];
+        for (&v, w) in vs.iter().zip(ws) {
+            let x = positions[v as usize];
+            for k in 0..3 {
+                for d in 0..3 {
+                    acc[k][d] += w[k] * x[d];
+                }
+            }
+        }
+        acc
+    }
+
     /// The limit point `p` for control points `positions` (dot products only).
     pub fn evaluate(&self, positions: &[Vec3<T>], p: usize) -> LimitPoint<T> {
         let (vs, ws) = self.row(p);

@@ -314,6 +314,15 @@ fn main() {
         black_box(s);
     });
 
+    let stencil_first = time_reps(reps.max(5), || {
+        let mut s = 0.0;
+        for p in 0..np {
+            let [x, du, dv] = table.evaluate_first(positions, black_box(p));
+            s += x[0] + du[1] + dv[2];
+        }
+        black_box(s);
+    });
+
     let r_direct = rate(np, direct.median);
     println!();
     println!(
@@ -343,6 +352,7 @@ fn main() {
         &direct_ev,
     );
     row("stencil table evaluate", np, &stencil);
+    row("  position + du + dv only", np, &stencil_first);
     row(
         &format!("stencil table build ({build_reps} reps)"),
         np,

@@ -52,10 +52,18 @@ fn loop_refinement_keeps_the_limit_surface() {
         ..Default::default()
     };
     let cases: Vec<(&str, MeshData, TagOptions<'_>)> = vec![
-        ("icosahedron", perturb(icosahedron(), 0.1, 1), TagOptions::default()),
+        (
+            "icosahedron",
+            perturb(icosahedron(), 0.1, 1),
+            TagOptions::default(),
+        ),
         ("fan k=2", open_fan(7, 2), TagOptions::default()),
         ("fan k=5", open_fan(7, 5), TagOptions::default()),
-        ("grid", grid(3, 3, |x, y| 0.1 * x * y), TagOptions::default()),
+        (
+            "grid",
+            grid(3, 3, |x, y| 0.1 * x * y),
+            TagOptions::default(),
+        ),
         ("grid crease corner", g, tags),
     ];
     for (name, data, tags) in cases {
@@ -87,7 +95,11 @@ fn refinement_keeps_crease_and_corner_tags() {
             let mut crease_vertices = 0;
             for v in nv..fine.vertex_count() as u32 {
                 let p = fine.positions()[v as usize];
-                if kind == Refinement::Linear && (p[1] - 2.0).abs() < 1e-12 && p[0] > 0.0 && p[0] < 4.0 {
+                if kind == Refinement::Linear
+                    && (p[1] - 2.0).abs() < 1e-12
+                    && p[0] > 0.0
+                    && p[0] < 4.0
+                {
                     assert_eq!(fine.tag(v), VertexTag::Crease, "vertex {v} at {p:?}");
                     crease_vertices += 1;
                 }
