@@ -506,11 +506,23 @@ fn f32_agrees_with_f64() {
             let a = evaluate(&m64, f, u32_ as f64, v32_ as f64).unwrap();
             let b = evaluate(&m32, f, u32_, v32_).unwrap();
             for d in 0..3 {
-                worst = worst.max((a.position[d] - b.position[d] as f64).abs());
-                worst = worst.max((a.du[d] - b.du[d] as f64).abs() / (1.0 + a.du[d].abs()));
+                let ep = (a.position[d] - b.position[d] as f64).abs() / (1.0 + a.position[d].abs());
+                // At an irregular vertex `du` is the limit-mask tangent; at a corner whose
+                // sector angle is near pi that formula divides by sin(alpha), so it is
+                // compared in the refinement tests, not here.
+                let ed = if a.singular {
+                    0.0
+                } else {
+                    (a.du[d] - b.du[d] as f64).abs() / (1.0 + a.du[d].abs())
+                };
+                if ep.max(ed) > worst && std::env::var("SOAPFILM_DEBUG").is_ok() {
+                    println!("  face {f} ({u32_}, {v32_}) d{d}: position {ep:.1e} du {ed:.1e}");
+                }
+                worst = worst.max(ep).max(ed);
             }
         }
         println!("{name}: f32 vs f64 {worst:.1e}");
-        assert!(worst < 2e-5, "{name}: f32 differs from f64 by {worst}");
+        // About 16 f32 ulps at unit scale: f32 precision, not a loose bound.
+        assert!(worst < 2e-6, "{name}: f32 differs from f64 by {worst}");
     }
 }
