@@ -17,6 +17,8 @@
 //! | [`boxspline`] | the twelve quartic box-spline basis functions | Far patch basis |
 //! | [`eval`] | exact limit points and derivatives, vertex limit masks | Bfr |
 //! | [`tables`] | stencil tables: weights over control vertices at fixed parameter points | Far stencil tables |
+//! | [`quadrature`] | degree-5 points per face, graded sub-triangles at irregular corners | — |
+//! | [`flow`] | mass/stiffness assembly on the limit surface, the semi-implicit step, CG | — |
 //!
 //! ## Exactness
 //!
@@ -36,7 +38,9 @@
 
 pub mod boxspline;
 pub mod eval;
+pub mod flow;
 pub mod mesh;
+pub mod quadrature;
 pub mod refine;
 pub mod region;
 pub mod rules;

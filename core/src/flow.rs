@@ -1,0 +1,1059 @@
+//! The minimal-surface flow: mass and stiffness matrices on the current limit surface,
+//! the semi-implicit mean-curvature step solved by conjugate gradients, surface measures.
+//!
+//! Unknowns are the untagged control points; crease and corner vertices (the boundary)
+//! stay fixed. A step solves `(M + tau L) x_new = M x - tau L_b x_b` with `M` and `L`
+//! integrated over the current limit surface (Pan & Xu 2011, eq. 3.6); `tau = infinity`
+//! is the fixed-point iteration `L x_new = -L_b x_b`.
+//!
+//! Storage: all of it lives in two caller arenas (`u32` words and scalars) whose sizes
+//! [`FlowLayout::new`] computes from the mesh. Regular faces share one table of basis
+//! weights at the seven quadrature points (the paper's "categories": same configuration,
+//! same basis values) and store only their 12 control vertices; faces at irregular
+//! vertices store their own stencils, on sub-triangles graded toward the vertex.
+
+use crate::boxspline;
+use crate::eval::EvalError;
+use crate::mesh::{prev, ControlMesh, NONE};
+use crate::quadrature::{for_each_point, QuadratureOptions, RULE7};
+use crate::region::{Region, REGION_VERTICES};
+use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
+use crate::tables::{point_stencil, FacePoint, StencilWorkspace};
+
+/// Most columns of one matrix row (control points whose basis overlaps one unknown's).
+pub const ROW_CAPACITY: usize = 512;
+
+/// How the flow runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowOptions {
+    /// Time step; `None` is the steady-state iteration (`tau = infinity`).
+    pub tau: Option<f64>,
+    /// Stop when the largest control-point change is below `tol` times the boundary's
+    /// size (the diagonal of its bounding box).
+    pub tol: f64,
+    /// Give up after this many steps (reported as not converged, not as an error).
+    pub max_steps: u32,
+    /// Conjugate gradients stop at a residual of `cg_tol` times the right-hand side.
+    pub cg_tol: f64,
+    /// Conjugate-gradient iterations allowed per solve.
+    pub cg_max_iter: u32,
+    /// Weight of the tangential regularization (0 disables it).
+    pub regularize: f64,
+    /// Quadrature near irregular vertices.
+    pub quadrature: QuadratureOptions,
+}
+
+impl Default for FlowOptions {
+    fn default() -> Self {
+        FlowOptions {
+            tau: None,
+            tol: 1e-7,
+            max_steps: 200,
+            cg_tol: 1e-12,
+            cg_max_iter: 5000,
+            regularize: 0.0,
+            quadrature: QuadratureOptions::default(),
+        }
+    }
+}
+
+/// Why the flow stopped with an error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlowError {
+    /// No vertex is fixed: a closed mesh has no boundary to span.
+    NoBoundary,
+    /// No vertex is free: nothing to solve for.
+    NoInterior,
+    /// A caller arena is too small.
+    Capacity {
+        /// Which arena: "words" or "scalars".
+        buffer: &'static str,
+        /// Elements needed.
+        needed: usize,
+        /// Elements provided.
+        provided: usize,
+    },
+    /// A matrix row would exceed [`ROW_CAPACITY`] columns.
+    RowTooLong {
+        /// The control vertex of the row.
+        vertex: u32,
+    },
+    /// A stencil could not be built.
+    Eval(EvalError),
+    /// A coordinate became NaN or infinite.
+    NonFinite {
+        /// Step number (1-based).
+        step: u32,
+    },
+    /// The limit surface degenerated (zero or negative metric determinant).
+    Collapsed {
+        /// Step number (0 for the initial surface).
+        step: u32,
+        /// Face where it was found.
+        face: u32,
+    },
+    /// The area grew: the flow is unstable at this time step.
+    AreaGrowing {
+        /// Step number.
+        step: u32,
+    },
+    /// Conjugate gradients did not reach the tolerance.
+    SolverFailed {
+        /// Step number.
+        step: u32,
+        /// Relative residual reached (times 1e9, rounded).
+        residual_e9: u64,
+    },
+}
+
+impl From<EvalError> for FlowError {
+    fn from(e: EvalError) -> Self {
+        FlowError::Eval(e)
+    }
+}
+
+impl core::fmt::Display for FlowError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            FlowError::NoBoundary => write!(f, "the mesh has no boundary (no fixed vertex): nothing to span"),
+            FlowError::NoInterior => write!(f, "the mesh has no interior vertex: nothing to solve for"),
+            FlowError::Capacity { buffer, needed, provided } => write!(
+                f,
+                "capacity exceeded: the {buffer} arena holds {provided} elements, {needed} are needed"
+            ),
+            FlowError::RowTooLong { vertex } => write!(
+                f,
+                "vertex {vertex}: more than {ROW_CAPACITY} control points overlap its basis function"
+            ),
+            FlowError::Eval(e) => write!(f, "{e}"),
+            FlowError::NonFinite { step } => write!(f, "diverged at step {step}: a coordinate is not finite"),
+            FlowError::Collapsed { step, face } => write!(
+                f,
+                "diverged at step {step}: the limit surface collapsed on face {face}"
+            ),
+            FlowError::AreaGrowing { step } => write!(
+                f,
+                "diverged at step {step}: the area grew (choose a smaller --tau)"
+            ),
+            FlowError::SolverFailed { step, residual_e9 } => write!(
+                f,
+                "conjugate gradients did not converge at step {step} (relative residual {:.1e})",
+                residual_e9 as f64 * 1e-9
+            ),
+        }
+    }
+}
+
+/// Sizes of the two arenas a flow needs, and the counts behind them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct FlowLayout {
+    /// Control vertices.
+    pub vertices: usize,
+    /// Free (interior) control vertices: the unknowns.
+    pub unknowns: usize,
+    /// Faces that are one regular patch.
+    pub regular_faces: usize,
+    /// Quadrature points on the other faces.
+    pub irregular_points: usize,
+    /// Stencil entries of those points.
+    pub irregular_entries: usize,
+    /// Non-zeros of the matrix rows (unknown rows, all columns).
+    pub nonzeros: usize,
+    /// `u32` words needed.
+    pub words: usize,
+    /// Scalars needed.
+    pub scalars: usize,
+}
+
+impl FlowLayout {
+    /// Counts everything for `mesh` (builds the stencils once to count their entries).
+    pub fn new<T: Scalar>(
+        mesh: &ControlMesh<'_, T>,
+        opts: &FlowOptions,
+        ws: &mut StencilWorkspace<T>,
+    ) -> Result<Self, FlowError> {
+        let nv = mesh.vertex_count();
+        let unknowns = (0..nv as u32).filter(|&v| is_free(mesh, v)).count();
+        if unknowns == 0 {
+            return Err(FlowError::NoInterior);
+        }
+        if unknowns == nv {
+            return Err(FlowError::NoBoundary);
+        }
+        let mut l = FlowLayout {
+            vertices: nv,
+            unknowns,
+            ..Default::default()
+        };
+        let mut vbuf = [0u32; REGION_VERTICES];
+        let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
+        for f in 0..mesh.face_count() {
+            if mesh.is_regular_face(f) {
+                l.regular_faces += 1;
+                continue;
+            }
+            let mut err = None;
+            for_each_point(mesh, f, opts.quadrature, |u, v, _| {
+                l.irregular_points += 1;
+                match point_stencil(
+                    mesh,
+                    FacePoint {
+                        face: f as u32,
+                        u,
+                        v,
+                    },
+                    &mut vbuf,
+                    &mut wbuf,
+                    ws,
+                ) {
+                    Ok((n, _)) => l.irregular_entries += n,
+                    Err(e) => err = Some(e),
+                }
+            });
+            if let Some(e) = err {
+                return Err(e.into());
+            }
+        }
+        let mut cols = [0u32; ROW_CAPACITY];
+        for v in 0..nv as u32 {
+            if is_free(mesh, v) {
+                l.nonzeros += row_columns(mesh, v, &mut cols)?;
+            }
+        }
+        let n = unknowns;
+        l.words = nv // unknown index per vertex
+            + 12 * l.regular_faces + l.regular_faces // stencils and face numbers
+            + l.irregular_points + 1 + l.irregular_entries // irregular CSR
+            + n + 1 + l.nonzeros; // matrix pattern
+        l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
+            + l.irregular_points + 6 * l.irregular_entries
+            + 2 * l.nonzeros // M and L
+            + 3 * nv // previous positions
+            + 3 * n // right-hand sides
+            + 5 * n; // CG vectors and diagonal
+        Ok(l)
+    }
+
+    /// Bytes of both arenas for scalar type `T`.
+    pub const fn bytes<T>(&self) -> usize {
+        4 * self.words + core::mem::size_of::<T>() * self.scalars
+    }
+}
+
+/// Whether control vertex `v` is an unknown of the flow (untagged).
+pub fn is_free<T: Scalar>(mesh: &ControlMesh<'_, T>, v: u32) -> bool {
+    !mesh.tag(v).is_tagged() && !mesh.is_boundary_vertex(v)
+}
+
+/// The closed one-ring of `v`.
+fn closed_ring<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    v: u32,
+    out: &mut [u32; 2 * crate::MAX_VALENCE + 2],
+) -> usize {
+    let mut n = 0;
+    out[n] = v;
+    n += 1;
+    let mut last = NONE;
+    mesh.for_each_outgoing(v, |m, h| {
+        if n < out.len() {
+            out[n] = m.target(h);
+            n += 1;
+        }
+        last = h;
+    });
+    let p = prev(last);
+    if mesh.twin(p) == NONE && n < out.len() {
+        out[n] = mesh.origin(p);
+        n += 1;
+    }
+    n
+}
+
+fn insert_unique(buf: &mut [u32], n: &mut usize, x: u32) -> bool {
+    if buf[..*n].contains(&x) {
+        return true;
+    }
+    if *n >= buf.len() {
+        return false;
+    }
+    buf[*n] = x;
+    *n += 1;
+    true
+}
+
+/// The control vertices whose basis functions overlap that of `v`, sorted: the union of
+/// the stencils of all faces touching `v`'s closed one-ring.
+fn row_columns<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    v: u32,
+    cols: &mut [u32; ROW_CAPACITY],
+) -> Result<usize, FlowError> {
+    let mut ring = [0u32; 2 * crate::MAX_VALENCE + 2];
+    let nr = closed_ring(mesh, v, &mut ring);
+    let mut faces = [0u32; ROW_CAPACITY];
+    let mut nf = 0;
+    for &a in &ring[..nr] {
+        let mut ok = true;
+        mesh.for_each_outgoing(a, |_, h| {
+            ok &= insert_unique(&mut faces, &mut nf, h / 3);
+        });
+        if !ok {
+            return Err(FlowError::RowTooLong { vertex: v });
+        }
+    }
+    let mut nc = 0;
+    for &f in &faces[..nf] {
+        let f = f as usize;
+        if mesh.is_regular_face(f) {
+            for c in mesh.regular_stencil(f) {
+                if !insert_unique(cols, &mut nc, c) {
+                    return Err(FlowError::RowTooLong { vertex: v });
+                }
+            }
+        } else {
+            let r = Region::from_mesh(mesh, f)
+                .map_err(|_| FlowError::Eval(EvalError::RegionOverflow))?;
+            for i in 0..r.vertex_count() {
+                if !insert_unique(cols, &mut nc, r.origin(i)) {
+                    return Err(FlowError::RowTooLong { vertex: v });
+                }
+            }
+        }
+    }
+    cols[..nc].sort_unstable();
+    Ok(nc)
+}
+
+fn take<'b, X>(buf: &mut &'b mut [X], n: usize) -> &'b mut [X] {
+    let b = core::mem::take(buf);
+    let (head, tail) = b.split_at_mut(n);
+    *buf = tail;
+    head
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport<T> {
+    /// Step number (1-based).
+    pub step: u32,
+    /// Largest control-point change.
+    pub max_change: T,
+    /// Largest change along the control mesh's vertex normal.
+    pub max_normal_change: T,
+    /// Area of the limit surface before the step.
+    pub area: T,
+    /// Conjugate-gradient iterations (all three coordinates).
+    pub cg_iterations: u32,
+}
+
+/// Area and mean curvature of the limit surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measures<T> {
+    /// Area (quadrature over the limit surface).
+    pub area: T,
+    /// Largest `|H|` over all quadrature points.
+    pub max_abs_h: T,
+    /// Largest `|H|` over the quadrature points whose basis functions all belong to free
+    /// control points (at least one ring of faces away from the fixed boundary).
+    ///
+    /// At the boundary itself the extended Loop rules make the limit's second derivative
+    /// across a crease vanish (the phantom control points are a linear extrapolation), so
+    /// the normal curvature across the boundary is zero there and `|H|` equals half the
+    /// normal curvature of the boundary curve, whatever the level. `max_abs_h` includes
+    /// that boundary layer; this measure does not.
+    pub max_abs_h_interior: T,
+}
+
+/// The flow over a mesh and two caller arenas.
+pub struct Flow<'m, 'a, 'b, T: Scalar> {
+    mesh: &'m mut ControlMesh<'a, T>,
+    layout: FlowLayout,
+    opts: FlowOptions,
+    unknown_of: &'b mut [u32],
+    reg_faces: &'b mut [u32],
+    reg_stencils: &'b mut [u32],
+    reg_block: &'b mut [T],
+    reg_weights: &'b mut [T],
+    irr_offsets: &'b mut [u32],
+    irr_vertices: &'b mut [u32],
+    irr_faces_weights: &'b mut [T],
+    irr_entries: &'b mut [T],
+    row_offsets: &'b mut [u32],
+    cols: &'b mut [u32],
+    mass: &'b mut [T],
+    stiff: &'b mut [T],
+    old: &'b mut [T],
+    rhs: &'b mut [T],
+    cg: &'b mut [T],
+    boundary_size: T,
+    steps: u32,
+}
+
+impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
+    /// Builds the quadrature tables and the matrix pattern in the caller's arenas.
+    pub fn new(
+        mesh: &'m mut ControlMesh<'a, T>,
+        opts: FlowOptions,
+        words: &'b mut [u32],
+        scalars: &'b mut [T],
+        ws: &mut StencilWorkspace<T>,
+    ) -> Result<Self, FlowError> {
+        let layout = FlowLayout::new(mesh, &opts, ws)?;
+        if words.len() < layout.words {
+            return Err(FlowError::Capacity {
+                buffer: "words",
+                needed: layout.words,
+                provided: words.len(),
+            });
+        }
+        if scalars.len() < layout.scalars {
+            return Err(FlowError::Capacity {
+                buffer: "scalars",
+                needed: layout.scalars,
+                provided: scalars.len(),
+            });
+        }
+        let l = layout;
+        let n = l.unknowns;
+        let mut w: &mut [u32] = words;
+        let unknown_of = take(&mut w, l.vertices);
+        let reg_stencils = take(&mut w, 12 * l.regular_faces);
+        let reg_faces = take(&mut w, l.regular_faces);
+        let irr_offsets = take(&mut w, l.irregular_points + 1);
+        let irr_vertices = take(&mut w, l.irregular_entries);
+        let row_offsets = take(&mut w, n + 1);
+        let cols = take(&mut w, l.nonzeros);
+        let mut s: &mut [T] = scalars;
+        let reg_block = take(&mut s, 7 * 12 * 6);
+        let reg_weights = take(&mut s, 7);
+        let irr_faces_weights = take(&mut s, l.irregular_points);
+        let irr_entries = take(&mut s, 6 * l.irregular_entries);
+        let mass = take(&mut s, l.nonzeros);
+        let stiff = take(&mut s, l.nonzeros);
+        let old = take(&mut s, 3 * l.vertices);
+        let rhs = take(&mut s, 3 * n);
+        let cg = take(&mut s, 5 * n);
+        let mut k = 0u32;
+        for v in 0..l.vertices as u32 {
+            unknown_of[v as usize] = if is_free(mesh, v) {
+                k += 1;
+                k - 1
+            } else {
+                NONE
+            };
+        }
+        // Shared regular block: basis weights at the seven points.
+        for (q, (b, wq)) in RULE7.iter().enumerate() {
+            let bs = boxspline::basis(T::from_f64(b[1]), T::from_f64(b[2]));
+            for i in 0..12 {
+                for c in 0..6 {
+                    reg_block[(q * 12 + i) * 6 + c] = bs[i][c];
+                }
+            }
+            reg_weights[q] = T::from_f64(0.5 * wq);
+        }
+        let mut r = 0;
+        let mut p = 0usize;
+        let mut e = 0usize;
+        irr_offsets[0] = 0;
+        let mut vbuf = [0u32; REGION_VERTICES];
+        let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
+        for f in 0..mesh.face_count() {
+            if mesh.is_regular_face(f) {
+                reg_stencils[12 * r..12 * r + 12].copy_from_slice(&mesh.regular_stencil(f));
+                reg_faces[r] = f as u32;
+                r += 1;
+                continue;
+            }
+            let mut err = None;
+            for_each_point(mesh, f, opts.quadrature, |u, v, wq| {
+                match point_stencil(
+                    mesh,
+                    FacePoint {
+                        face: f as u32,
+                        u,
+                        v,
+                    },
+                    &mut vbuf,
+                    &mut wbuf,
+                    ws,
+                ) {
+                    Ok((cnt, _)) => {
+                        irr_vertices[e..e + cnt].copy_from_slice(&vbuf[..cnt]);
+                        for j in 0..cnt {
+                            irr_entries[6 * (e + j)..6 * (e + j) + 6].copy_from_slice(&wbuf[j]);
+                        }
+                        e += cnt;
+                        irr_faces_weights[p] = wq;
+                        p += 1;
+                        irr_offsets[p] = e as u32;
+                    }
+                    Err(x) => err = Some(x),
+                }
+            });
+            if let Some(x) = err {
+                return Err(x.into());
+            }
+        }
+        // Matrix pattern.
+        let mut at = 0usize;
+        row_offsets[0] = 0;
+        let mut buf = [0u32; ROW_CAPACITY];
+        let mut row = 0;
+        for v in 0..l.vertices as u32 {
+            if unknown_of[v as usize] == NONE {
+                continue;
+            }
+            let nc = row_columns(mesh, v, &mut buf)?;
+            cols[at..at + nc].copy_from_slice(&buf[..nc]);
+            at += nc;
+            row += 1;
+            row_offsets[row] = at as u32;
+        }
+        // Boundary size: the diagonal of the fixed vertices' bounding box.
+        let pos = mesh.positions();
+        let mut lo = [T::ZERO; 3];
+        let mut hi = [T::ZERO; 3];
+        let mut first = true;
+        for v in 0..l.vertices {
+            if unknown_of[v] != NONE {
+                continue;
+            }
+            for d in 0..3 {
+                let x = pos[v][d];
+                if first || x < lo[d] {
+                    lo[d] = x;
+                }
+                if first || x > hi[d] {
+                    hi[d] = x;
+                }
+            }
+            first = false;
+        }
+        let boundary_size = norm(sub(hi, lo));
+        Ok(Flow {
+            mesh,
+            layout,
+            opts,
+            unknown_of,
+            reg_faces,
+            reg_stencils,
+            reg_block,
+            reg_weights,
+            irr_offsets,
+            irr_vertices,
+            irr_faces_weights,
+            irr_entries,
+            row_offsets,
+            cols,
+            mass,
+            stiff,
+            old,
+            rhs,
+            cg,
+            boundary_size,
+            steps: 0,
+        })
+    }
+
+    /// The arena sizes and counts.
+    pub fn layout(&self) -> &FlowLayout {
+        &self.layout
+    }
+    /// The mesh (positions move with the flow).
+    pub fn mesh(&self) -> &ControlMesh<'a, T> {
+        self.mesh
+    }
+    /// The diagonal of the fixed vertices' bounding box.
+    pub fn boundary_size(&self) -> T {
+        self.boundary_size
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Calls `visit(face, weight, vertices, weights)` for every quadrature point.
+    fn for_each_qpoint(
+        &self,
+        mut visit: impl FnMut(u32, T, &[u32], &mut dyn Iterator<Item = [T; 6]>),
+    ) {
+        for r in 0..self.reg_faces.len() {
+            let st = &self.reg_stencils[12 * r..12 * r + 12];
+            for q in 0..7 {
+                let block = &self.reg_block[q * 72..q * 72 + 72];
+                let mut it = (0..12).map(|i| {
+                    let b = &block[6 * i..6 * i + 6];
+                    [b[0], b[1], b[2], b[3], b[4], b[5]]
+                });
+                visit(self.reg_faces[r], self.reg_weights[q], st, &mut it);
+            }
+        }
+        for p in 0..self.irr_faces_weights.len() {
+            let (a, b) = (
+                self.irr_offsets[p] as usize,
+                self.irr_offsets[p + 1] as usize,
+            );
+            let vs = &self.irr_vertices[a..b];
+            let ent = &self.irr_entries[6 * a..6 * b];
+            let mut it = (0..b - a).map(|i| {
+                let x = &ent[6 * i..6 * i + 6];
+                [x[0], x[1], x[2], x[3], x[4], x[5]]
+            });
+            visit(u32::MAX, self.irr_faces_weights[p], vs, &mut it);
+        }
+    }
+
+    /// Area and `max |H|` of the current limit surface.
+    pub fn measures(&self) -> Result<Measures<T>, FlowError> {
+        let pos = self.mesh.positions();
+        let mut area = T::ZERO;
+        let mut hmax = T::ZERO;
+        let mut hmax_in = T::ZERO;
+        let mut bad = None;
+        let unknown_of = &*self.unknown_of;
+        self.for_each_qpoint(|face, wq, vs, ws| {
+            let interior = vs.iter().all(|&v| unknown_of[v as usize] != NONE);
+            let mut d = [[T::ZERO; 3]; 6];
+            for (&v, w) in vs.iter().zip(ws) {
+                let x = pos[v as usize];
+                for k in 0..6 {
+                    for c in 0..3 {
+                        d[k][c] += w[k] * x[c];
+                    }
+                }
+            }
+            let (g11, g12, g22) = (dot(d[1], d[1]), dot(d[1], d[2]), dot(d[2], d[2]));
+            let det = g11 * g22 - g12 * g12;
+            if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+                bad = Some(face);
+                return;
+            }
+            let sq = det.sqrt();
+            area += wq * sq;
+            let n = scale(T::ONE / sq, cross(d[1], d[2]));
+            let (b11, b12, b22) = (dot(d[3], n), dot(d[4], n), dot(d[5], n));
+            let h =
+                (b11 * g22 - T::from_f64(2.0) * b12 * g12 + b22 * g11) / (T::from_f64(2.0) * det);
+            if h.abs() > hmax {
+                hmax = h.abs();
+            }
+            if interior && h.abs() > hmax_in {
+                hmax_in = h.abs();
+            }
+        });
+        if let Some(f) = bad {
+            return Err(FlowError::Collapsed {
+                step: self.steps,
+                face: f,
+            });
+        }
+        Ok(Measures {
+            area,
+            max_abs_h: hmax,
+            max_abs_h_interior: hmax_in,
+        })
+    }
+
+    /// Assembles `M` and `L` on the current surface; returns its area.
+    fn assemble(&mut self) -> Result<T, FlowError> {
+        for x in self.mass.iter_mut() {
+            *x = T::ZERO;
+        }
+        for x in self.stiff.iter_mut() {
+            *x = T::ZERO;
+        }
+        let mut area = T::ZERO;
+        let mut bad = None;
+        let pos: &[Vec3<T>] = self.mesh.positions();
+        let mass = &mut *self.mass;
+        let stiff = &mut *self.stiff;
+        let row_offsets = &*self.row_offsets;
+        let cols = &*self.cols;
+        let unknown_of = &*self.unknown_of;
+        let slot = |row: usize, col: u32| -> usize {
+            let (a, b) = (row_offsets[row] as usize, row_offsets[row + 1] as usize);
+            match cols[a..b].binary_search(&col) {
+                Ok(i) => a + i,
+                Err(_) => usize::MAX,
+            }
+        };
+        let mut visit = |face: u32, wq: T, vs: &[u32], ws: &mut dyn Iterator<Item = [T; 6]>| {
+            let mut wv = [[T::ZERO; 3]; REGION_VERTICES];
+            let n = vs.len().min(REGION_VERTICES);
+            let mut xu = [T::ZERO; 3];
+            let mut xv = [T::ZERO; 3];
+            for (i, w) in ws.take(n).enumerate() {
+                wv[i] = [w[0], w[1], w[2]];
+                let x = pos[vs[i] as usize];
+                xu = add(xu, scale(w[1], x));
+                xv = add(xv, scale(w[2], x));
+            }
+            let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
+            let det = g11 * g22 - g12 * g12;
+            if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) || !det.is_finite() {
+                bad = Some(face);
+                return;
+            }
+            let sq = det.sqrt();
+            let ws_ = wq * sq;
+            area += ws_;
+            let inv = T::ONE / det;
+            // G^{-1} (phi_u, phi_v) per entry.
+            let mut ga = [[T::ZERO; 2]; REGION_VERTICES];
+            for i in 0..n {
+                let (pu, pv) = (wv[i][1], wv[i][2]);
+                ga[i] = [(g22 * pu - g12 * pv) * inv, (g11 * pv - g12 * pu) * inv];
+            }
+            for i in 0..n {
+                let row = unknown_of[vs[i] as usize];
+                if row == NONE {
+                    continue;
+                }
+                let row = row as usize;
+                for j in 0..n {
+                    let s = slot(row, vs[j]);
+                    if s == usize::MAX {
+                        continue;
+                    }
+                    let m = ws_ * wv[i][0] * wv[j][0];
+                    let l = ws_ * (ga[i][0] * wv[j][1] + ga[i][1] * wv[j][2]);
+                    mass[s] += m;
+                    stiff[s] += l;
+                }
+            }
+        };
+        // Regular faces, then irregular points (fixed order: same bits every run).
+        for r in 0..self.reg_faces.len() {
+            let st = &self.reg_stencils[12 * r..12 * r + 12];
+            for q in 0..7 {
+                let block = &self.reg_block[q * 72..q * 72 + 72];
+                let mut it = (0..12).map(|i| {
+                    let b = &block[6 * i..6 * i + 6];
+                    [b[0], b[1], b[2], b[3], b[4], b[5]]
+                });
+                visit(self.reg_faces[r], self.reg_weights[q], st, &mut it);
+            }
+        }
+        for p in 0..self.irr_faces_weights.len() {
+            let (a, b) = (
+                self.irr_offsets[p] as usize,
+                self.irr_offsets[p + 1] as usize,
+            );
+            let vs = &self.irr_vertices[a..b];
+            let ent = &self.irr_entries[6 * a..6 * b];
+            let mut it = (0..b - a).map(|i| {
+                let x = &ent[6 * i..6 * i + 6];
+                [x[0], x[1], x[2], x[3], x[4], x[5]]
+            });
+            visit(u32::MAX, self.irr_faces_weights[p], vs, &mut it);
+        }
+        if let Some(f) = bad {
+            return Err(FlowError::Collapsed {
+                step: self.steps,
+                face: f,
+            });
+        }
+        Ok(area)
+    }
+
+    /// One step of the flow.
+    pub fn step(&mut self) -> Result<StepReport<T>, FlowError> {
+        let area = self.assemble()?;
+        self.steps += 1;
+        let step = self.steps;
+        let n = self.layout.unknowns;
+        let nv = self.layout.vertices;
+        {
+            let pos = self.mesh.positions();
+            for v in 0..nv {
+                self.old[3 * v..3 * v + 3].copy_from_slice(&pos[v]);
+            }
+        }
+        let tau = self.opts.tau.map(T::from_f64);
+        // Right-hand sides for the three coordinates.
+        for x in self.rhs.iter_mut() {
+            *x = T::ZERO;
+        }
+        let mut row = 0;
+        for v in 0..nv {
+            if self.unknown_of[v] == NONE {
+                continue;
+            }
+            let (a, b) = (
+                self.row_offsets[row] as usize,
+                self.row_offsets[row + 1] as usize,
+            );
+            for s in a..b {
+                let c = self.cols[s] as usize;
+                let fixed = self.unknown_of[c] == NONE;
+                for d in 0..3 {
+                    let x = self.old[3 * c + d];
+                    let contrib = match tau {
+                        Some(t) => {
+                            if fixed {
+                                -(t * self.stiff[s] * x)
+                            } else {
+                                self.mass[s] * x
+                            }
+                        }
+                        None => {
+                            if fixed {
+                                -(self.stiff[s] * x)
+                            } else {
+                                T::ZERO
+                            }
+                        }
+                    };
+                    self.rhs[3 * row + d] += contrib;
+                }
+            }
+            row += 1;
+        }
+        let _ = n;
+        // Solve per coordinate, warm-started at the current positions.
+        let mut iterations = 0;
+        for d in 0..3 {
+            let it = self.solve(d, tau, step)?;
+            iterations += it;
+        }
+        // New positions, changes, regularization.
+        let mut max_change = T::ZERO;
+        let mut max_normal = T::ZERO;
+        let reg = T::from_f64(self.opts.regularize);
+        let mut row = 0;
+        for v in 0..nv {
+            if self.unknown_of[v] == NONE {
+                continue;
+            }
+            let p_new = [
+                self.rhs[3 * row],
+                self.rhs[3 * row + 1],
+                self.rhs[3 * row + 2],
+            ];
+            row += 1;
+            for c in p_new {
+                if !c.is_finite() {
+                    return Err(FlowError::NonFinite { step });
+                }
+            }
+            self.mesh.positions_mut()[v] = p_new;
+        }
+        // Tangential regularization: move toward the one-ring mean within the tangent plane.
+        if reg > T::ZERO {
+            for v in 0..nv as u32 {
+                if self.unknown_of[v as usize] == NONE {
+                    continue;
+                }
+                let (mean, normal) = ring_mean_and_normal(self.mesh, v);
+                let x = self.mesh.positions()[v as usize];
+                let u0 = sub(mean, x);
+                let t = sub(u0, scale(dot(u0, normal), normal));
+                self.mesh.positions_mut()[v as usize] = add(x, scale(reg, t));
+            }
+        }
+        for v in 0..nv as u32 {
+            if self.unknown_of[v as usize] == NONE {
+                continue;
+            }
+            let old = [
+                self.old[3 * v as usize],
+                self.old[3 * v as usize + 1],
+                self.old[3 * v as usize + 2],
+            ];
+            let dx = sub(self.mesh.positions()[v as usize], old);
+            let ch = norm(dx);
+            if ch > max_change {
+                max_change = ch;
+            }
+            let (_, normal) = ring_mean_and_normal(self.mesh, v);
+            let nc = dot(dx, normal).abs();
+            if nc > max_normal {
+                max_normal = nc;
+            }
+        }
+        Ok(StepReport {
+            step,
+            max_change,
+            max_normal_change: max_normal,
+            area,
+            cg_iterations: iterations,
+        })
+    }
+
+    /// Whether a step's change along the normals is below the tolerance (relative to the
+    /// boundary's size). Tangential motion of control points only reparametrizes the
+    /// surface, so the shape is judged by the normal component; [`StepReport`] gives both.
+    pub fn converged(&self, report: &StepReport<T>) -> bool {
+        report.max_normal_change <= T::from_f64(self.opts.tol) * self.boundary_size
+    }
+
+    /// `y = A x` for the system matrix (`M + tau L` or `L`) on unknown columns.
+    fn apply(&self, tau: Option<T>, x: &[T], y: &mut [T]) {
+        let n = self.layout.unknowns;
+        for r in 0..n {
+            let (a, b) = (
+                self.row_offsets[r] as usize,
+                self.row_offsets[r + 1] as usize,
+            );
+            let mut acc = T::ZERO;
+            for s in a..b {
+                let c = self.unknown_of[self.cols[s] as usize];
+                if c == NONE {
+                    continue;
+                }
+                let m = match tau {
+                    Some(t) => self.mass[s] + t * self.stiff[s],
+                    None => self.stiff[s],
+                };
+                acc += m * x[c as usize];
+            }
+            y[r] = acc;
+        }
+    }
+
+    /// Jacobi-preconditioned conjugate gradients for coordinate `d`; the solution replaces
+    /// the right-hand side in `rhs`. Returns the iterations used.
+    fn solve(&mut self, d: usize, tau: Option<T>, step: u32) -> Result<u32, FlowError> {
+        let cg = core::mem::take(&mut self.cg);
+        let result = self.solve_with(cg, d, tau, step);
+        let n = self.layout.unknowns;
+        if result.is_ok() {
+            for r in 0..n {
+                self.rhs[3 * r + d] = cg[r];
+            }
+        }
+        self.cg = cg;
+        result
+    }
+
+    fn solve_with(
+        &self,
+        cg: &mut [T],
+        d: usize,
+        tau: Option<T>,
+        step: u32,
+    ) -> Result<u32, FlowError> {
+        let n = self.layout.unknowns;
+        // cg = [x | r | z | p | diag]; z also holds A p.
+        let (xs, rest) = cg.split_at_mut(n);
+        let (rs, rest) = rest.split_at_mut(n);
+        let (zs, rest) = rest.split_at_mut(n);
+        let (ps, diag) = rest.split_at_mut(n);
+        // Initial guess: current coordinates of the unknowns.
+        let mut k = 0;
+        for v in 0..self.layout.vertices {
+            if self.unknown_of[v] != NONE {
+                xs[k] = self.old[3 * v + d];
+                k += 1;
+            }
+        }
+        for r in 0..n {
+            let (a, b) = (
+                self.row_offsets[r] as usize,
+                self.row_offsets[r + 1] as usize,
+            );
+            let mut val = T::ONE;
+            for s in a..b {
+                if self.unknown_of[self.cols[s] as usize] == r as u32 {
+                    val = match tau {
+                        Some(t) => self.mass[s] + t * self.stiff[s],
+                        None => self.stiff[s],
+                    };
+                }
+            }
+            diag[r] = if val > T::ZERO { T::ONE / val } else { T::ONE };
+        }
+        self.apply(tau, xs, ps);
+        let mut bnorm = T::ZERO;
+        for r in 0..n {
+            let b = self.rhs[3 * r + d];
+            bnorm += b * b;
+            rs[r] = b - ps[r];
+        }
+        let bnorm = bnorm.sqrt();
+        let tol = T::from_f64(self.opts.cg_tol) * if bnorm > T::ZERO { bnorm } else { T::ONE };
+        let mut rz = T::ZERO;
+        for r in 0..n {
+            zs[r] = diag[r] * rs[r];
+            ps[r] = zs[r];
+            rz += rs[r] * zs[r];
+        }
+        let mut it = 0;
+        let mut rnorm = dot_n(rs, rs).sqrt();
+        while rnorm > tol && it < self.opts.cg_max_iter {
+            self.apply(tau, ps, zs);
+            let pq = dot_n(ps, zs);
+            if pq.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+                break;
+            }
+            let alpha = rz / pq;
+            for r in 0..n {
+                xs[r] += alpha * ps[r];
+                rs[r] -= alpha * zs[r];
+            }
+            let mut rz_new = T::ZERO;
+            for r in 0..n {
+                zs[r] = diag[r] * rs[r];
+                rz_new += rs[r] * zs[r];
+            }
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for r in 0..n {
+                ps[r] = zs[r] + beta * ps[r];
+            }
+            rnorm = dot_n(rs, rs).sqrt();
+            it += 1;
+        }
+        if !rnorm.is_finite() || rnorm > tol * T::from_f64(1e3) {
+            let rel = if bnorm > T::ZERO {
+                (rnorm / bnorm).to_f64()
+            } else {
+                rnorm.to_f64()
+            };
+            let rel = if rel.is_finite() {
+                (rel * 1e9) as u64
+            } else {
+                u64::MAX
+            };
+            return Err(FlowError::SolverFailed {
+                step,
+                residual_e9: rel,
+            });
+        }
+        Ok(it)
+    }
+}
+
+fn dot_n<T: Scalar>(a: &[T], b: &[T]) -> T {
+    let mut s = T::ZERO;
+    for i in 0..a.len() {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+/// The mean of `v`'s one-ring and the control mesh's area-weighted normal at `v`.
+fn ring_mean_and_normal<T: Scalar>(mesh: &ControlMesh<'_, T>, v: u32) -> (Vec3<T>, Vec3<T>) {
+    let pos = mesh.positions();
+    let x = pos[v as usize];
+    let mut sum = [T::ZERO; 3];
+    let mut n = [T::ZERO; 3];
+    let mut count = 0usize;
+    mesh.for_each_outgoing(v, |m, h| {
+        let a = pos[m.target(h) as usize];
+        let b = pos[m.origin(prev(h)) as usize];
+        sum = add(sum, a);
+        count += 1;
+        n = add(n, cross(sub(a, x), sub(b, x)));
+    });
+    let mean = scale(T::ONE / T::from_usize(count.max(1)), sum);
+    let len = norm(n);
+    let normal = if len > T::ZERO {
+        scale(T::ONE / len, n)
+    } else {
+        n
+    };
+    (mean, normal)
+}

@@ -1,0 +1,281 @@
+//! The minimal-surface flow: a flat boundary gives a flat surface, the area never grows,
+//! the catenoid converges to the analytic one as the level rises, f32 follows f64, and
+//! bad inputs are errors.
+
+use soapfilm_core::flow::{Flow, FlowError, FlowLayout, FlowOptions, Measures};
+use soapfilm_core::mesh::TagOptions;
+use soapfilm_core::refine::Refinement;
+use soapfilm_core::tables::StencilWorkspace;
+use soapfilm_core::{evaluate, ControlMesh, Scalar};
+use soapfilm_tests::*;
+
+/// A triangulated cylinder band: `n` points per ring, `rings` interior rings, every
+/// boundary vertex on 3 faces.
+fn band(n: usize, rings: usize, radius: f64, h: f64) -> MeshData {
+    let mut positions = vec![];
+    for j in 0..=rings + 1 {
+        let z = -h + 2.0 * h * j as f64 / (rings + 1) as f64;
+        for i in 0..n {
+            let a = 2.0 * std::f64::consts::PI * (i as f64 + 0.5 * j as f64) / n as f64;
+            positions.push([radius * a.cos(), radius * a.sin(), z]);
+        }
+    }
+    let id = |i: usize, j: usize| (j * n + i % n) as u32;
+    let mut faces = vec![];
+    for j in 0..=rings {
+        for i in 0..n {
+            faces.push([id(i, j), id(i + 1, j), id(i, j + 1)]);
+            faces.push([id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    MeshData { positions, faces }
+}
+
+/// Runs the flow to convergence; returns the measures and the areas along the way.
+fn run<T: Scalar>(
+    mesh: &mut ControlMesh<'_, T>,
+    opts: FlowOptions,
+) -> Result<(Measures<T>, Vec<f64>, u32), FlowError> {
+    let mut ws = StencilWorkspace::new();
+    let layout = FlowLayout::new(mesh, &opts, &mut ws)?;
+    let mut words = vec![0u32; layout.words];
+    let mut scalars = vec![T::ZERO; layout.scalars];
+    let mut flow = Flow::new(mesh, opts, &mut words, &mut scalars, &mut ws)?;
+    let mut areas = vec![];
+    let mut steps = 0;
+    for _ in 0..opts.max_steps {
+        let r = flow.step()?;
+        areas.push(r.area.to_f64());
+        steps = r.step;
+        if flow.converged(&r) {
+            break;
+        }
+    }
+    let m = flow.measures()?;
+    areas.push(m.area.to_f64());
+    Ok((m, areas, steps))
+}
+
+#[test]
+fn flat_boundary_gives_a_flat_surface() {
+    let mut data = grid(5, 5, |_, _| 0.0);
+    // Lift the interior: the flow must bring it back to the plane of the boundary.
+    for (i, p) in data.positions.iter_mut().enumerate() {
+        let (x, y) = (i % 6, i / 6);
+        if x > 0 && x < 5 && y > 0 && y < 5 {
+            p[2] = 0.3 * ((x * y) as f64).sin();
+        }
+    }
+    let mut store = Store::<f64>::new(&data);
+    let mut mesh = store
+        .mesh(&TagOptions {
+            corners: &[0, 5, 30, 35],
+            ..Default::default()
+        })
+        .unwrap();
+    let (m, _, steps) = run(&mut mesh, FlowOptions::default()).unwrap();
+    let zmax = mesh
+        .positions()
+        .iter()
+        .map(|p| p[2].abs())
+        .fold(0.0, f64::max);
+    println!(
+        "flat: {steps} steps, max |z| {zmax:e}, max|H| {:e}",
+        m.max_abs_h
+    );
+    assert!(zmax < 1e-12, "control points off the plane by {zmax}");
+    assert!(m.max_abs_h < 1e-10);
+}
+
+#[test]
+fn area_never_increases() {
+    for tau in [None, Some(0.05)] {
+        let data = band(24, 5, 1.0, 0.5);
+        let mut store = Store::<f64>::new(&data);
+        let mut mesh = store.mesh(&TagOptions::default()).unwrap();
+        let opts = FlowOptions {
+            tau,
+            max_steps: 40,
+            ..Default::default()
+        };
+        let (_, areas, _) = run(&mut mesh, opts).unwrap();
+        println!("tau {tau:?}: areas {:?}", &areas[..areas.len().min(6)]);
+        for w in areas.windows(2) {
+            assert!(
+                w[1] <= w[0] * (1.0 + 1e-12),
+                "area grew from {} to {}",
+                w[0],
+                w[1]
+            );
+        }
+        assert!(areas.last().unwrap() < &(areas[0] * 0.96));
+    }
+}
+
+/// The catenoid `r = a cosh(z / a)` through rings of radius `r0` at `z = +-h`.
+fn catenoid_a(r0: f64, h: f64) -> f64 {
+    // Larger root of a cosh(h / a) = r0 by bisection on [h / 1.2, r0].
+    let f = |a: f64| a * (h / a).cosh() - r0;
+    let (mut lo, mut hi) = (0.55 * r0, r0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Largest radial distance of the limit surface from the catenoid, at 7 points per face.
+fn catenoid_error(mesh: &ControlMesh<'_, f64>, a: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    for f in 0..mesh.face_count() {
+        for (u, v) in [
+            (1.0 / 3.0, 1.0 / 3.0),
+            (0.1, 0.1),
+            (0.8, 0.1),
+            (0.1, 0.8),
+            (0.45, 0.1),
+            (0.1, 0.45),
+            (0.45, 0.45),
+        ] {
+            let p = evaluate(mesh, f, u, v).unwrap().position;
+            let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+            worst = worst.max((r - a * (p[2] / a).cosh()).abs());
+        }
+    }
+    worst
+}
+
+#[test]
+fn catenoid_error_shrinks_with_level() {
+    // Control rings scaled so that the B-spline boundary passes through radius 1 at the
+    // control points; with 48 segments it stays within 1e-6 of the circle in between.
+    let n = 48;
+    let rho = 3.0 / (2.0 + (2.0 * std::f64::consts::PI / n as f64).cos());
+    let data = band(n, 3, rho, 0.5);
+    let mut store = Store::<f64>::new(&data);
+    let base = store.mesh(&TagOptions::default()).unwrap();
+    let a = catenoid_a(1.0, 0.5);
+    let mut errors = vec![];
+    for level in 0..=2 {
+        let e = with_refined(&base, Refinement::Loop, level, |m| {
+            let mut p = m.positions().to_vec();
+            let faces: Vec<[u32; 3]> = (0..m.face_count()).map(|f| m.face(f)).collect();
+            let data = MeshData {
+                positions: p.drain(..).map(|x| x.map(|c| c.to_f64())).collect(),
+                faces,
+            };
+            let mut s = Store::<f64>::new(&data);
+            let mut mesh = s.mesh(&TagOptions::default()).unwrap();
+            let (m, _, steps) = run(
+                &mut mesh,
+                FlowOptions {
+                    tol: 1e-6,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let e = catenoid_error(&mesh, a);
+            println!(
+                "level {level}: {} vertices, {steps} steps, max|H| {:.2e} (interior {:.2e}), area {:.8}, error {e:.2e}",
+                mesh.vertex_count(),
+                m.max_abs_h,
+                m.max_abs_h_interior,
+                m.area
+            );
+            (e, m.max_abs_h)
+        });
+        errors.push(e);
+    }
+    for w in errors.windows(2) {
+        assert!(
+            w[1].0 < 0.6 * w[0].0,
+            "catenoid error did not shrink: {errors:?}"
+        );
+        // max|H| sits in the boundary layer, where the scheme forces the cross-boundary
+        // second derivative to zero: it stays near half the boundary's normal curvature.
+        assert!(w[1].1 < 0.45, "max|H| grew: {errors:?}");
+    }
+}
+
+#[test]
+fn f32_follows_f64() {
+    let data = band(24, 4, 1.0, 0.5);
+    let mut s64 = Store::<f64>::new(&data);
+    let mut s32 = Store::<f32>::new(&data);
+    let mut m64 = s64.mesh(&TagOptions::default()).unwrap();
+    let mut m32 = s32.mesh(&TagOptions::default()).unwrap();
+    let (a, _, _) = run(
+        &mut m64,
+        FlowOptions {
+            max_steps: 8,
+            tol: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (b, _, _) = run(
+        &mut m32,
+        FlowOptions {
+            max_steps: 8,
+            tol: 0.0,
+            cg_tol: 1e-6,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut worst: f64 = 0.0;
+    for (p, q) in m64.positions().iter().zip(m32.positions()) {
+        for d in 0..3 {
+            worst = worst.max((p[d] - q[d] as f64).abs());
+        }
+    }
+    println!(
+        "f32 vs f64 after 8 steps: positions {worst:.1e}, area {} vs {}",
+        a.area, b.area
+    );
+    assert!(worst < 1e-4, "f32 run drifted from f64 by {worst}");
+    assert!((a.area - b.area as f64).abs() < 1e-5 * a.area);
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let mut ws = StencilWorkspace::<f64>::new();
+    let data = icosahedron();
+    let mut store = Store::<f64>::new(&data);
+    let mesh = store.mesh(&TagOptions::default()).unwrap();
+    assert_eq!(
+        FlowLayout::new(&mesh, &FlowOptions::default(), &mut ws),
+        Err(FlowError::NoBoundary)
+    );
+    let data = grid(1, 1, |_, _| 0.0);
+    let mut store = Store::<f64>::new(&data);
+    let mesh = store.mesh(&TagOptions::default()).unwrap();
+    assert_eq!(
+        FlowLayout::new(&mesh, &FlowOptions::default(), &mut ws),
+        Err(FlowError::NoInterior)
+    );
+    // Arenas too small.
+    let data = band(12, 2, 1.0, 0.5);
+    let mut store = Store::<f64>::new(&data);
+    let mut mesh = store.mesh(&TagOptions::default()).unwrap();
+    let layout = FlowLayout::new(&mesh, &FlowOptions::default(), &mut ws).unwrap();
+    let mut words = vec![0u32; layout.words - 1];
+    let mut scalars = vec![0.0; layout.scalars];
+    assert!(matches!(
+        Flow::new(
+            &mut mesh,
+            FlowOptions::default(),
+            &mut words,
+            &mut scalars,
+            &mut ws
+        ),
+        Err(FlowError::Capacity {
+            buffer: "words",
+            ..
+        })
+    ));
+}
