@@ -1,7 +1,9 @@
 //! The `soapfilm` command: a thin layer over `soapfilm-core` that reads meshes, tags them,
 //! and prints limit points, vertex limits and normals.
 
+mod models;
 mod obj;
+mod solve;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -53,8 +55,63 @@ struct MeshArgs {
     beta: BetaArg,
 }
 
+#[derive(clap::Args)]
+struct FlowArgs {
+    /// Refine the initial control mesh this many times (extended Loop) before the flow.
+    #[arg(long, default_value_t = 0)]
+    level: u32,
+    /// Scalar type of the computation.
+    #[arg(long, value_enum, default_value = "f64")]
+    precision: Precision,
+    /// Time step of the semi-implicit flow; `inf` (default) is the steady-state iteration.
+    #[arg(long, default_value = "inf")]
+    tau: String,
+    /// Stop when the largest change along the normals is below TOL times the boundary's size.
+    #[arg(long, default_value_t = 1e-6)]
+    tol: f64,
+    /// Most steps.
+    #[arg(long, default_value_t = 200)]
+    max_steps: u32,
+    /// Weight of the tangential regularization (0: none).
+    #[arg(long, default_value_t = 0.0)]
+    regularize: f64,
+    /// Write the limit surface (OBJ, with normals) here.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Samples per control-face edge in the output.
+    #[arg(long, default_value_t = 4)]
+    tessellate: usize,
+    /// JSON Lines on stdout: one object per step, then the summary.
+    #[arg(long)]
+    json: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Compute the minimal surface spanning the boundary of a control mesh (OBJ); the
+    /// boundary control points (and any crease or corner) stay fixed.
+    Solve {
+        /// Initial control mesh (OBJ triangles).
+        input: PathBuf,
+        /// Extra corner vertices (0-based), comma separated.
+        #[arg(long, value_delimiter = ',')]
+        corner: Vec<u32>,
+        /// Extra crease edges as `a-b` pairs, comma separated.
+        #[arg(long, value_delimiter = ',')]
+        crease: Vec<String>,
+        #[command(flatten)]
+        flow: FlowArgs,
+    },
+    /// Run one of the paper's models (now: catenoid).
+    Example {
+        /// Model name.
+        name: String,
+        /// Boundary resolution (control points per boundary loop).
+        #[arg(long, default_value_t = 32)]
+        segments: usize,
+        #[command(flatten)]
+        flow: FlowArgs,
+    },
     /// Print the limit position and normal of every control vertex: `i x y z nx ny nz`.
     Limit {
         #[command(flatten)]
@@ -226,8 +283,93 @@ fn run_eval<T: Scalar + Display + std::str::FromStr>(
     Ok(())
 }
 
+fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
+    let tau = match a.tau.as_str() {
+        "inf" | "infinity" => None,
+        t => {
+            let x: f64 = t
+                .parse()
+                .with_context(|| format!("--tau `{t}`: not a number"))?;
+            if !(x > 0.0 && x.is_finite()) {
+                bail!("--tau must be positive (or `inf`)");
+            }
+            Some(x)
+        }
+    };
+    if !(a.tol >= 0.0) {
+        bail!("--tol must be >= 0");
+    }
+    Ok(soapfilm_core::flow::FlowOptions {
+        tau,
+        tol: a.tol,
+        max_steps: a.max_steps,
+        regularize: a.regularize,
+        ..Default::default()
+    })
+}
+
+fn run_job(job: solve::Job, precision: Precision) -> Result<()> {
+    let summary = match precision {
+        Precision::F64 => solve::run::<f64>(&job, "f64")?,
+        Precision::F32 => solve::run::<f32>(&job, "f32")?,
+    };
+    if job.json {
+        println!("{summary}");
+    } else {
+        eprintln!("{}", serde_json::to_string_pretty(&summary)?);
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Solve {
+            input,
+            corner,
+            crease,
+            flow,
+        } => {
+            let mesh = obj::read(&input)?;
+            let job = solve::Job {
+                model: input.display().to_string(),
+                mesh,
+                creases: parse_creases(&crease)?,
+                corners: corner,
+                level: flow.level,
+                flow: flow_options(&flow)?,
+                tessellate: flow.tessellate,
+                output: flow.output.clone(),
+                json: flow.json,
+                exact: None,
+            };
+            run_job(job, flow.precision)
+        }
+        Command::Example {
+            name,
+            segments,
+            flow,
+        } => {
+            let (mesh, exact) = match name.as_str() {
+                "catenoid" => models::catenoid(segments)?,
+                other => bail!(
+                    "unknown model `{other}`; known: {}",
+                    models::NAMES.join(", ")
+                ),
+            };
+            let job = solve::Job {
+                model: name.clone(),
+                mesh,
+                creases: vec![],
+                corners: vec![],
+                level: flow.level,
+                flow: flow_options(&flow)?,
+                tessellate: flow.tessellate,
+                output: flow.output.clone(),
+                json: flow.json,
+                exact: Some(exact),
+            };
+            run_job(job, flow.precision)
+        }
         Command::Limit { mesh } => match mesh.precision {
             Precision::F64 => with_mesh::<f64>(&mesh, run_limit),
             Precision::F32 => with_mesh::<f32>(&mesh, run_limit),

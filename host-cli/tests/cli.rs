@@ -209,3 +209,130 @@ fn bad_inputs_give_one_clear_error() {
     assert_fails(&["limit", s, "--crease", "1-3"], "not an edge");
     assert_fails(&["limit", s, "--corner", "9"], "not a vertex");
 }
+
+#[test]
+fn example_catenoid_reports_and_writes_a_surface() {
+    let dir = std::env::temp_dir().join(format!("soapfilm-cat-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("cat.obj");
+    let o = run(&[
+        "example",
+        "catenoid",
+        "--segments",
+        "64",
+        "--json",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    for key in [
+        "model",
+        "level",
+        "precision",
+        "control_vertices",
+        "faces",
+        "steps",
+        "converged",
+        "max_abs_h",
+        "area",
+        "seconds",
+        "max_distance",
+        "boundary_distance",
+        "area_exact",
+    ] {
+        assert!(last.get(key).is_some(), "summary lacks {key}: {last}");
+    }
+    assert_eq!(last["converged"], true);
+    let area = last["area"].as_f64().unwrap();
+    let exact = last["area_exact"].as_f64().unwrap();
+    assert!(
+        (area - exact).abs() < 1e-3 * exact,
+        "area {area} vs {exact}"
+    );
+    // Every step line parses; the OBJ has vertices, normals and faces.
+    for l in text.lines() {
+        let _: serde_json::Value = serde_json::from_str(l).unwrap();
+    }
+    let obj = std::fs::read_to_string(&out).unwrap();
+    assert!(obj.lines().any(|l| l.starts_with("vn ")));
+    assert!(obj.lines().filter(|l| l.starts_with("f ")).count() > 1000);
+}
+
+#[test]
+fn solve_refuses_a_closed_mesh_and_writes_nothing() {
+    let closed = tmp(
+        "tet.obj",
+        "v 1 1 1\nv 1 -1 -1\nv -1 1 -1\nv -1 -1 1\nf 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n",
+    );
+    let out = std::env::temp_dir().join(format!("soapfilm-none-{}.obj", std::process::id()));
+    let o = run(&[
+        "solve",
+        closed.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no boundary"));
+    assert!(!out.exists(), "no output file on failure");
+    assert_fails(&["example", "nosuchmodel"], "unknown model");
+    assert_fails(
+        &["example", "catenoid", "--tau=-1"],
+        "--tau must be positive",
+    );
+}
+
+#[test]
+fn solve_flattens_a_planar_boundary() {
+    // A 3x3 grid with a lifted centre: the minimal surface is the plane.
+    let mut text = String::new();
+    for j in 0..4 {
+        for i in 0..4 {
+            let z = if (1..3).contains(&i) && (1..3).contains(&j) {
+                0.4
+            } else {
+                0.0
+            };
+            text.push_str(&format!("v {i} {j} {z}\n"));
+        }
+    }
+    for j in 0..3 {
+        for i in 0..3 {
+            let a = j * 4 + i + 1;
+            text.push_str(&format!(
+                "f {} {} {}\nf {} {} {}\n",
+                a,
+                a + 1,
+                a + 5,
+                a,
+                a + 5,
+                a + 4
+            ));
+        }
+    }
+    let input = tmp("lifted.obj", &text);
+    let out = std::env::temp_dir().join(format!("soapfilm-flat-{}.obj", std::process::id()));
+    let o = run(&[
+        "solve",
+        input.to_str().unwrap(),
+        "--json",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let obj = std::fs::read_to_string(&out).unwrap();
+    let zmax = obj
+        .lines()
+        .filter(|l| l.starts_with("v "))
+        .map(|l| {
+            l.split_whitespace()
+                .nth(3)
+                .unwrap()
+                .parse::<f64>()
+                .unwrap()
+                .abs()
+        })
+        .fold(0.0, f64::max);
+    assert!(zmax < 1e-12, "surface off the plane by {zmax}");
+}

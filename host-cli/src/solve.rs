@@ -1,0 +1,293 @@
+//! The `solve` and `example` commands: refine the control mesh to the asked level, run the
+//! core's flow, report in human text (stderr) or JSON Lines (stdout), write the surface.
+
+use crate::obj::ObjMesh;
+use anyhow::{anyhow, Context, Result};
+use serde_json::json;
+use soapfilm_core::flow::{Flow, FlowLayout, FlowOptions};
+use soapfilm_core::mesh::{ControlMesh, MeshLayout, TagOptions};
+use soapfilm_core::refine::{refine, refined_size, Refinement};
+use soapfilm_core::tables::StencilWorkspace;
+use soapfilm_core::{evaluate, Scalar};
+use std::fmt::Display;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// An analytic reference surface.
+pub struct Exact {
+    /// Distance from a point to the exact minimal surface.
+    pub distance: Box<dyn Fn([f64; 3]) -> f64>,
+    /// Distance of a point of the limit boundary to the exact boundary curve.
+    pub boundary_distance: Box<dyn Fn([f64; 3]) -> f64>,
+    /// Exact area.
+    pub area: f64,
+}
+
+/// What to solve and how.
+pub struct Job {
+    /// Model name for reports.
+    pub model: String,
+    /// The initial control mesh (its boundary is fixed).
+    pub mesh: ObjMesh,
+    /// Extra creases.
+    pub creases: Vec<[u32; 2]>,
+    /// Extra corners.
+    pub corners: Vec<u32>,
+    /// Loop refinements before the flow (same limit surface, more unknowns).
+    pub level: u32,
+    /// Flow options.
+    pub flow: FlowOptions,
+    /// Samples per control-face edge in the output.
+    pub tessellate: usize,
+    /// Output OBJ.
+    pub output: Option<PathBuf>,
+    /// JSON Lines on stdout.
+    pub json: bool,
+    /// Analytic reference, for the paper's analytic models.
+    pub exact: Option<Exact>,
+}
+
+/// Refines `mesh` `level` times (extended Loop, tags kept) and hands the result to `f`.
+fn with_level<T: Scalar, R>(
+    mesh: &mut ControlMesh<'_, T>,
+    level: u32,
+    f: impl FnOnce(&mut ControlMesh<'_, T>) -> Result<R>,
+) -> Result<R> {
+    if level == 0 {
+        return f(mesh);
+    }
+    let size = refined_size(mesh);
+    let mut p = vec![[T::ZERO; 3]; size.vertices];
+    let mut fc = vec![[0u32; 3]; size.faces];
+    let mut w = vec![0u32; size.words()];
+    let mut b = vec![0u8; size.bytes()];
+    let mut s = vec![T::ZERO; size.scalars()];
+    let mut child = refine(
+        mesh,
+        Refinement::Loop,
+        &mut p,
+        &mut fc,
+        &mut w,
+        &mut b,
+        &mut s,
+    )
+    .map_err(|e| anyhow!("refinement: {e}"))?;
+    with_level(&mut child, level - 1, f)
+}
+
+/// Runs a job in precision `T`; returns the summary object (also printed).
+pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json::Value> {
+    let start = Instant::now();
+    let tags = TagOptions {
+        creases: &job.creases,
+        corners: &job.corners,
+        ..Default::default()
+    };
+    let l = MeshLayout::new(job.mesh.positions.len(), job.mesh.faces.len());
+    let mut p: Vec<[T; 3]> = job
+        .mesh
+        .positions
+        .iter()
+        .map(|x| x.map(T::from_f64))
+        .collect();
+    let mut w = vec![0u32; l.words()];
+    let mut b = vec![0u8; l.bytes()];
+    let mut s = vec![T::ZERO; l.scalars()];
+    let mut base = ControlMesh::new(&mut p, &job.mesh.faces, &mut w, &mut b, &mut s, &tags)
+        .map_err(|e| anyhow!("{}: {e}", job.model))?;
+    with_level(&mut base, job.level, |mesh| {
+        let mut ws = Box::new(StencilWorkspace::<T>::new());
+        let layout = FlowLayout::new(mesh, &job.flow, &mut ws).map_err(|e| anyhow!("{e}"))?;
+        let mut words = vec![0u32; layout.words];
+        let mut scalars = vec![T::ZERO; layout.scalars];
+        let core_bytes = layout.bytes::<T>()
+            + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T>();
+        let mut flow = Flow::new(mesh, job.flow, &mut words, &mut scalars, &mut ws)
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut converged = false;
+        let mut last_change = T::ZERO;
+        for _ in 0..job.flow.max_steps {
+            let r = flow.step().map_err(|e| anyhow!("{e}"))?;
+            last_change = r.max_normal_change;
+            if job.json {
+                println!(
+                    "{}",
+                    json!({"step": r.step, "max_change": r.max_change.to_f64(),
+                           "max_normal_change": r.max_normal_change.to_f64(),
+                           "area": r.area.to_f64(), "cg_iterations": r.cg_iterations})
+                );
+            } else {
+                eprintln!(
+                    "step {:>4}  change {:.3e}  normal {:.3e}  area {:.10}  cg {}",
+                    r.step,
+                    r.max_change.to_f64(),
+                    r.max_normal_change.to_f64(),
+                    r.area.to_f64(),
+                    r.cg_iterations
+                );
+            }
+            if flow.converged(&r) {
+                converged = true;
+                break;
+            }
+        }
+        let m = flow.measures().map_err(|e| anyhow!("{e}"))?;
+        let steps = flow.steps();
+        let size = flow.boundary_size().to_f64();
+        drop(flow);
+        let seconds = start.elapsed().as_secs_f64();
+        let mut summary = json!({
+            "model": job.model,
+            "level": job.level,
+            "precision": precision,
+            "control_vertices": mesh.vertex_count(),
+            "faces": mesh.face_count(),
+            "steps": steps,
+            "converged": converged,
+            "last_normal_change": last_change.to_f64(),
+            "boundary_size": size,
+            "max_abs_h": m.max_abs_h.to_f64(),
+            "max_abs_h_interior": m.max_abs_h_interior.to_f64(),
+            "area": m.area.to_f64(),
+            "core_bytes": core_bytes,
+            "seconds": seconds,
+        });
+        if let Some(ex) = &job.exact {
+            let (d, bd) = distances(mesh, ex)?;
+            summary["max_distance"] = json!(d);
+            summary["boundary_distance"] = json!(bd);
+            summary["area_exact"] = json!(ex.area);
+        }
+        if let Some(out) = &job.output {
+            write_obj(mesh, job.tessellate, out)?;
+        }
+        Ok(summary)
+    })
+}
+
+/// Largest distance of the limit surface (7 points per face) to the exact surface, and
+/// of the limit boundary (points along boundary edges) to the exact boundary.
+fn distances<T: Scalar>(mesh: &ControlMesh<'_, T>, ex: &Exact) -> Result<(f64, f64)> {
+    let mut d: f64 = 0.0;
+    let mut bd: f64 = 0.0;
+    let f64p = |p: [T; 3]| p.map(|c| c.to_f64());
+    for f in 0..mesh.face_count() {
+        for (u, v) in [
+            (1.0 / 3.0, 1.0 / 3.0),
+            (0.1, 0.1),
+            (0.8, 0.1),
+            (0.1, 0.8),
+            (0.45, 0.1),
+            (0.1, 0.45),
+            (0.45, 0.45),
+        ] {
+            let lp =
+                evaluate(mesh, f, T::from_f64(u), T::from_f64(v)).map_err(|e| anyhow!("{e}"))?;
+            d = d.max((ex.distance)(f64p(lp.position)));
+        }
+        for k in 0..3u32 {
+            let h = 3 * f as u32 + k;
+            if mesh.twin(h) != soapfilm_core::mesh::NONE {
+                continue;
+            }
+            for t in [0.0, 0.25, 0.5, 0.75] {
+                let (u, v) = match k {
+                    0 => (t, 0.0),
+                    1 => (1.0 - t, t),
+                    _ => (0.0, 1.0 - t),
+                };
+                let lp = evaluate(mesh, f, T::from_f64(u), T::from_f64(v))
+                    .map_err(|e| anyhow!("{e}"))?;
+                let p = f64p(lp.position);
+                bd = bd.max((ex.boundary_distance)(p));
+                d = d.max((ex.distance)(p));
+            }
+        }
+    }
+    Ok((d, bd))
+}
+
+/// Writes the limit surface as OBJ: each control face sampled on an `n`-per-edge grid,
+/// with normals; written to a temporary file and renamed, so a failure leaves nothing.
+pub fn write_obj<T: Scalar>(mesh: &ControlMesh<'_, T>, n: usize, path: &Path) -> Result<()> {
+    let n = n.max(1);
+    let mut text = String::new();
+    use std::fmt::Write as _;
+    writeln!(
+        text,
+        "# soapfilm limit surface: {} control faces, {n} samples per edge",
+        mesh.face_count()
+    )?;
+    let mut base = 1usize;
+    let mut faces = String::new();
+    for f in 0..mesh.face_count() {
+        let idx = |i: usize, j: usize| -> usize {
+            // Row i has n + 1 - i samples.
+            let mut k = 0;
+            for r in 0..i {
+                k += n + 1 - r;
+            }
+            k + j
+        };
+        for i in 0..=n {
+            for j in 0..=(n - i) {
+                let (u, v) = (j as f64 / n as f64, i as f64 / n as f64);
+                let lp = evaluate(mesh, f, T::from_f64(u), T::from_f64(v))
+                    .map_err(|e| anyhow!("{e}"))?;
+                let p = lp.position.map(|c| c.to_f64());
+                let nn = lp.normal().map(|c| c.to_f64());
+                for c in p.iter().chain(nn.iter()) {
+                    if !c.is_finite() {
+                        return Err(anyhow!("face {f}: the limit surface is not finite"));
+                    }
+                }
+                writeln!(text, "v {} {} {}", p[0], p[1], p[2])?;
+                writeln!(text, "vn {} {} {}", nn[0], nn[1], nn[2])?;
+            }
+        }
+        for i in 0..n {
+            for j in 0..(n - i) {
+                let a = base + idx(i, j);
+                let b = base + idx(i, j + 1);
+                let c = base + idx(i + 1, j);
+                writeln!(faces, "f {a}//{a} {b}//{b} {c}//{c}")?;
+                if j + 1 < n - i {
+                    let d = base + idx(i + 1, j + 1);
+                    writeln!(faces, "f {b}//{b} {d}//{d} {c}//{c}")?;
+                }
+            }
+        }
+        base += (n + 1) * (n + 2) / 2;
+    }
+    text.push_str(&faces);
+    write_atomically(path, text.as_bytes())
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .with_context(|| format!("{}: not a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| -> Result<()> {
+        let mut f = std::fs::File::create(&tmp)
+            .with_context(|| format!("{}: cannot create", tmp.display()))?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
