@@ -290,13 +290,13 @@ fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
             let x: f64 = t
                 .parse()
                 .with_context(|| format!("--tau `{t}`: not a number"))?;
-            if !(x > 0.0 && x.is_finite()) {
+            if x.is_nan() || x <= 0.0 || x.is_infinite() {
                 bail!("--tau must be positive (or `inf`)");
             }
             Some(x)
         }
     };
-    if !(a.tol >= 0.0) {
+    if a.tol.is_nan() || a.tol < 0.0 {
         bail!("--tol must be >= 0");
     }
     Ok(soapfilm_core::flow::FlowOptions {

@@ -135,7 +135,6 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
         let m = flow.measures().map_err(|e| anyhow!("{e}"))?;
         let steps = flow.steps();
         let size = flow.boundary_size().to_f64();
-        drop(flow);
         let seconds = start.elapsed().as_secs_f64();
         let mut summary = json!({
             "model": job.model,
