@@ -11,6 +11,7 @@
 //! |---|---|---|
 //! | [`scalar`] | `f32`/`f64` behind one trait, math through `libm` | — |
 //! | [`rules`] | Loop/Warren `beta`, Biermann's `gamma`, limit-mask weights | Sdc |
+//! | [`boundary`] | initial disk and annulus control meshes spanning boundary control polygons | — |
 //! | [`mesh`] | validated triangles, half-edges, crease edges, vertex tags, sector gammas | Vtr (topology) |
 //! | [`refine`] | one level of extended Loop or midpoint refinement of a whole mesh | Vtr (refinement) |
 //! | [`region`] | a face's neighbourhood and its refinement toward one child | — |
@@ -36,6 +37,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod boundary;
 pub mod boxspline;
 pub mod eval;
 pub mod flow;

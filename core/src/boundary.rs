@@ -1,0 +1,1249 @@
+//! Initial control meshes from closed boundary control polygons: a disk spanning one loop
+//! ([`disk`]) and an annulus spanning two ([`annulus`]), written into caller storage.
+//!
+//! The boundary points are the cubic B-spline control points of the boundary curve. They
+//! become the mesh's boundary vertices in the given order (the first `n` vertices, and for
+//! the annulus also the last `n`); [`crate::ControlMesh::new`] makes the boundary edges
+//! creases, so the limit surface's boundary is that closed cubic B-spline, and the flow
+//! keeps those vertices fixed. Every boundary vertex lies on exactly three faces, so the
+//! boundary patches are regular crease patches; interior vertices have valence 4 to 8
+//! (disk: 6 except on the rings beside a halving strip, which have 5, 6 or 7, and the
+//! centre) or exactly 6 (annulus).
+//!
+//! The interior is only the flow's initial surface, but it is a sound triangulation:
+//! manifold, consistently oriented, and without degenerate or folded triangles (checked on
+//! the result, see [`BoundaryError::Folded`]).
+//!
+//! ## The disk
+//!
+//! Topology lives on a parameter disk of concentric rings. Ring 0 is the boundary (`n`
+//! points at angles `2 pi i / n`); ring `k` has `a_k` points at angles
+//! `2 pi (phi_k + j / a_k)` and radius `r_k`. Consecutive rings are joined by one strip of
+//! `a_k + a_{k+1}` triangles, either
+//!
+//! * *regular*: same count, the inner ring turned by half a spacing (a vertex between two
+//!   regular strips has valence 6), or
+//! * *halving*: `a_{k+1} = ceil(a_k / 2)`, vertex 0 kept in place (each outer vertex is
+//!   the apex of at most one inner edge, each inner vertex of one or two outer edges, so
+//!   the vertices on either side have valence 5, 6 or 7).
+//!
+//! The triangles of a strip follow the angular order of the edge midpoints of both rings
+//! (compared in exact integer arithmetic), so each outer edge's apex is the inner vertex
+//! nearest in angle and vice versa; no triangle is flipped in the parameter disk. The
+//! outermost two strips are regular (ring 1 has `n` points, so each boundary vertex has
+//! three faces, and each ring-1 vertex valence 6); further in, a level has two regular
+//! strips before its halving strip for counts of at least 28, one for 20 to 27, none
+//! below. Triangles therefore grow toward the centre (about twice per three rings), the
+//! graded mesh has about `6 n` vertices and `11 n` faces, and a ring of at most 8 points
+//! is closed by a centre vertex of that valence (a single triangle for `n = 3`).
+//!
+//! Radii follow conformal (log-polar) spacing: `r_{k+1} = r_k exp(-pi sqrt(3) / a)` for a
+//! regular strip (equilateral triangles in `(ln r, angle)`), `r_k exp(-2 pi / a)` for a
+//! halving strip (right isosceles ones), 10% more before the centre fan, and fixed
+//! radii of ring 1 for `n <= 8`. On a circle the smallest angle is 20 degrees for `n = 3`,
+//! 30 for `n = 4` and at least 30 (usually 35 to 45) otherwise.
+//!
+//! Positions map the parameter disk onto the loop: with `c` the area centroid of the loop
+//! projected onto its plane (through the mean of the points, normal `N` along the loop's
+//! vector area, Newell's normal), `B(phi)` the boundary polygon at index parameter
+//! `phi n` (linear between consecutive points) and `h(phi) = (B(phi) - c) . N` its height,
+//!
+//! `P(r, phi) = c + r (B(phi) - c) + (r^2 - r) h(phi) N`:
+//!
+//! in the plane, concentric scaled copies of the loop toward `c`; out of it, heights
+//! decaying as `r^2` (the harmonic extension of a loop's `cos 2 phi` saddle mode), so the
+//! surface is flat at its centre instead of a cone. The centre's height is the points'
+//! mean height.
+//!
+//! Faces are counter-clockwise in the parameter disk, so normals point to the side from
+//! which the boundary loop runs counter-clockwise (along `N`).
+//!
+//! ### Limitations
+//!
+//! The parameter angle is the point index, so the points should be spread fairly evenly
+//! around `c` (as the control points of a uniformly parametrized curve are). The loop's
+//! projection onto its plane must be star-shaped about `c` (every ray from `c` crosses it
+//! once) and free of sharp reflex corners: three faces cannot turn an L-shape's 270-degree
+//! inner corner between scaled copies of the loop. Otherwise some triangle folds, and
+//! [`disk`] reports [`BoundaryError::Folded`] instead of returning a folded mesh. Such
+//! loops, and arbitrary ones (non-star-shaped, knotted, far from planar), need a control
+//! mesh made by the user.
+//!
+//! ## The annulus
+//!
+//! Two loops of `n` points each, joined by `rings` interior rings of `n` points placed
+//! linearly between corresponding points, and `rings + 1` regular strips: quads
+//! `(i, i+1)` between consecutive rings, each split by the diagonal from ring `k`, point
+//! `i + 1` to ring `k + 1`, point `i`. Every interior vertex has valence 6, every boundary
+//! vertex three faces.
+
+use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
+
+/// What [`disk`] or [`annulus`] built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Built {
+    /// Vertices written to the front of `positions`.
+    pub vertices: usize,
+    /// Triangles written to the front of `faces`.
+    pub faces: usize,
+    /// Boundary vertices among them (`n` for a disk, `2 n` for an annulus).
+    pub boundary: usize,
+}
+
+/// Why a boundary could not be spanned. Small and `Copy`; points are numbered as the
+/// mesh vertices they would become.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoundaryError {
+    /// A loop has fewer than three points.
+    TooFewPoints,
+    /// A coordinate is NaN or infinite.
+    NonFinite {
+        /// The point (mesh vertex number).
+        point: u32,
+    },
+    /// A point coincides with the one before it (a zero-length edge); for the closing
+    /// edge, the last point (a loop must not repeat its first point at the end).
+    Degenerate {
+        /// The point (mesh vertex number).
+        point: u32,
+    },
+    /// The loop encloses no area: its vector area is zero (collinear points, or lobes
+    /// of opposite sense that cancel, as in a figure eight).
+    ZeroArea,
+    /// The two loops of an annulus have different numbers of points.
+    CountMismatch,
+    /// A caller buffer is too short: `positions` is checked first, then `faces`. (A mesh
+    /// with more vertices than `u32` indices address is reported with `provided` equal
+    /// to `u32::MAX`.)
+    Capacity {
+        /// Elements needed.
+        needed: usize,
+        /// Elements provided.
+        provided: usize,
+    },
+    /// A triangle of the result is folded or degenerate: for a disk, its projected area
+    /// on the loop's plane is not positive (equivalently, its normal does not point along
+    /// the average normal, the loop's vector area), which happens when the loop is not
+    /// star-shaped about its centroid, has a sharp reflex corner or very uneven spacing
+    /// (see the [module documentation](self)); for an annulus, its area is zero.
+    Folded {
+        /// The face.
+        face: u32,
+    },
+}
+
+impl core::fmt::Display for BoundaryError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            BoundaryError::TooFewPoints => {
+                write!(f, "a boundary loop needs at least three points")
+            }
+            BoundaryError::NonFinite { point } => {
+                write!(f, "boundary point {point} has a NaN or infinite coordinate")
+            }
+            BoundaryError::Degenerate { point } => write!(
+                f,
+                "boundary point {point} coincides with the previous one (zero-length edge; do not repeat the first point at the end)"
+            ),
+            BoundaryError::ZeroArea => write!(
+                f,
+                "the boundary loop encloses no area (collinear points, or lobes that cancel)"
+            ),
+            BoundaryError::CountMismatch => {
+                write!(f, "the two loops of an annulus must have the same number of points")
+            }
+            BoundaryError::Capacity { needed, provided } => write!(
+                f,
+                "capacity exceeded: buffer holds {provided} elements, {needed} are needed"
+            ),
+            BoundaryError::Folded { face } => write!(
+                f,
+                "face {face} of the initial mesh folds over or is degenerate (a disk needs a loop star-shaped about its centroid, without sharp reflex corners); supply a control mesh"
+            ),
+        }
+    }
+}
+
+/// A ring of at most this many points is closed by a centre vertex.
+const CLOSE_AT: usize = 8;
+
+/// Radius of ring 1 for `n = 3..=8` (then closed): maximizes the smallest angle for a
+/// regular `n`-gon.
+const CLOSING_RADIUS: [f64; 6] = [0.37, 0.425, 0.475, 0.515, 0.555, 0.585];
+
+/// A halving strip to a ring that is then closed takes this many outer spacings (one
+/// otherwise): the centre fan wants a slightly smaller ring.
+const CLOSING_HALVING_STEP: f64 = 1.1;
+
+/// How ring `k` is joined to what lies inside it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Step {
+    /// A regular strip to a ring of the same count.
+    Regular,
+    /// A halving strip to a ring of `ceil(count / 2)` points.
+    Halve,
+    /// A centre vertex with a fan of `count` triangles.
+    Fan,
+    /// One triangle (the ring has three points).
+    Triangle,
+}
+
+/// The ring schedule of a disk: the count of the current ring and how many regular strips
+/// its level has had. Integer-only, so that [`disk_size`] is a `const fn`.
+#[derive(Clone, Copy, Debug)]
+struct Rings {
+    count: usize,
+    done: usize,
+    level0: bool,
+}
+
+impl Rings {
+    const fn new(n: usize) -> Self {
+        Rings {
+            count: n,
+            done: 0,
+            level0: true,
+        }
+    }
+
+    /// Regular strips per level: two at the boundary; further in, at most two, and only as
+    /// many as keep the triangles from shrinking toward the centre (a regular strip
+    /// shrinks the radius by `exp(-5.44 / a)`, a halving one by `exp(-6.28 / a)`; a level
+    /// that halves the count may shrink it by at most one half).
+    const fn regular_strips(&self) -> usize {
+        if self.level0 || self.count >= 28 {
+            2
+        } else if self.count >= 20 {
+            1
+        } else {
+            0
+        }
+    }
+
+    const fn step(&self) -> Step {
+        if self.level0 && self.done == 0 {
+            Step::Regular
+        } else if self.count <= CLOSE_AT {
+            if self.count == 3 {
+                Step::Triangle
+            } else {
+                Step::Fan
+            }
+        } else if self.done < self.regular_strips() {
+            Step::Regular
+        } else {
+            Step::Halve
+        }
+    }
+
+    const fn advance(self) -> Self {
+        match self.step() {
+            Step::Regular => Rings {
+                count: self.count,
+                done: self.done + 1,
+                level0: self.level0,
+            },
+            Step::Halve => Rings {
+                count: self.count.div_ceil(2),
+                done: 0,
+                level0: false,
+            },
+            Step::Fan | Step::Triangle => self,
+        }
+    }
+}
+
+/// `(vertices, faces)` of the mesh [`disk`] builds for a loop of `n` points (exact; zero
+/// for `n < 3`): about `6 n` vertices and `11 n` faces (3001 and 5488 for `n = 512`).
+pub const fn disk_size(n: usize) -> (usize, usize) {
+    if n < 3 {
+        return (0, 0);
+    }
+    let mut s = Rings::new(n);
+    let mut v = n;
+    let mut f = 0usize;
+    loop {
+        let a = s.count;
+        match s.step() {
+            Step::Regular => {
+                v = v.saturating_add(a);
+                f = f.saturating_add(a.saturating_mul(2));
+            }
+            Step::Halve => {
+                let b = a.div_ceil(2);
+                v = v.saturating_add(b);
+                f = f.saturating_add(a).saturating_add(b);
+            }
+            Step::Fan => return (v.saturating_add(1), f.saturating_add(a)),
+            Step::Triangle => return (v, f.saturating_add(1)),
+        }
+        s = s.advance();
+    }
+}
+
+/// `(vertices, faces)` of the mesh [`annulus`] builds for two loops of `n` points and
+/// `rings` interior rings: `(n (rings + 2), 2 n (rings + 1))` (zero for `n < 3`).
+pub const fn annulus_size(n: usize, rings: usize) -> (usize, usize) {
+    if n < 3 {
+        return (0, 0);
+    }
+    (
+        n.saturating_mul(rings.saturating_add(2)),
+        n.saturating_mul(2).saturating_mul(rings.saturating_add(1)),
+    )
+}
+
+fn check_capacity(
+    vertices: usize,
+    faces: usize,
+    positions: usize,
+    face_buf: usize,
+) -> Result<(), BoundaryError> {
+    if positions < vertices {
+        return Err(BoundaryError::Capacity {
+            needed: vertices,
+            provided: positions,
+        });
+    }
+    if face_buf < faces {
+        return Err(BoundaryError::Capacity {
+            needed: faces,
+            provided: face_buf,
+        });
+    }
+    if vertices >= u32::MAX as usize {
+        return Err(BoundaryError::Capacity {
+            needed: vertices,
+            provided: u32::MAX as usize,
+        });
+    }
+    Ok(())
+}
+
+/// Finite coordinates, no zero-length edge. `first` is the mesh number of point 0.
+fn check_loop<T: Scalar>(pts: &[Vec3<T>], first: usize) -> Result<(), BoundaryError> {
+    let n = pts.len();
+    let mut big = T::ZERO;
+    for (i, p) in pts.iter().enumerate() {
+        for &x in p {
+            if !x.is_finite() {
+                return Err(BoundaryError::NonFinite {
+                    point: (first + i) as u32,
+                });
+            }
+            if x.abs() > big {
+                big = x.abs();
+            }
+        }
+    }
+    // Points closer than a few units in the last place of the coordinates coincide.
+    let tol = T::from_f64(4.0) * T::EPSILON * big;
+    for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        let e = sub(pts[j], pts[i]);
+        if e[0].abs() <= tol && e[1].abs() <= tol && e[2].abs() <= tol {
+            let point = if j == 0 { n - 1 } else { j };
+            return Err(BoundaryError::Degenerate {
+                point: (first + point) as u32,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The loop's centre `c` and unit normal `N` (along its vector area).
+struct Frame<T> {
+    centre: Vec3<T>,
+    normal: Vec3<T>,
+}
+
+fn frame<T: Scalar>(pts: &[Vec3<T>]) -> Result<Frame<T>, BoundaryError> {
+    let n = pts.len();
+    let mut mean = [T::ZERO; 3];
+    for &p in pts {
+        mean = add(mean, p);
+    }
+    mean = scale(T::ONE / T::from_usize(n), mean);
+    let q = |i: usize| sub(pts[i % n], mean);
+    let mut va = [T::ZERO; 3];
+    let mut mag = T::ZERO;
+    for i in 0..n {
+        let (a, b) = (q(i), q(i + 1));
+        va = add(va, cross(a, b));
+        mag += norm(a) * norm(b);
+    }
+    let len = norm(va);
+    if !len.is_finite() || len <= T::from_f64(64.0) * T::EPSILON * mag {
+        return Err(BoundaryError::ZeroArea);
+    }
+    let normal = scale(T::ONE / len, va);
+    // Area centroid of the projected polygon (a fan of triangles from the mean).
+    let mut acc = [T::ZERO; 3];
+    let mut area = T::ZERO;
+    for i in 0..n {
+        let (a, b) = (q(i), q(i + 1));
+        let w = dot(cross(a, b), normal);
+        area += w;
+        acc = add(acc, scale(w, add(a, b)));
+    }
+    let cen = scale(T::ONE / (T::from_f64(3.0) * area), acc);
+    let cen = sub(cen, scale(dot(cen, normal), normal));
+    Ok(Frame {
+        centre: add(mean, cen),
+        normal,
+    })
+}
+
+/// Appends one strip joining an outer ring (`a` points from `outer`) to an inner ring
+/// (`b` points from `inner`) to `faces[*nf..]`. `halving`: the inner ring keeps the
+/// outer ring's phase; otherwise `a == b` and it is turned by half a spacing.
+///
+/// Triangles follow the angular order of edge midpoints: outer edge `i` at
+/// `(2 i + 1) / (2 a)`, inner edge `j` at `(2 j + 1) / (2 b)` (halving) or `(j + 1) / a`
+/// (regular), in turns from the outer ring's phase; ties go to the outer edge.
+fn strip(
+    faces: &mut [[u32; 3]],
+    nf: &mut usize,
+    outer: usize,
+    a: usize,
+    inner: usize,
+    b: usize,
+    halving: bool,
+) {
+    let key_outer = |i: usize| -> u128 {
+        if halving {
+            (2 * i as u128 + 1) * b as u128
+        } else {
+            2 * i as u128 + 1
+        }
+    };
+    let key_inner = |j: usize| -> u128 {
+        if halving {
+            (2 * j as u128 + 1) * a as u128
+        } else {
+            2 * j as u128 + 2
+        }
+    };
+    let o = |i: usize| (outer + i % a) as u32;
+    let p = |j: usize| (inner + j % b) as u32;
+    let (mut i, mut j) = (0, 0);
+    while i < a || j < b {
+        if j == b || (i < a && key_outer(i) <= key_inner(j)) {
+            faces[*nf] = [o(i), o(i + 1), p(j)];
+            i += 1;
+        } else {
+            faces[*nf] = [p(j), o(i), p(j + 1)];
+            j += 1;
+        }
+        *nf += 1;
+    }
+}
+
+/// Rejects a face with `sin(angle) <= 16 eps` between its edges at vertex 0, or (when
+/// `normal` is given) a non-positive projected area along `normal`.
+fn check_faces<T: Scalar>(
+    positions: &[Vec3<T>],
+    faces: &[[u32; 3]],
+    normal: Option<Vec3<T>>,
+) -> Result<(), BoundaryError> {
+    let tol = T::from_f64(16.0) * T::EPSILON;
+    let tol2 = tol * tol;
+    for (f, tri) in faces.iter().enumerate() {
+        let p0 = positions[tri[0] as usize];
+        let e1 = sub(positions[tri[1] as usize], p0);
+        let e2 = sub(positions[tri[2] as usize], p0);
+        let x = cross(e1, e2);
+        let bound = tol2 * dot(e1, e1) * dot(e2, e2);
+        let ok = match normal {
+            Some(nrm) => {
+                let a = dot(x, nrm);
+                a > T::ZERO && a * a > bound
+            }
+            None => dot(x, x) > bound,
+        };
+        if !ok {
+            return Err(BoundaryError::Folded { face: f as u32 });
+        }
+    }
+    Ok(())
+}
+
+/// Builds a disk-like control mesh spanning the closed loop `boundary` (cubic B-spline
+/// control points, not repeating the first point at the end) into `positions` and
+/// `faces`, which must hold at least [`disk_size`]`(boundary.len())` elements.
+///
+/// Vertices `0..n` are the boundary points in the given order; the loop should run
+/// counter-clockwise seen from the side the normals are to point to (faces are
+/// counter-clockwise from there). See the [module documentation](self) for the scheme.
+/// Errors: [`BoundaryError::TooFewPoints`], [`BoundaryError::Capacity`],
+/// [`BoundaryError::NonFinite`], [`BoundaryError::Degenerate`],
+/// [`BoundaryError::ZeroArea`], and [`BoundaryError::Folded`] when the loop is not
+/// star-shaped enough for the interpolation (then a user control mesh is needed).
+/// On error, the buffers' contents are unspecified.
+pub fn disk<T: Scalar>(
+    boundary: &[Vec3<T>],
+    positions: &mut [Vec3<T>],
+    faces: &mut [[u32; 3]],
+) -> Result<Built, BoundaryError> {
+    let n = boundary.len();
+    if n < 3 {
+        return Err(BoundaryError::TooFewPoints);
+    }
+    let (vertices, face_count) = disk_size(n);
+    check_capacity(vertices, face_count, positions.len(), faces.len())?;
+    check_loop(boundary, 0)?;
+    let fr = frame(boundary)?;
+    let (c, nrm) = (fr.centre, fr.normal);
+
+    // The map from the parameter disk: ring radius `r`, angle `phi` in turns.
+    let place = |r: f64, phi: f64| -> Vec3<T> {
+        let u = phi - libm::floor(phi);
+        let t = u * n as f64;
+        let fl = libm::floor(t);
+        let i = (fl as usize) % n;
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        let f = T::from_f64(t - fl);
+        let b = add(boundary[i], scale(f, sub(boundary[j], boundary[i])));
+        let d = sub(b, c);
+        let h = dot(d, nrm);
+        let r = T::from_f64(r);
+        add(add(c, scale(r, d)), scale((r * r - r) * h, nrm))
+    };
+
+    positions[..n].copy_from_slice(boundary);
+    let sqrt3_pi = libm::sqrt(3.0) * core::f64::consts::PI;
+    let mut nv = n;
+    let mut nf = 0;
+    let mut base = 0;
+    let mut phase = 0.0f64;
+    let mut lambda = 0.0f64; // -ln r
+    let mut s = Rings::new(n);
+    loop {
+        let a = s.count;
+        let step = s.step();
+        let closing = matches!(s.advance().step(), Step::Fan | Step::Triangle);
+        let b = match step {
+            Step::Regular => {
+                phase += 0.5 / a as f64;
+                if closing {
+                    // Only for n <= 8, from the boundary: radii maximizing the smallest
+                    // angle of a regular n-gon's mesh.
+                    lambda = -libm::log(CLOSING_RADIUS[a.min(8) - 3]);
+                } else {
+                    lambda += sqrt3_pi / a as f64;
+                }
+                a
+            }
+            Step::Halve => {
+                let b = a.div_ceil(2);
+                let k = if closing { CLOSING_HALVING_STEP } else { 1.0 };
+                lambda += k * 2.0 * core::f64::consts::PI / a as f64;
+                b
+            }
+            Step::Fan => {
+                positions[nv] = c;
+                for j in 0..a {
+                    let k = if j + 1 == a { 0 } else { j + 1 };
+                    faces[nf] = [(base + j) as u32, (base + k) as u32, nv as u32];
+                    nf += 1;
+                }
+                nv += 1;
+                break;
+            }
+            Step::Triangle => {
+                faces[nf] = [base as u32, base as u32 + 1, base as u32 + 2];
+                nf += 1;
+                break;
+            }
+        };
+        let r = libm::exp(-lambda);
+        for j in 0..b {
+            positions[nv + j] = place(r, phase + j as f64 / b as f64);
+        }
+        strip(faces, &mut nf, base, a, nv, b, step == Step::Halve);
+        base = nv;
+        nv += b;
+        s = s.advance();
+    }
+    check_faces(&positions[..nv], &faces[..nf], Some(nrm))?;
+    Ok(Built {
+        vertices: nv,
+        faces: nf,
+        boundary: n,
+    })
+}
+
+/// Builds an annulus spanning two closed loops of the same number `n` of points into
+/// `positions` and `faces`, which must hold at least [`annulus_size`]`(n, rings)`
+/// elements.
+///
+/// Vertices `0..n` are `outer_or_first`, the last `n` are `second`, both in the given
+/// order; between them `rings` rings of `n` points interpolate linearly between
+/// corresponding points (`rings = 0` joins the loops by one strip). Both loops run the
+/// same way round: face normals follow `(first loop's direction) x (toward the second
+/// loop)`. For coaxial loops both counter-clockwise seen from `+z`, the first below (a
+/// catenoid), normals point away from the axis; for concentric loops in a plane, both
+/// counter-clockwise, the outer one first, normals point to `+z`.
+///
+/// Errors: [`BoundaryError::TooFewPoints`], [`BoundaryError::CountMismatch`],
+/// [`BoundaryError::Capacity`], [`BoundaryError::NonFinite`],
+/// [`BoundaryError::Degenerate`] (points numbered as mesh vertices), and
+/// [`BoundaryError::Folded`] for a zero-area triangle (e.g. corresponding points that
+/// coincide).
+pub fn annulus<T: Scalar>(
+    outer_or_first: &[Vec3<T>],
+    second: &[Vec3<T>],
+    rings: usize,
+    positions: &mut [Vec3<T>],
+    faces: &mut [[u32; 3]],
+) -> Result<Built, BoundaryError> {
+    let n = outer_or_first.len();
+    if n < 3 || second.len() < 3 {
+        return Err(BoundaryError::TooFewPoints);
+    }
+    if second.len() != n {
+        return Err(BoundaryError::CountMismatch);
+    }
+    let (vertices, face_count) = annulus_size(n, rings);
+    check_capacity(vertices, face_count, positions.len(), faces.len())?;
+    check_loop(outer_or_first, 0)?;
+    check_loop(second, vertices - n)?;
+    let levels = rings + 1;
+    for k in 0..=levels {
+        let row = &mut positions[k * n..(k + 1) * n];
+        if k == 0 {
+            row.copy_from_slice(outer_or_first);
+        } else if k == levels {
+            row.copy_from_slice(second);
+        } else {
+            let t = T::from_f64(k as f64 / levels as f64);
+            for (j, p) in row.iter_mut().enumerate() {
+                let a = outer_or_first[j];
+                *p = add(a, scale(t, sub(second[j], a)));
+            }
+        }
+    }
+    let mut nf = 0;
+    for k in 0..levels {
+        strip(faces, &mut nf, k * n, n, (k + 1) * n, n, false);
+    }
+    check_faces(&positions[..vertices], &faces[..nf], None)?;
+    Ok(Built {
+        vertices,
+        faces: nf,
+        boundary: 2 * n,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::mesh::{ControlMesh, MeshLayout, TagOptions};
+    use crate::rules::VertexTag;
+    use crate::scalar::normalize;
+    use std::vec;
+    use std::vec::Vec;
+
+    fn circle(n: usize) -> Vec<Vec3<f64>> {
+        ellipse(n, 1.0, 1.0)
+    }
+
+    fn ellipse(n: usize, a: f64, b: f64) -> Vec<Vec3<f64>> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
+                [a * t.cos(), b * t.sin(), 0.0]
+            })
+            .collect()
+    }
+
+    fn saddle(n: usize) -> Vec<Vec3<f64>> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
+                [t.cos(), t.sin(), 0.3 * (2.0 * t).cos()]
+            })
+            .collect()
+    }
+
+    /// Star-shaped, non-convex: `r = 1 + 0.3 cos 5t`.
+    fn star(n: usize) -> Vec<Vec3<f64>> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
+                let r = 1.0 + 0.3 * (5.0 * t).cos();
+                [r * t.cos(), r * t.sin(), 0.0]
+            })
+            .collect()
+    }
+
+    fn build_disk(b: &[Vec3<f64>]) -> (Vec<Vec3<f64>>, Vec<[u32; 3]>) {
+        let (nv, nf) = disk_size(b.len());
+        let mut pos = vec![[0.0; 3]; nv];
+        let mut faces = vec![[0u32; 3]; nf];
+        let built = disk(b, &mut pos, &mut faces).unwrap();
+        assert_eq!(
+            built,
+            Built {
+                vertices: nv,
+                faces: nf,
+                boundary: b.len()
+            }
+        );
+        (pos, faces)
+    }
+
+    fn min_angle_deg(pos: &[Vec3<f64>], faces: &[[u32; 3]]) -> f64 {
+        let mut min = 180.0f64;
+        for tri in faces {
+            for k in 0..3 {
+                let p = |i: usize| pos[tri[(k + i) % 3] as usize];
+                let (e1, e2) = (sub(p(1), p(0)), sub(p(2), p(0)));
+                min = min.min(libm::atan2(norm(cross(e1, e2)), dot(e1, e2)).to_degrees());
+            }
+        }
+        min
+    }
+
+    #[derive(Debug, Default)]
+    struct Stats {
+        valence: [usize; 17],
+        min_angle_deg: f64,
+        irregular: usize,
+    }
+
+    /// Validates with `ControlMesh::new`, checks the boundary (Crease, 3 faces), interior
+    /// valences in `lo..=hi`, positive projected areas along `normal` (if given), evaluates
+    /// every face. Returns valence statistics.
+    fn check<T: Scalar>(
+        pos: &mut [Vec3<T>],
+        faces: &[[u32; 3]],
+        boundary: &[usize],
+        lo: usize,
+        hi: usize,
+        normal: Option<Vec3<f64>>,
+    ) -> Stats {
+        let mut st = Stats::default();
+        let to64 = |p: Vec3<T>| [p[0].to_f64(), p[1].to_f64(), p[2].to_f64()];
+        for tri in faces {
+            let p: Vec<Vec3<f64>> = tri.iter().map(|&i| to64(pos[i as usize])).collect();
+            if let Some(nrm) = normal {
+                let a = dot(cross(sub(p[1], p[0]), sub(p[2], p[0])), nrm);
+                assert!(a > 0.0, "face {tri:?} has projected area {a}");
+            }
+        }
+        let p64: Vec<Vec3<f64>> = pos.iter().map(|&p| to64(p)).collect();
+        st.min_angle_deg = min_angle_deg(&p64, faces);
+        let layout = MeshLayout::new(pos.len(), faces.len());
+        let mut words = vec![0u32; layout.words()];
+        let mut bytes = vec![0u8; layout.bytes()];
+        let mut scalars = vec![T::ZERO; layout.scalars()];
+        let mesh = ControlMesh::new(
+            pos,
+            faces,
+            &mut words,
+            &mut bytes,
+            &mut scalars,
+            &TagOptions::default(),
+        )
+        .unwrap();
+        for v in 0..mesh.vertex_count() as u32 {
+            let count = mesh.for_each_outgoing(v, |_, _| {});
+            if boundary.contains(&(v as usize)) {
+                assert!(mesh.is_boundary_vertex(v), "vertex {v}");
+                assert_eq!(mesh.tag(v), VertexTag::Crease, "vertex {v}");
+                assert_eq!(count, 3, "boundary vertex {v} has {count} faces");
+            } else {
+                assert!(!mesh.is_boundary_vertex(v), "vertex {v}");
+                assert_eq!(mesh.tag(v), VertexTag::Smooth, "vertex {v}");
+                assert!(
+                    (lo..=hi).contains(&count),
+                    "interior vertex {v} has valence {count}"
+                );
+                st.valence[count] += 1;
+                if count != 6 {
+                    st.irregular += 1;
+                }
+            }
+        }
+        let third = T::from_f64(1.0 / 3.0);
+        for f in 0..mesh.face_count() {
+            for (u, v) in [
+                (third, third),
+                (T::ZERO, T::ZERO),
+                (T::from_f64(0.5), T::ZERO),
+            ] {
+                let lp = crate::evaluate(&mesh, f, u, v).unwrap();
+                let ok = lp
+                    .position
+                    .iter()
+                    .chain(&lp.du)
+                    .chain(&lp.dv)
+                    .all(|x| x.is_finite());
+                assert!(ok, "face {f} at ({u:?}, {v:?}): {lp:?}");
+                if let (Some(nrm), false) = (normal, lp.singular) {
+                    let d = dot(to64(lp.normal()), nrm);
+                    assert!(d > 0.0, "face {f}: limit normal against the loop's normal");
+                }
+            }
+        }
+        st
+    }
+
+    fn check_disk(b: &[Vec3<f64>]) -> Stats {
+        let (mut pos, faces) = build_disk(b);
+        let nrm = normalize((0..b.len()).fold([0.0; 3], |acc, i| {
+            add(acc, cross(b[i], b[(i + 1) % b.len()]))
+        }));
+        let boundary: Vec<usize> = (0..b.len()).collect();
+        check(&mut pos, &faces, &boundary, 4, 8, Some(nrm))
+    }
+
+    #[test]
+    fn disk_sizes_are_exact_and_euler() {
+        for n in 3..2100 {
+            let (v, f) = disk_size(n);
+            // A disk: V - E + F = 1 with 2 E = 3 F + n.
+            assert_eq!(3 * f + n, 2 * (v + f - 1), "n = {n}");
+            assert!(v <= 12 * n + 10, "n = {n}: {v} vertices");
+        }
+        assert_eq!(disk_size(2), (0, 0));
+        assert_eq!(disk_size(3), (6, 7));
+        assert_eq!(disk_size(4), (9, 12));
+        const SIZE: (usize, usize) = disk_size(64);
+        assert!(SIZE.0 > 128);
+    }
+
+    #[test]
+    fn disks_of_circles_validate_and_evaluate() {
+        for n in [
+            3, 4, 5, 6, 7, 8, 9, 12, 16, 17, 20, 27, 28, 33, 64, 100, 127, 512,
+        ] {
+            let st = check_disk(&circle(n));
+            assert!(st.min_angle_deg > 10.0, "n = {n}: {st:?}");
+        }
+    }
+
+    #[test]
+    fn many_counts_validate() {
+        for n in (3..300).chain([1023, 1024, 2049, 4096]) {
+            let b = circle(n);
+            let (mut pos, faces) = build_disk(&b);
+            let layout = MeshLayout::new(pos.len(), faces.len());
+            let mut words = vec![0u32; layout.words()];
+            let mut bytes = vec![0u8; layout.bytes()];
+            let mut scalars = vec![0.0f64; layout.scalars()];
+            let mesh = ControlMesh::new(
+                &mut pos,
+                &faces,
+                &mut words,
+                &mut bytes,
+                &mut scalars,
+                &TagOptions::default(),
+            )
+            .unwrap();
+            for v in 0..mesh.vertex_count() as u32 {
+                let c = mesh.for_each_outgoing(v, |_, _| {});
+                if (v as usize) < n {
+                    assert_eq!(c, 3, "n = {n}, vertex {v}");
+                } else {
+                    assert!((4..=8).contains(&c), "n = {n}, vertex {v}: valence {c}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn triangle_shapes_on_circles() {
+        for n in (3..200).chain([255, 256, 257, 511, 512, 513, 1000]) {
+            let (pos, faces) = build_disk(&circle(n));
+            let min = min_angle_deg(&pos, &faces);
+            let bound = match n {
+                3 => 19.9,
+                4 => 29.8,
+                _ => 30.0,
+            };
+            assert!(min >= bound, "n = {n}: smallest angle {min}");
+        }
+    }
+
+    /// Points along a closed polyline, `per[k]` evenly spaced on side `k` (corners included
+    /// once, at the start of each side).
+    fn polyline(corners: &[[f64; 2]], per: &[usize]) -> Vec<Vec3<f64>> {
+        let mut out = Vec::new();
+        for k in 0..corners.len() {
+            let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
+            for i in 0..per[k] {
+                let t = i as f64 / per[k] as f64;
+                out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), 0.0]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn disks_of_other_loops() {
+        check_disk(&ellipse(40, 2.0, 0.7));
+        check_disk(&ellipse(200, 1.0, 0.25));
+        for n in [4, 16, 64, 512] {
+            check_disk(&saddle(n));
+        }
+        for n in [40, 100, 512] {
+            check_disk(&star(n));
+        }
+        // Squares, evenly and unevenly sampled.
+        let sq = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+        for per in [
+            [1, 1, 1, 1],
+            [4, 4, 4, 4],
+            [8, 2, 2, 2],
+            [12, 3, 3, 3],
+            [6, 3, 6, 3],
+        ] {
+            check_disk(&polyline(&sq, &per));
+        }
+        // Clockwise in xy: the normal points to -z.
+        let mut cw = circle(30);
+        cw.reverse();
+        check_disk(&cw);
+        // A tilted, translated circle.
+        let tilted: Vec<Vec3<f64>> = circle(50)
+            .iter()
+            .map(|p| [p[0] + 10.0, p[1] * 0.6 + 5.0, p[1] * 0.8 - 3.0])
+            .collect();
+        check_disk(&tilted);
+    }
+
+    #[test]
+    fn saddle_heights_decay_toward_the_centre() {
+        let b = saddle(64);
+        let (pos, _) = build_disk(&b);
+        let c = pos.last().unwrap();
+        assert!(c[2].abs() < 1e-12 && c[0].abs() < 1e-12 && c[1].abs() < 1e-12);
+        // Interior points stay below the boundary's height amplitude.
+        assert!(pos[64..].iter().all(|p| p[2].abs() < 0.3));
+    }
+
+    #[test]
+    fn planar_disk_has_planar_limit_surface() {
+        let b = circle(16);
+        let (mut pos, faces) = build_disk(&b);
+        let layout = MeshLayout::new(pos.len(), faces.len());
+        let mut words = vec![0u32; layout.words()];
+        let mut bytes = vec![0u8; layout.bytes()];
+        let mut scalars = vec![0.0f64; layout.scalars()];
+        let mesh = ControlMesh::new(
+            &mut pos,
+            &faces,
+            &mut words,
+            &mut bytes,
+            &mut scalars,
+            &TagOptions::default(),
+        )
+        .unwrap();
+        for f in 0..mesh.face_count() {
+            let lp = crate::evaluate(&mesh, f, 0.2, 0.3).unwrap();
+            assert!(lp.position[2].abs() < 1e-14);
+            let nz = lp.normal()[2];
+            assert!(
+                (nz - 1.0).abs() < 1e-12,
+                "face {f}: normal {:?}",
+                lp.normal()
+            );
+            assert!(norm(lp.position) < 1.0);
+        }
+    }
+
+    #[test]
+    fn disk_in_f32() {
+        for n in [5, 64, 512] {
+            let b: Vec<Vec3<f32>> = saddle(n)
+                .iter()
+                .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+                .collect();
+            let (nv, nf) = disk_size(n);
+            let mut pos = vec![[0.0f32; 3]; nv];
+            let mut faces = vec![[0u32; 3]; nf];
+            disk(&b, &mut pos, &mut faces).unwrap();
+            let boundary: Vec<usize> = (0..n).collect();
+            check(&mut pos, &faces, &boundary, 4, 8, Some([0.0, 0.0, 1.0]));
+        }
+    }
+
+    #[test]
+    fn valence_statistics() {
+        for n in [64, 512] {
+            let st = check_disk(&circle(n));
+            let (v, f) = disk_size(n);
+            std::println!(
+                "n = {n}: {v} vertices, {f} faces, interior valences {:?} (4..=8), {} irregular, min angle {:.1} deg",
+                &st.valence[4..=8],
+                st.irregular,
+                st.min_angle_deg
+            );
+        }
+    }
+
+    #[test]
+    fn non_star_shaped_loop_is_reported() {
+        // A "C": a thick ring sector of 300 degrees, centroid outside the material.
+        let mut c = Vec::new();
+        let m = 60;
+        for i in 0..=m {
+            let t = (30.0 + 300.0 * i as f64 / m as f64).to_radians();
+            c.push([t.cos(), t.sin(), 0.0]);
+        }
+        for i in (0..=m).rev() {
+            let t = (30.0 + 300.0 * i as f64 / m as f64).to_radians();
+            c.push([0.6 * t.cos(), 0.6 * t.sin(), 0.0]);
+        }
+        let (nv, nf) = disk_size(c.len());
+        let mut pos = vec![[0.0; 3]; nv];
+        let mut faces = vec![[0u32; 3]; nf];
+        let e = disk(&c, &mut pos, &mut faces).unwrap_err();
+        assert!(matches!(e, BoundaryError::Folded { .. }), "{e:?}");
+        let msg = std::format!("{e}");
+        assert!(msg.contains("star-shaped"), "{msg}");
+        // An L-shape is star-shaped about its centroid, but the inner corner folds the
+        // strips through it (three faces cannot turn a 270 degree corner inside scaled
+        // copies of the loop).
+        let l = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ];
+        for k in [1, 4, 16] {
+            let b = polyline(&l, &[2 * k, k, k, k, k, 2 * k]);
+            let (nv, nf) = disk_size(b.len());
+            let mut pos = vec![[0.0; 3]; nv];
+            let mut faces = vec![[0u32; 3]; nf];
+            let e = disk(&b, &mut pos, &mut faces).unwrap_err();
+            assert!(matches!(e, BoundaryError::Folded { .. }), "{e:?}");
+        }
+        // Very uneven sampling: 20 points on one side of a square, one on each other.
+        let sq = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+        let b = polyline(&sq, &[20, 1, 1, 1]);
+        let (nv, nf) = disk_size(b.len());
+        let mut pos = vec![[0.0; 3]; nv];
+        let mut faces = vec![[0u32; 3]; nf];
+        let e = disk(&b, &mut pos, &mut faces).unwrap_err();
+        assert!(matches!(e, BoundaryError::Folded { .. }), "{e:?}");
+    }
+
+    #[test]
+    fn disk_errors() {
+        let mut pos = vec![[0.0; 3]; 1000];
+        let mut faces = vec![[0u32; 3]; 1000];
+        let two = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        assert_eq!(
+            disk(&two, &mut pos, &mut faces),
+            Err(BoundaryError::TooFewPoints)
+        );
+        assert_eq!(
+            disk(&[], &mut pos, &mut faces),
+            Err(BoundaryError::TooFewPoints)
+        );
+        let mut b = circle(8);
+        b[5][1] = f64::NAN;
+        assert_eq!(
+            disk(&b, &mut pos, &mut faces),
+            Err(BoundaryError::NonFinite { point: 5 })
+        );
+        b[5][1] = f64::INFINITY;
+        assert_eq!(
+            disk(&b, &mut pos, &mut faces),
+            Err(BoundaryError::NonFinite { point: 5 })
+        );
+        let mut b = circle(8);
+        b[3] = b[2];
+        assert_eq!(
+            disk(&b, &mut pos, &mut faces),
+            Err(BoundaryError::Degenerate { point: 3 })
+        );
+        let mut b = circle(8);
+        b.push(b[0]);
+        assert_eq!(
+            disk(&b, &mut pos, &mut faces),
+            Err(BoundaryError::Degenerate { point: 8 })
+        );
+        let line: Vec<Vec3<f64>> = (0..6).map(|i| [i as f64, 2.0 * i as f64, 0.0]).collect();
+        assert_eq!(
+            disk(&line, &mut pos, &mut faces),
+            Err(BoundaryError::ZeroArea)
+        );
+        // A figure eight: two lobes of opposite sense.
+        let eight: Vec<Vec3<f64>> = (0..40)
+            .map(|i| {
+                let t = 2.0 * core::f64::consts::PI * i as f64 / 40.0;
+                [t.sin(), (2.0 * t).sin(), 0.0]
+            })
+            .collect();
+        assert_eq!(
+            disk(&eight, &mut pos, &mut faces),
+            Err(BoundaryError::ZeroArea)
+        );
+        let b = circle(64);
+        let (nv, nf) = disk_size(64);
+        let mut small = vec![[0.0; 3]; nv - 1];
+        let mut enough = vec![[0.0; 3]; nv];
+        let mut few = vec![[0u32; 3]; nf - 1];
+        let mut all = vec![[0u32; 3]; nf];
+        assert_eq!(
+            disk(&b, &mut small, &mut all),
+            Err(BoundaryError::Capacity {
+                needed: nv,
+                provided: nv - 1
+            })
+        );
+        assert_eq!(
+            disk(&b, &mut enough, &mut few),
+            Err(BoundaryError::Capacity {
+                needed: nf,
+                provided: nf - 1
+            })
+        );
+        // Larger buffers are fine; only the front is written.
+        let mut big = vec![[7.0; 3]; nv + 5];
+        let mut bigf = vec![[9u32; 3]; nf + 5];
+        let built = disk(&b, &mut big, &mut bigf).unwrap();
+        assert_eq!((built.vertices, built.faces), (nv, nf));
+        assert_eq!(big[nv], [7.0; 3]);
+        assert_eq!(bigf[nf], [9; 3]);
+        for e in [
+            BoundaryError::TooFewPoints,
+            BoundaryError::NonFinite { point: 1 },
+            BoundaryError::Degenerate { point: 1 },
+            BoundaryError::ZeroArea,
+            BoundaryError::CountMismatch,
+            BoundaryError::Capacity {
+                needed: 2,
+                provided: 1,
+            },
+            BoundaryError::Folded { face: 3 },
+        ] {
+            assert!(!std::format!("{e}").is_empty());
+        }
+    }
+
+    fn catenoid_loops(n: usize, h: f64) -> (Vec<Vec3<f64>>, Vec<Vec3<f64>>) {
+        let c = circle(n);
+        (
+            c.iter().map(|p| [p[0], p[1], -h]).collect(),
+            c.iter().map(|p| [p[0], p[1], h]).collect(),
+        )
+    }
+
+    #[test]
+    fn annulus_catenoid_is_regular_and_outward() {
+        for (n, rings) in [(3, 0), (4, 1), (12, 3), (32, 8), (64, 5)] {
+            let (a, b) = catenoid_loops(n, 0.4);
+            let (nv, nf) = annulus_size(n, rings);
+            assert_eq!((nv, nf), (n * (rings + 2), 2 * n * (rings + 1)));
+            let mut pos = vec![[0.0; 3]; nv];
+            let mut faces = vec![[0u32; 3]; nf];
+            let built = annulus(&a, &b, rings, &mut pos, &mut faces).unwrap();
+            assert_eq!(
+                built,
+                Built {
+                    vertices: nv,
+                    faces: nf,
+                    boundary: 2 * n
+                }
+            );
+            assert_eq!(&pos[..n], &a[..]);
+            assert_eq!(&pos[nv - n..], &b[..]);
+            for tri in &faces {
+                let p: Vec<Vec3<f64>> = tri.iter().map(|&i| pos[i as usize]).collect();
+                let nrm = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+                let mid = scale(1.0 / 3.0, add(add(p[0], p[1]), p[2]));
+                assert!(dot(nrm, [mid[0], mid[1], 0.0]) > 0.0, "face {tri:?} inward");
+            }
+            let boundary: Vec<usize> = (0..n).chain(nv - n..nv).collect();
+            check(&mut pos, &faces, &boundary, 6, 6, None);
+            // Limit normals point outward too.
+            let layout = MeshLayout::new(nv, nf);
+            let mut words = vec![0u32; layout.words()];
+            let mut bytes = vec![0u8; layout.bytes()];
+            let mut scalars = vec![0.0f64; layout.scalars()];
+            let mesh = ControlMesh::new(
+                &mut pos,
+                &faces,
+                &mut words,
+                &mut bytes,
+                &mut scalars,
+                &TagOptions::default(),
+            )
+            .unwrap();
+            for f in 0..nf {
+                let lp = crate::evaluate(&mesh, f, 0.25, 0.25).unwrap();
+                let radial = [lp.position[0], lp.position[1], 0.0];
+                assert!(dot(lp.normal(), radial) > 0.0, "n = {n}, face {f}");
+            }
+        }
+    }
+
+    #[test]
+    fn planar_annulus_normals_point_up() {
+        let outer = circle(24);
+        let inner: Vec<Vec3<f64>> = outer.iter().map(|p| scale(0.4, *p)).collect();
+        let (nv, nf) = annulus_size(24, 2);
+        let mut pos = vec![[0.0; 3]; nv];
+        let mut faces = vec![[0u32; 3]; nf];
+        annulus(&outer, &inner, 2, &mut pos, &mut faces).unwrap();
+        let boundary: Vec<usize> = (0..24).chain(nv - 24..nv).collect();
+        check(&mut pos, &faces, &boundary, 6, 6, Some([0.0, 0.0, 1.0]));
+    }
+
+    #[test]
+    fn annulus_errors() {
+        let (a, b) = catenoid_loops(10, 0.5);
+        let mut pos = vec![[0.0; 3]; 1000];
+        let mut faces = vec![[0u32; 3]; 1000];
+        assert_eq!(
+            annulus(&a[..2], &b[..2], 1, &mut pos, &mut faces),
+            Err(BoundaryError::TooFewPoints)
+        );
+        assert_eq!(
+            annulus(&a, &b[..9], 1, &mut pos, &mut faces),
+            Err(BoundaryError::CountMismatch)
+        );
+        let (nv, nf) = annulus_size(10, 3);
+        assert_eq!(
+            annulus(&a, &b, 3, &mut pos[..nv - 1], &mut faces),
+            Err(BoundaryError::Capacity {
+                needed: nv,
+                provided: nv - 1
+            })
+        );
+        assert_eq!(
+            annulus(&a, &b, 3, &mut pos, &mut faces[..nf - 1]),
+            Err(BoundaryError::Capacity {
+                needed: nf,
+                provided: nf - 1
+            })
+        );
+        let mut bad = b.clone();
+        bad[4][2] = f64::NAN;
+        assert_eq!(
+            annulus(&a, &bad, 3, &mut pos, &mut faces),
+            Err(BoundaryError::NonFinite {
+                point: (nv - 10 + 4) as u32
+            })
+        );
+        let mut dup = a.clone();
+        dup[7] = dup[6];
+        assert_eq!(
+            annulus(&dup, &b, 3, &mut pos, &mut faces),
+            Err(BoundaryError::Degenerate { point: 7 })
+        );
+        // Identical loops: every triangle is flat.
+        assert!(matches!(
+            annulus(&a, &a, 3, &mut pos, &mut faces),
+            Err(BoundaryError::Folded { .. })
+        ));
+    }
+}
