@@ -39,6 +39,10 @@ pub struct FlowOptions {
     pub cg_max_iter: u32,
     /// Weight of the tangential regularization (0 disables it).
     pub regularize: f64,
+    /// Move control points only along their normals (the control mesh's vertex normals
+    /// before the step): the tangential part of each update, which only reparametrizes
+    /// the surface and converges slowly, is dropped.
+    pub normal_only: bool,
     /// Quadrature near irregular vertices.
     pub quadrature: QuadratureOptions,
 }
@@ -52,6 +56,7 @@ impl Default for FlowOptions {
             cg_tol: 1e-12,
             cg_max_iter: 5000,
             regularize: 0.0,
+            normal_only: false,
             quadrature: QuadratureOptions::default(),
         }
     }
@@ -838,6 +843,13 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                     return Err(FlowError::NonFinite { step });
                 }
             }
+            let p_new = if self.opts.normal_only {
+                let x = [self.old[3 * v], self.old[3 * v + 1], self.old[3 * v + 2]];
+                let n = old_normal(self.mesh, self.old, v as u32);
+                add(x, scale(dot(sub(p_new, x), n), n))
+            } else {
+                p_new
+            };
             self.mesh.positions_mut()[v] = p_new;
         }
         // Tangential regularization: move toward the one-ring mean within the tangent plane.
@@ -867,7 +879,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             if ch > max_change {
                 max_change = ch;
             }
-            let (_, normal) = ring_mean_and_normal(self.mesh, v);
+            let normal = old_normal(self.mesh, self.old, v);
             let nc = dot(dx, normal).abs();
             if nc > max_normal {
                 max_normal = nc;
@@ -1032,6 +1044,30 @@ fn dot_n<T: Scalar>(a: &[T], b: &[T]) -> T {
         s += a[i] * b[i];
     }
     s
+}
+
+/// The control mesh's area-weighted normal at `v`, for positions `old` (3 per vertex).
+fn old_normal<T: Scalar>(mesh: &ControlMesh<'_, T>, old: &[T], v: u32) -> Vec3<T> {
+    let p = |i: u32| {
+        [
+            old[3 * i as usize],
+            old[3 * i as usize + 1],
+            old[3 * i as usize + 2],
+        ]
+    };
+    let x = p(v);
+    let mut n = [T::ZERO; 3];
+    mesh.for_each_outgoing(v, |m, h| {
+        let a = p(m.target(h));
+        let b = p(m.origin(prev(h)));
+        n = add(n, cross(sub(a, x), sub(b, x)));
+    });
+    let len = norm(n);
+    if len > T::ZERO {
+        scale(T::ONE / len, n)
+    } else {
+        n
+    }
 }
 
 /// The mean of `v`'s one-ring and the control mesh's area-weighted normal at `v`.

@@ -1,6 +1,7 @@
 //! The `soapfilm` command: a thin layer over `soapfilm-core` that reads meshes, tags them,
 //! and prints limit points, vertex limits and normals.
 
+mod initial;
 mod models;
 mod obj;
 mod solve;
@@ -75,6 +76,11 @@ struct FlowArgs {
     /// Weight of the tangential regularization (0: none).
     #[arg(long, default_value_t = 0.0)]
     regularize: f64,
+    /// Apply the full update to the control points, tangential part included (by default
+    /// they move only along their normals: tangential sliding only reparametrizes the
+    /// surface and converges slowly).
+    #[arg(long)]
+    full_update: bool,
     /// Write the limit surface (OBJ, with normals) here.
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -91,8 +97,13 @@ enum Command {
     /// Compute the minimal surface spanning the boundary of a control mesh (OBJ); the
     /// boundary control points (and any crease or corner) stay fixed.
     Solve {
-        /// Initial control mesh (OBJ triangles).
+        /// Initial control mesh (OBJ triangles), or boundary loops (OBJ `l` records of
+        /// B-spline control points: one loop spans a disk, two an annulus).
         input: PathBuf,
+        /// Boundary loops: control-polygon turns sharper than this (degrees) become corners
+        /// (0: none; `# corners: i j` lines in the file name corners too).
+        #[arg(long, default_value_t = 40.0)]
+        kink: f64,
         /// Extra corner vertices (0-based), comma separated.
         #[arg(long, value_delimiter = ',')]
         corner: Vec<u32>,
@@ -304,6 +315,7 @@ fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
         tol: a.tol,
         max_steps: a.max_steps,
         regularize: a.regularize,
+        normal_only: !a.full_update,
         ..Default::default()
     })
 }
@@ -325,16 +337,21 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Solve {
             input,
+            kink,
             corner,
             crease,
             flow,
         } => {
-            let mesh = obj::read(&input)?;
+            let file = obj::read_any(&input)?;
+            let name = input.display().to_string();
+            let init = initial::build(&file, kink, &name)?;
+            let mut corners = init.corners;
+            corners.extend(corner);
             let job = solve::Job {
-                model: input.display().to_string(),
-                mesh,
+                model: name,
+                mesh: init.mesh,
                 creases: parse_creases(&crease)?,
-                corners: corner,
+                corners,
                 level: flow.level,
                 flow: flow_options(&flow)?,
                 tessellate: flow.tessellate,

@@ -12,6 +12,18 @@ pub struct ObjMesh {
     pub faces: Vec<[u32; 3]>,
 }
 
+/// What an OBJ file holds: a control mesh (`f` records) or boundary loops (`l`).
+pub struct ObjFile {
+    /// Vertex positions, in file order.
+    pub positions: Vec<[f64; 3]>,
+    /// Triangles, 0-based.
+    pub faces: Vec<[u32; 3]>,
+    /// Closed polylines (`l a b ... a`, the repeated end dropped), 0-based.
+    pub loops: Vec<Vec<u32>>,
+    /// Vertices named by `# corners: i j ...` lines (1-based in the file, 0-based here).
+    pub corners: Vec<u32>,
+}
+
 fn parse_index(tok: &str, nv: usize, line: usize) -> Result<u32> {
     let first = tok.split('/').next().unwrap_or("");
     let i: i64 = first
@@ -30,13 +42,25 @@ fn parse_index(tok: &str, nv: usize, line: usize) -> Result<u32> {
     Ok(idx as u32)
 }
 
-/// Parses OBJ text. Only triangles are accepted; `vt`, `vn`, `o`, `g`, `s`, `usemtl`,
-/// `mtllib` and comments are ignored.
-pub fn parse(text: &str) -> Result<ObjMesh> {
+/// Parses OBJ text. Faces must be triangles; `l` records are closed boundary loops of
+/// B-spline control points (the last index may repeat the first); a comment line
+/// `# corners: 3 7` marks vertices (1-based, as in `f` and `l`) as corners. `vt`, `vn`,
+/// `o`, `g`, `s`, `usemtl`, `mtllib` and other comments are ignored.
+pub fn parse_any(text: &str) -> Result<ObjFile> {
     let mut positions = vec![];
     let mut faces = vec![];
+    let mut loops = vec![];
+    let mut corners = vec![];
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
+        if let Some(rest) = raw.trim().strip_prefix('#') {
+            if let Some(list) = rest.trim().strip_prefix("corners:") {
+                for tok in list.split_whitespace() {
+                    corners.push(parse_index(tok, positions.len(), line)?);
+                }
+            }
+            continue;
+        }
         let l = raw.split('#').next().unwrap_or("").trim();
         if l.is_empty() {
             continue;
@@ -72,15 +96,49 @@ pub fn parse(text: &str) -> Result<ObjMesh> {
                 }
                 faces.push(f);
             }
-            Some("vt" | "vn" | "vp" | "o" | "g" | "s" | "usemtl" | "mtllib" | "l") => {}
+            Some("l") => {
+                let mut idx = vec![];
+                for tok in it {
+                    idx.push(parse_index(tok, positions.len(), line)?);
+                }
+                if idx.len() > 1 && idx.first() == idx.last() {
+                    idx.pop();
+                }
+                if idx.len() < 3 {
+                    bail!("line {line}: a boundary loop needs at least 3 points");
+                }
+                loops.push(idx);
+            }
+            Some("vt" | "vn" | "vp" | "o" | "g" | "s" | "usemtl" | "mtllib") => {}
             Some(other) => bail!("line {line}: unknown OBJ record `{other}`"),
             None => {}
         }
     }
-    if faces.is_empty() {
+    Ok(ObjFile {
+        positions,
+        faces,
+        loops,
+        corners,
+    })
+}
+
+/// Parses OBJ text that must hold a triangle mesh.
+pub fn parse(text: &str) -> Result<ObjMesh> {
+    let f = parse_any(text)?;
+    if f.faces.is_empty() {
         bail!("no faces");
     }
-    Ok(ObjMesh { positions, faces })
+    Ok(ObjMesh {
+        positions: f.positions,
+        faces: f.faces,
+    })
+}
+
+/// Reads an OBJ file of any content.
+pub fn read_any(path: &Path) -> Result<ObjFile> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    parse_any(&text).with_context(|| format!("{}", path.display()))
 }
 
 /// Reads and parses an OBJ file.

@@ -1,0 +1,136 @@
+//! Initial control meshes: a user's mesh as given, or one built from boundary loops (one
+//! loop: a disk, two loops: an annulus), with corners where the boundary has kinks.
+
+use crate::obj::{ObjFile, ObjMesh};
+use anyhow::{anyhow, bail, Result};
+use soapfilm_core::boundary::{annulus, annulus_size, disk, disk_size};
+
+/// A control mesh ready for tagging.
+pub struct Initial {
+    /// The mesh.
+    pub mesh: ObjMesh,
+    /// Corner vertices (mesh numbering).
+    pub corners: Vec<u32>,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn len(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// Loop positions whose control polygon turns by more than `kink_deg` degrees.
+fn kinks(points: &[[f64; 3]], kink_deg: f64) -> Vec<usize> {
+    if kink_deg <= 0.0 {
+        return vec![];
+    }
+    let n = points.len();
+    (0..n)
+        .filter(|&i| {
+            let a = sub(points[i], points[(i + n - 1) % n]);
+            let b = sub(points[(i + 1) % n], points[i]);
+            let c = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (len(a) * len(b));
+            c.clamp(-1.0, 1.0).acos().to_degrees() > kink_deg
+        })
+        .collect()
+}
+
+/// Builds the initial control mesh of `file`: its faces if it has any, else a disk or an
+/// annulus spanning its `l` loops. `kink_deg` turns control-polygon kinks into corners.
+pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
+    if !file.faces.is_empty() {
+        if !file.loops.is_empty() {
+            bail!("{name}: holds both faces and boundary loops; give one or the other");
+        }
+        return Ok(Initial {
+            mesh: ObjMesh {
+                positions: file.positions.clone(),
+                faces: file.faces.clone(),
+            },
+            corners: file.corners.clone(),
+        });
+    }
+    let loops: Vec<Vec<[f64; 3]>> = file
+        .loops
+        .iter()
+        .map(|l| l.iter().map(|&i| file.positions[i as usize]).collect())
+        .collect();
+    // Corners: by directive (file vertex -> position in a loop) and by kinks.
+    let mut corners = vec![];
+    match loops.len() {
+        1 | 2 => {}
+        0 => bail!("{name}: no faces and no boundary loops (`l` records)"),
+        k => bail!("{name}: {k} boundary loops; one (a disk) or two (an annulus) are supported"),
+    }
+    let (mesh, firsts) = if loops.len() == 1 {
+        let n = loops[0].len();
+        let (nv, nf) = disk_size(n);
+        let mut p = vec![[0.0f64; 3]; nv];
+        let mut f = vec![[0u32; 3]; nf];
+        let b = disk(&loops[0], &mut p, &mut f).map_err(|e| anyhow!("{name}: {e}"))?;
+        p.truncate(b.vertices);
+        f.truncate(b.faces);
+        (
+            ObjMesh {
+                positions: p,
+                faces: f,
+            },
+            vec![0usize],
+        )
+    } else {
+        let n = loops[0].len();
+        if loops[1].len() != n {
+            bail!(
+                "{name}: the two boundary loops have {} and {} points; an annulus needs equal counts",
+                n,
+                loops[1].len()
+            );
+        }
+        let c0 = centroid(&loops[0]);
+        let c1 = centroid(&loops[1]);
+        let mean_edge = (0..n)
+            .map(|i| len(sub(loops[0][(i + 1) % n], loops[0][i])))
+            .sum::<f64>()
+            / n as f64;
+        let rings = ((len(sub(c1, c0)) / mean_edge).round() as usize).clamp(2, 64) - 1;
+        let (nv, nf) = annulus_size(n, rings);
+        let mut p = vec![[0.0f64; 3]; nv];
+        let mut f = vec![[0u32; 3]; nf];
+        let b = annulus(&loops[0], &loops[1], rings, &mut p, &mut f)
+            .map_err(|e| anyhow!("{name}: {e}"))?;
+        p.truncate(b.vertices);
+        f.truncate(b.faces);
+        let second = b.vertices - n;
+        (
+            ObjMesh {
+                positions: p,
+                faces: f,
+            },
+            vec![0usize, second],
+        )
+    };
+    for (li, l) in file.loops.iter().enumerate() {
+        for &c in &file.corners {
+            if let Some(k) = l.iter().position(|&x| x == c) {
+                corners.push((firsts[li] + k) as u32);
+            }
+        }
+        for k in kinks(&loops[li], kink_deg) {
+            corners.push((firsts[li] + k) as u32);
+        }
+    }
+    corners.sort_unstable();
+    corners.dedup();
+    Ok(Initial { mesh, corners })
+}
+
+fn centroid(p: &[[f64; 3]]) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    for q in p {
+        for d in 0..3 {
+            c[d] += q[d] / p.len() as f64;
+        }
+    }
+    c
+}
