@@ -316,6 +316,7 @@ fn solve_flattens_a_planar_boundary() {
     let o = run(&[
         "solve",
         input.to_str().unwrap(),
+        "--full-update",
         "--json",
         "-o",
         out.to_str().unwrap(),
