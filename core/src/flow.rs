@@ -229,6 +229,7 @@ impl FlowLayout {
         l.words = nv // unknown index per vertex
             + 12 * l.regular_faces + l.regular_faces // stencils and face numbers
             + l.irregular_points + 1 + l.irregular_entries // irregular CSR
+            + l.irregular_points // face of each irregular point
             + n + 1 + l.nonzeros; // matrix pattern
         l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
             + l.irregular_points + 6 * l.irregular_entries
@@ -382,6 +383,7 @@ pub struct Flow<'m, 'a, 'b, T: Scalar> {
     reg_weights: &'b mut [T],
     irr_offsets: &'b mut [u32],
     irr_vertices: &'b mut [u32],
+    irr_point_face: &'b mut [u32],
     irr_faces_weights: &'b mut [T],
     irr_entries: &'b mut [T],
     row_offsets: &'b mut [u32],
@@ -427,6 +429,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let reg_faces = take(&mut w, l.regular_faces);
         let irr_offsets = take(&mut w, l.irregular_points + 1);
         let irr_vertices = take(&mut w, l.irregular_entries);
+        let irr_point_face = take(&mut w, l.irregular_points);
         let row_offsets = take(&mut w, n + 1);
         let cols = take(&mut w, l.nonzeros);
         let mut s: &mut [T] = scalars;
@@ -491,6 +494,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                         }
                         e += cnt;
                         irr_faces_weights[p] = wq;
+                        irr_point_face[p] = f as u32;
                         p += 1;
                         irr_offsets[p] = e as u32;
                     }
@@ -548,6 +552,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             reg_weights,
             irr_offsets,
             irr_vertices,
+            irr_point_face,
             irr_faces_weights,
             irr_entries,
             row_offsets,
@@ -662,6 +667,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
     }
 
     /// Assembles `M` and `L` on the current surface; returns its area.
+    ///
+    /// Each face's points are accumulated into small dense element matrices over the
+    /// face's control vertices, which are then added into the sparse rows once per face.
     fn assemble(&mut self) -> Result<T, FlowError> {
         for x in self.mass.iter_mut() {
             *x = T::ZERO;
@@ -670,97 +678,100 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             *x = T::ZERO;
         }
         let mut area = T::ZERO;
-        let mut bad = None;
-        let pos: &[Vec3<T>] = self.mesh.positions();
-        let mass = &mut *self.mass;
-        let stiff = &mut *self.stiff;
-        let row_offsets = &*self.row_offsets;
-        let cols = &*self.cols;
-        let unknown_of = &*self.unknown_of;
-        let slot = |row: usize, col: u32| -> usize {
-            let (a, b) = (row_offsets[row] as usize, row_offsets[row + 1] as usize);
-            match cols[a..b].binary_search(&col) {
-                Ok(i) => a + i,
-                Err(_) => usize::MAX,
-            }
-        };
-        let mut visit = |face: u32, wq: T, vs: &[u32], ws: &mut dyn Iterator<Item = [T; 6]>| {
-            let mut wv = [[T::ZERO; 3]; REGION_VERTICES];
-            let n = vs.len().min(REGION_VERTICES);
-            let mut xu = [T::ZERO; 3];
-            let mut xv = [T::ZERO; 3];
-            for (i, w) in ws.take(n).enumerate() {
-                wv[i] = [w[0], w[1], w[2]];
-                let x = pos[vs[i] as usize];
-                xu = add(xu, scale(w[1], x));
-                xv = add(xv, scale(w[2], x));
-            }
-            let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
-            let det = g11 * g22 - g12 * g12;
-            if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) || !det.is_finite() {
-                bad = Some(face);
-                return;
-            }
-            let sq = det.sqrt();
-            let ws_ = wq * sq;
-            area += ws_;
-            let inv = T::ONE / det;
-            // G^{-1} (phi_u, phi_v) per entry.
-            let mut ga = [[T::ZERO; 2]; REGION_VERTICES];
-            for i in 0..n {
-                let (pu, pv) = (wv[i][1], wv[i][2]);
-                ga[i] = [(g22 * pu - g12 * pv) * inv, (g11 * pv - g12 * pu) * inv];
-            }
-            for i in 0..n {
-                let row = unknown_of[vs[i] as usize];
-                if row == NONE {
-                    continue;
-                }
-                let row = row as usize;
-                for j in 0..n {
-                    let s = slot(row, vs[j]);
-                    if s == usize::MAX {
-                        continue;
-                    }
-                    let m = ws_ * wv[i][0] * wv[j][0];
-                    let l = ws_ * (ga[i][0] * wv[j][1] + ga[i][1] * wv[j][2]);
-                    mass[s] += m;
-                    stiff[s] += l;
-                }
-            }
-        };
-        // Regular faces, then irregular points (fixed order: same bits every run).
+        let mut el = Element::<T>::new();
+        // Regular faces: 12 vertices, 7 points from the shared block.
         for r in 0..self.reg_faces.len() {
+            el.clear();
             let st = &self.reg_stencils[12 * r..12 * r + 12];
+            for &v in st {
+                el.local(v);
+            }
             for q in 0..7 {
                 let block = &self.reg_block[q * 72..q * 72 + 72];
-                let mut it = (0..12).map(|i| {
-                    let b = &block[6 * i..6 * i + 6];
-                    [b[0], b[1], b[2], b[3], b[4], b[5]]
-                });
-                visit(self.reg_faces[r], self.reg_weights[q], st, &mut it);
+                let mut idx = [0u8; 12];
+                let mut w = [[T::ZERO; 3]; 12];
+                for i in 0..12 {
+                    idx[i] = i as u8;
+                    w[i] = [block[6 * i], block[6 * i + 1], block[6 * i + 2]];
+                }
+                let pos = self.mesh.positions();
+                match el.add_point(pos, st, &idx, &w, self.reg_weights[q]) {
+                    Some(a) => area += a,
+                    None => {
+                        return Err(FlowError::Collapsed {
+                            step: self.steps,
+                            face: self.reg_faces[r],
+                        })
+                    }
+                }
             }
+            self.scatter(&el);
         }
-        for p in 0..self.irr_faces_weights.len() {
-            let (a, b) = (
-                self.irr_offsets[p] as usize,
-                self.irr_offsets[p + 1] as usize,
-            );
-            let vs = &self.irr_vertices[a..b];
-            let ent = &self.irr_entries[6 * a..6 * b];
-            let mut it = (0..b - a).map(|i| {
-                let x = &ent[6 * i..6 * i + 6];
-                [x[0], x[1], x[2], x[3], x[4], x[5]]
-            });
-            visit(u32::MAX, self.irr_faces_weights[p], vs, &mut it);
-        }
-        if let Some(f) = bad {
-            return Err(FlowError::Collapsed {
-                step: self.steps,
-                face: f,
-            });
+        // Other faces: their points are stored consecutively, face by face.
+        let mut p = 0;
+        while p < self.irr_faces_weights.len() {
+            el.clear();
+            let face = self.irr_point_face[p];
+            let start = p;
+            while p < self.irr_faces_weights.len() && self.irr_point_face[p] == face {
+                p += 1;
+            }
+            for pt in start..p {
+                let (a, b) = (
+                    self.irr_offsets[pt] as usize,
+                    self.irr_offsets[pt + 1] as usize,
+                );
+                let vs = &self.irr_vertices[a..b];
+                let n = vs.len().min(REGION_VERTICES);
+                let mut idx = [0u8; REGION_VERTICES];
+                let mut w = [[T::ZERO; 3]; REGION_VERTICES];
+                for i in 0..n {
+                    idx[i] = el.local(vs[i]);
+                    let e = &self.irr_entries[6 * (a + i)..6 * (a + i) + 3];
+                    w[i] = [e[0], e[1], e[2]];
+                }
+                let pos = self.mesh.positions();
+                match el.add_point(
+                    pos,
+                    &el.verts_copy(),
+                    &idx[..n],
+                    &w[..n],
+                    self.irr_faces_weights[pt],
+                ) {
+                    Some(x) => area += x,
+                    None => {
+                        return Err(FlowError::Collapsed {
+                            step: self.steps,
+                            face,
+                        })
+                    }
+                }
+            }
+            self.scatter(&el);
         }
         Ok(area)
+    }
+
+    /// Adds an element's matrices into the sparse rows of its free vertices.
+    fn scatter(&mut self, el: &Element<T>) {
+        for i in 0..el.n {
+            let row = self.unknown_of[el.verts[i] as usize];
+            if row == NONE {
+                continue;
+            }
+            let row = row as usize;
+            let (a, b) = (
+                self.row_offsets[row] as usize,
+                self.row_offsets[row + 1] as usize,
+            );
+            let cols = &self.cols[a..b];
+            for j in 0..el.n {
+                if let Ok(k) = cols.binary_search(&el.verts[j]) {
+                    self.mass[a + k] += el.m[i][j];
+                    self.stiff[a + k] += el.l[i][j];
+                }
+            }
+        }
     }
 
     /// One step of the flow.
@@ -985,7 +996,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             rs[r] = b - ps[r];
         }
         let bnorm = bnorm.sqrt();
-        let tol = T::from_f64(self.opts.cg_tol) * if bnorm > T::ZERO { bnorm } else { T::ONE };
+        // A relative residual below a few ulps cannot be reached in the working precision.
+        let rel = T::from_f64(self.opts.cg_tol.max(10.0 * T::EPSILON.to_f64()));
+        let tol = rel * if bnorm > T::ZERO { bnorm } else { T::ONE };
         let mut rz = T::ZERO;
         for r in 0..n {
             zs[r] = diag[r] * rs[r];
@@ -1035,6 +1048,86 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             });
         }
         Ok(it)
+    }
+}
+
+/// Dense element matrices over one face's control vertices.
+struct Element<T: Scalar> {
+    n: usize,
+    verts: [u32; REGION_VERTICES],
+    m: [[T; REGION_VERTICES]; REGION_VERTICES],
+    l: [[T; REGION_VERTICES]; REGION_VERTICES],
+}
+
+impl<T: Scalar> Element<T> {
+    fn new() -> Self {
+        Element {
+            n: 0,
+            verts: [0; REGION_VERTICES],
+            m: [[T::ZERO; REGION_VERTICES]; REGION_VERTICES],
+            l: [[T::ZERO; REGION_VERTICES]; REGION_VERTICES],
+        }
+    }
+    fn clear(&mut self) {
+        for i in 0..self.n {
+            for j in 0..self.n {
+                self.m[i][j] = T::ZERO;
+                self.l[i][j] = T::ZERO;
+            }
+        }
+        self.n = 0;
+    }
+    /// The local number of control vertex `v`, added if new.
+    fn local(&mut self, v: u32) -> u8 {
+        if let Some(i) = self.verts[..self.n].iter().position(|&x| x == v) {
+            return i as u8;
+        }
+        let i = self.n.min(REGION_VERTICES - 1);
+        self.verts[i] = v;
+        self.n = (i + 1).max(self.n);
+        i as u8
+    }
+    fn verts_copy(&self) -> [u32; REGION_VERTICES] {
+        self.verts
+    }
+    /// Adds one quadrature point with entries `idx` (local numbers) and weights `w`
+    /// (value, d/du, d/dv); `verts` maps local numbers to control vertices. Returns the
+    /// point's area weight, or `None` where the surface is degenerate.
+    fn add_point(
+        &mut self,
+        pos: &[Vec3<T>],
+        verts: &[u32],
+        idx: &[u8],
+        w: &[[T; 3]],
+        wq: T,
+    ) -> Option<T> {
+        let mut xu = [T::ZERO; 3];
+        let mut xv = [T::ZERO; 3];
+        for (k, &i) in idx.iter().enumerate() {
+            let x = pos[verts[i as usize] as usize];
+            xu = add(xu, scale(w[k][1], x));
+            xv = add(xv, scale(w[k][2], x));
+        }
+        let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
+        let det = g11 * g22 - g12 * g12;
+        if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) || !det.is_finite() {
+            return None;
+        }
+        let sq = det.sqrt();
+        let ws = wq * sq;
+        let inv = T::ONE / det;
+        for (a, &i) in idx.iter().enumerate() {
+            let (pu, pv) = (w[a][1], w[a][2]);
+            let ga = [(g22 * pu - g12 * pv) * inv, (g11 * pv - g12 * pu) * inv];
+            let (wi, gi0, gi1) = (ws * w[a][0], ws * ga[0], ws * ga[1]);
+            let i = i as usize;
+            for (b, &j) in idx.iter().enumerate() {
+                let j = j as usize;
+                self.m[i][j] += wi * w[b][0];
+                self.l[i][j] += gi0 * w[b][1] + gi1 * w[b][2];
+            }
+        }
+        Some(ws)
     }
 }
 
