@@ -20,6 +20,10 @@ use crate::region::{Region, REGION_VERTICES};
 use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
 use crate::tables::{point_stencil, FacePoint, StencilWorkspace};
 
+/// How far from the fixed control points (relative to the boundary's size) a quadrature
+/// point must be to count for [`Measures::max_abs_h_interior`].
+pub const INTERIOR_DISTANCE: f64 = 0.05;
+
 /// Most columns of one matrix row (control points whose basis overlaps one unknown's).
 pub const ROW_CAPACITY: usize = 512;
 
@@ -360,14 +364,14 @@ pub struct Measures<T> {
     pub area: T,
     /// Largest `|H|` over all quadrature points.
     pub max_abs_h: T,
-    /// Largest `|H|` over the quadrature points whose basis functions all belong to free
-    /// control points (at least one ring of faces away from the fixed boundary).
+    /// Largest `|H|` over the quadrature points at least [`INTERIOR_DISTANCE`] times the
+    /// boundary's size away from every fixed control point.
     ///
     /// At the boundary itself the extended Loop rules make the limit's second derivative
     /// across a crease vanish (the phantom control points are a linear extrapolation), so
     /// the normal curvature across the boundary is zero there and `|H|` equals half the
     /// normal curvature of the boundary curve, whatever the level. `max_abs_h` includes
-    /// that boundary layer; this measure does not.
+    /// that boundary layer; this measure does not, and it falls with the level.
     pub max_abs_h_interior: T,
 }
 
@@ -623,8 +627,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let mut hmax_in = T::ZERO;
         let mut bad = None;
         let unknown_of = &*self.unknown_of;
+        let min_d = T::from_f64(INTERIOR_DISTANCE) * self.boundary_size;
+        let min_d2 = min_d * min_d;
         self.for_each_qpoint(|face, wq, vs, ws| {
-            let interior = vs.iter().all(|&v| unknown_of[v as usize] != NONE);
             let mut d = [[T::ZERO; 3]; 6];
             for (&v, w) in vs.iter().zip(ws) {
                 let x = pos[v as usize];
@@ -649,8 +654,16 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             if h.abs() > hmax {
                 hmax = h.abs();
             }
-            if interior && h.abs() > hmax_in {
-                hmax_in = h.abs();
+            if h.abs() > hmax_in {
+                let far = (0..pos.len()).all(|v| {
+                    unknown_of[v] != NONE || {
+                        let e = sub(pos[v], d[0]);
+                        dot(e, e) >= min_d2
+                    }
+                });
+                if far {
+                    hmax_in = h.abs();
+                }
             }
         });
         if let Some(f) = bad {

@@ -173,7 +173,8 @@ fn catenoid_error_shrinks_with_level() {
             let (m, _, steps) = run(
                 &mut mesh,
                 FlowOptions {
-                    tol: 1e-6,
+                    tol: 1e-8,
+                    normal_only: true,
                     ..Default::default()
                 },
             )
@@ -186,7 +187,7 @@ fn catenoid_error_shrinks_with_level() {
                 m.max_abs_h_interior,
                 m.area
             );
-            (e, m.max_abs_h)
+            (e, m.max_abs_h, m.max_abs_h_interior)
         });
         errors.push(e);
     }
@@ -198,6 +199,11 @@ fn catenoid_error_shrinks_with_level() {
         // max|H| sits in the boundary layer, where the scheme forces the cross-boundary
         // second derivative to zero: it stays near half the boundary's normal curvature.
         assert!(w[1].1 < 0.45, "max|H| grew: {errors:?}");
+        // Away from the boundary it falls with the level.
+        assert!(
+            w[1].2 < w[0].2,
+            "interior max|H| did not shrink: {errors:?}"
+        );
     }
 }
 
