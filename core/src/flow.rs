@@ -47,6 +47,9 @@ pub struct FlowOptions {
     /// before the step): the tangential part of each update, which only reparametrizes
     /// the surface and converges slowly, is dropped.
     pub normal_only: bool,
+    /// Anderson acceleration of the steady-state iteration with this many previous steps
+    /// (0: off). Speeds up the slow tangential part of the full update.
+    pub anderson: u8,
     /// Quadrature near irregular vertices.
     pub quadrature: QuadratureOptions,
 }
@@ -61,6 +64,7 @@ impl Default for FlowOptions {
             cg_max_iter: 5000,
             regularize: 0.0,
             normal_only: false,
+            anderson: 0,
             quadrature: QuadratureOptions::default(),
         }
     }
@@ -240,7 +244,9 @@ impl FlowLayout {
             + 2 * l.nonzeros // M and L
             + 3 * nv // previous positions
             + 3 * n // right-hand sides
-            + 5 * n; // CG vectors and diagonal
+            + 5 * n // CG vectors and diagonal
+            + (2 * opts.anderson as usize + 2) * 3 * n // Anderson history
+            + 4 * opts.anderson as usize * opts.anderson as usize; // its small system
         Ok(l)
     }
 
@@ -397,6 +403,8 @@ pub struct Flow<'m, 'a, 'b, T: Scalar> {
     old: &'b mut [T],
     rhs: &'b mut [T],
     cg: &'b mut [T],
+    anderson: &'b mut [T],
+    anderson_count: u32,
     boundary_size: T,
     steps: u32,
 }
@@ -446,6 +454,11 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let old = take(&mut s, 3 * l.vertices);
         let rhs = take(&mut s, 3 * n);
         let cg = take(&mut s, 5 * n);
+        let anderson = take(
+            &mut s,
+            (2 * opts.anderson as usize + 2) * 3 * n
+                + 4 * opts.anderson as usize * opts.anderson as usize,
+        );
         let mut k = 0u32;
         for v in 0..l.vertices as u32 {
             unknown_of[v as usize] = if is_free(mesh, v) {
@@ -566,6 +579,8 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             old,
             rhs,
             cg,
+            anderson,
+            anderson_count: 0,
             boundary_size,
             steps: 0,
         })
@@ -847,6 +862,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             let it = self.solve(d, tau, step)?;
             iterations += it;
         }
+        if self.opts.anderson > 0 && !self.opts.normal_only {
+            self.accelerate();
+        }
         // New positions, changes, regularization.
         let mut max_change = T::ZERO;
         let mut max_normal = T::ZERO;
@@ -916,6 +934,101 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             area,
             cg_iterations: iterations,
         })
+    }
+
+    /// Anderson mixing: replaces `G(x)` (in `rhs`) by the combination of the last steps
+    /// that minimizes the residual `G(x) - x` in the least-squares sense.
+    fn accelerate(&mut self) {
+        let m = self.opts.anderson as usize;
+        let n3 = 3 * self.layout.unknowns;
+        let (hist, rest) = self.anderson.split_at_mut(2 * m * n3);
+        let (dx, df) = hist.split_at_mut(m * n3);
+        let (prev, small) = rest.split_at_mut(2 * n3);
+        let (px, pf) = prev.split_at_mut(n3);
+        // Current x (row order) and f = G(x) - x.
+        let mut xs_rows = 0;
+        let k_hist = self.anderson_count as usize;
+        // Fill the newest history column from (x, f) - (px, pf).
+        let col = if k_hist > 0 { (k_hist - 1) % m } else { 0 };
+        for v in 0..self.layout.vertices {
+            if self.unknown_of[v] == NONE {
+                continue;
+            }
+            for d in 0..3 {
+                let i = 3 * xs_rows + d;
+                let xv = self.old[3 * v + d];
+                let fv = self.rhs[i] - xv;
+                if k_hist > 0 {
+                    dx[col * n3 + i] = xv - px[i];
+                    df[col * n3 + i] = fv - pf[i];
+                }
+                px[i] = xv;
+                pf[i] = fv;
+            }
+            xs_rows += 1;
+        }
+        self.anderson_count += 1;
+        let mk = k_hist.min(m);
+        if mk == 0 {
+            return;
+        }
+        // Normal equations (dF^T dF + eps I) gamma = dF^T f, solved by Gaussian elimination.
+        let (a, rest) = small.split_at_mut(m * m);
+        let (bvec, _) = rest.split_at_mut(m);
+        let mut scale_ = T::ZERO;
+        for i in 0..mk {
+            for j in 0..mk {
+                let mut sum = T::ZERO;
+                for r in 0..n3 {
+                    sum += df[i * n3 + r] * df[j * n3 + r];
+                }
+                a[i * m + j] = sum;
+            }
+            if a[i * m + i] > scale_ {
+                scale_ = a[i * m + i];
+            }
+            let mut sum = T::ZERO;
+            for r in 0..n3 {
+                sum += df[i * n3 + r] * pf[r];
+            }
+            bvec[i] = sum;
+        }
+        if scale_ <= T::ZERO {
+            return;
+        }
+        for i in 0..mk {
+            a[i * m + i] += T::from_f64(1e-10) * scale_;
+        }
+        for c in 0..mk {
+            let piv = a[c * m + c];
+            if piv.abs() <= T::ZERO {
+                return;
+            }
+            for r in c + 1..mk {
+                let f = a[r * m + c] / piv;
+                for j in c..mk {
+                    let t = a[c * m + j];
+                    a[r * m + j] -= f * t;
+                }
+                let t = bvec[c];
+                bvec[r] -= f * t;
+            }
+        }
+        for c in (0..mk).rev() {
+            let mut sum = bvec[c];
+            for j in c + 1..mk {
+                sum -= a[c * m + j] * bvec[j];
+            }
+            bvec[c] = sum / a[c * m + c];
+        }
+        // x_new = x + f - (dX + dF) gamma.
+        for r in 0..n3 {
+            let mut corr = T::ZERO;
+            for i in 0..mk {
+                corr += (dx[i * n3 + r] + df[i * n3 + r]) * bvec[i];
+            }
+            self.rhs[r] = px[r] + pf[r] - corr;
+        }
     }
 
     /// Whether a step's change along the normals is below the tolerance (relative to the

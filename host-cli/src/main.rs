@@ -81,6 +81,9 @@ struct FlowArgs {
     /// surface and converges slowly).
     #[arg(long)]
     full_update: bool,
+    /// With --full-update: Anderson acceleration over this many previous steps (0: off).
+    #[arg(long, default_value_t = 0)]
+    anderson: u8,
     /// Write the limit surface (OBJ, with normals) here.
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -316,6 +319,7 @@ fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
         max_steps: a.max_steps,
         regularize: a.regularize,
         normal_only: !a.full_update,
+        anderson: a.anderson,
         ..Default::default()
     })
 }

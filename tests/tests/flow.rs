@@ -285,3 +285,34 @@ fn bad_inputs_are_errors() {
         })
     ));
 }
+
+#[test]
+fn anderson_acceleration_reaches_the_minimum_faster() {
+    let n = 32;
+    let rho = 3.0 / (2.0 + (2.0 * std::f64::consts::PI / n as f64).cos());
+    let data = band(n, 3, rho, 0.5);
+    let a = catenoid_a(1.0, 0.5);
+    let mut results = vec![];
+    for anderson in [0u8, 3] {
+        let mut store = Store::<f64>::new(&data);
+        let mut mesh = store.mesh(&TagOptions::default()).unwrap();
+        let opts = FlowOptions {
+            anderson,
+            max_steps: 60,
+            tol: 0.0,
+            ..Default::default()
+        };
+        let (m, _, _) = run(&mut mesh, opts).unwrap();
+        let e = catenoid_error(&mesh, a);
+        println!("anderson {anderson}: area {:.10}, error {e:.2e}", m.area);
+        results.push((m.area, e));
+    }
+    assert!(
+        results[1].0 < results[0].0,
+        "Anderson did not lower the area: {results:?}"
+    );
+    assert!(
+        results[1].1 < 0.7 * results[0].1,
+        "Anderson did not reduce the error: {results:?}"
+    );
+}
