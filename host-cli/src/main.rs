@@ -5,6 +5,7 @@ mod initial;
 mod models;
 mod obj;
 mod solve;
+mod table;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -115,6 +116,44 @@ enum Command {
         crease: Vec<String>,
         #[command(flatten)]
         flow: FlowArgs,
+    },
+    /// Reproduce the paper's Table 4.1: max |H| per model and level beside the paper's
+    /// values, with steps and time (JSON Lines on stdout with --json, a table on stderr).
+    Table {
+        /// Models to run (default: all nine).
+        #[arg(long, value_delimiter = ',')]
+        models: Vec<String>,
+        /// Highest level.
+        #[arg(long, default_value_t = 3)]
+        max_level: u32,
+        /// Boundary resolution of the analytic models.
+        #[arg(long, default_value_t = 16)]
+        segments: usize,
+        /// Stop tolerance (relative normal change).
+        #[arg(long, default_value_t = 1e-6)]
+        tol: f64,
+        /// Most steps per run.
+        #[arg(long, default_value_t = 200)]
+        max_steps: u32,
+        /// JSON Lines on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmark the flow: per model and level, control vertices, time per step, steps,
+    /// time to converge and the core's storage (the table's runs, timing columns).
+    Bench {
+        /// Models (default: catenoid, helicoid, enneper, pavilion).
+        #[arg(long, value_delimiter = ',')]
+        models: Vec<String>,
+        /// Highest level.
+        #[arg(long, default_value_t = 3)]
+        max_level: u32,
+        /// Boundary resolution of the analytic models.
+        #[arg(long, default_value_t = 32)]
+        segments: usize,
+        /// JSON Lines on stdout.
+        #[arg(long)]
+        json: bool,
     },
     /// Run one of the paper's models (now: catenoid).
     Example {
@@ -361,6 +400,7 @@ fn run(cli: Cli) -> Result<()> {
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
                 json: flow.json,
+                quiet: false,
                 exact: None,
             };
             run_job(job, flow.precision)
@@ -370,26 +410,67 @@ fn run(cli: Cli) -> Result<()> {
             segments,
             flow,
         } => {
-            let (mesh, exact) = match name.as_str() {
-                "catenoid" => models::catenoid(segments)?,
-                other => bail!(
-                    "unknown model `{other}`; known: {}",
-                    models::NAMES.join(", ")
-                ),
-            };
+            let m = models::model(&name, segments)?;
+            let init = initial::build(&m.file, 40.0, &name)?;
+            let exact = m.exact;
             let job = solve::Job {
                 model: name.clone(),
-                mesh,
+                mesh: init.mesh,
                 creases: vec![],
-                corners: vec![],
+                corners: init.corners,
                 level: flow.level,
                 flow: flow_options(&flow)?,
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
                 json: flow.json,
-                exact: Some(exact),
+                quiet: false,
+                exact,
             };
-            run_job(job, flow.precision)
+            run_job(job, flow.precision)?;
+            if let Some(h) = m.paper.get(flow.level as usize) {
+                eprintln!(
+                    "{name}: the paper's max |H| at level {} (Table 4.1): {h:.3e}",
+                    flow.level
+                );
+            }
+            Ok(())
+        }
+        Command::Table {
+            models,
+            max_level,
+            segments,
+            tol,
+            max_steps,
+            json,
+        } => {
+            let flow = soapfilm_core::flow::FlowOptions {
+                tol,
+                max_steps,
+                normal_only: true,
+                ..Default::default()
+            };
+            table::run(&models, max_level, segments, flow, json)
+        }
+        Command::Bench {
+            models,
+            max_level,
+            segments,
+            json,
+        } => {
+            let models = if models.is_empty() {
+                ["catenoid", "helicoid", "enneper", "pavilion"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect()
+            } else {
+                models
+            };
+            let flow = soapfilm_core::flow::FlowOptions {
+                normal_only: true,
+                tol: 1e-6,
+                ..Default::default()
+            };
+            table::run(&models, max_level, segments, flow, json)
         }
         Command::Limit { mesh } => match mesh.precision {
             Precision::F64 => with_mesh::<f64>(&mesh, run_limit),

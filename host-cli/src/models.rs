@@ -1,10 +1,188 @@
-//! The paper's example models, as control meshes built from their boundaries, with their
-//! analytic references where they exist.
+//! The paper's nine example models (Pan & Xu 2011, Figs 4.1 to 4.3 and Table 4.1): the
+//! three analytic minimal surfaces (helicoid, catenoid, Enneper) built in code as control
+//! meshes with fitted B-spline boundaries and exact references, and six boundary-only
+//! models read from the `data/*.obj` files (written by `data/make_models.py`).
+//!
+//! Boundary fitting: along a crease chain the limit curve is the uniform cubic B-spline of
+//! the control polygon, so the limit at a boundary control vertex `p_i` is
+//! `(p_{i-1} + 4 p_i + p_{i+1}) / 6`, and a corner is interpolated. The analytic models
+//! place their boundary control points so that these limits are points of the exact
+//! boundary curve (one tridiagonal solve per span between corners, a cyclic one for a
+//! closed loop); between control vertices the limit stays within `O(h^4)` of the curve.
 
-use crate::obj::ObjMesh;
+use crate::obj::{ObjFile, ObjMesh};
 use crate::solve::Exact;
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use std::f64::consts::PI;
+
+/// One of the paper's models.
+pub struct Model {
+    /// The input: a control mesh (`faces`, for the analytic models) or boundary loops.
+    pub file: ObjFile,
+    /// Analytic reference (helicoid, catenoid, Enneper).
+    pub exact: Option<Exact>,
+    /// The paper's Table 4.1: max |H| after `k = 0..=5` subdivisions.
+    pub paper: [f64; 6],
+}
+
+/// The names `soapfilm example` knows, in the order of the rows of the paper's Table 4.1
+/// (Fig 4.1(a) to Fig 4.3(c)).
+pub const NAMES: &[&str] = &[
+    "freeform-kinks",
+    "freeform-annulus",
+    "freeform-saddle",
+    "helicoid",
+    "catenoid",
+    "enneper",
+    "pavilion",
+    "umbrella",
+    "palace",
+];
+
+/// Table 4.1 of the paper, rows in the order of [`NAMES`].
+const PAPER: [[f64; 6]; 9] = [
+    [1.225e-1, 5.941e-2, 2.945e-2, 1.586e-2, 9.616e-3, 6.587e-3],
+    [5.882e-1, 3.700e-1, 2.344e-1, 1.547e-1, 1.082e-1, 9.678e-2],
+    [1.361e-1, 7.227e-2, 4.238e-2, 2.546e-2, 1.546e-2, 9.837e-3],
+    [9.981e-2, 5.345e-2, 2.934e-2, 1.773e-2, 1.163e-2, 7.916e-3],
+    [2.218e-1, 5.501e-2, 1.373e-2, 3.181e-3, 6.394e-4, 1.580e-4],
+    [3.702e-2, 1.553e-2, 6.441e-3, 2.584e-3, 1.018e-3, 4.089e-4],
+    [1.670e-1, 8.159e-2, 4.030e-2, 2.001e-2, 1.006e-2, 5.161e-3],
+    [1.140e-1, 5.601e-2, 2.782e-2, 1.359e-2, 6.844e-3, 3.690e-3],
+    [7.260e-2, 3.385e-2, 1.664e-2, 8.057e-3, 4.054e-3, 2.202e-3],
+];
+
+/// Builds model `name`; `segments` is the number of boundary control points per loop of
+/// the analytic models (the data-file models have their own and ignore it).
+pub fn model(name: &str, segments: usize) -> Result<Model> {
+    let row = NAMES
+        .iter()
+        .position(|&n| n == name)
+        .ok_or_else(|| anyhow!("unknown model `{name}`; known: {}", NAMES.join(", ")))?;
+    let analytic = |(file, exact): (ObjFile, Exact)| (file, Some(exact));
+    let (file, exact) = match name {
+        "catenoid" => analytic(catenoid(segments)?),
+        "helicoid" => analytic(helicoid(segments)?),
+        "enneper" => analytic(enneper(segments)?),
+        _ => (data_file(name)?, None),
+    };
+    Ok(Model {
+        file,
+        exact,
+        paper: PAPER[row],
+    })
+}
+
+/// The boundary file of a data-file model, as shipped in `data/`.
+fn data_file(name: &str) -> Result<ObjFile> {
+    let text = match name {
+        "freeform-kinks" => include_str!("../../data/freeform-kinks.obj"),
+        "freeform-annulus" => include_str!("../../data/freeform-annulus.obj"),
+        "freeform-saddle" => include_str!("../../data/freeform-saddle.obj"),
+        "pavilion" => include_str!("../../data/pavilion.obj"),
+        "umbrella" => include_str!("../../data/umbrella.obj"),
+        "palace" => include_str!("../../data/palace.obj"),
+        other => bail!("no data file for model `{other}`"),
+    };
+    crate::obj::parse_any(text).map_err(|e| anyhow!("data/{name}.obj: {e:#}"))
+}
+
+fn mesh_file(mesh: ObjMesh, corners: Vec<u32>) -> ObjFile {
+    ObjFile {
+        positions: mesh.positions,
+        faces: mesh.faces,
+        loops: vec![],
+        corners,
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Small vector helpers.
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+// ---------------------------------------------------------------------------------------
+// Fitting B-spline control points to curve points.
+
+/// Control points of an open span whose B-spline limit interpolates `curve`: the ends are
+/// corners (`p_0 = c_0`, `p_n = c_n`), and `(p_{i-1} + 4 p_i + p_{i+1}) / 6 = c_i` inside
+/// (Thomas algorithm on the diagonally dominant tridiagonal system).
+fn fit_open(curve: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let n = curve.len();
+    let mut p = curve.to_vec();
+    if n < 3 {
+        return p;
+    }
+    // Unknowns p_1 .. p_{n-2}: p_{i-1} + 4 p_i + p_{i+1} = 6 c_i.
+    let m = n - 2;
+    let mut cp = vec![0.0; m];
+    let mut dp = vec![[0.0; 3]; m];
+    for k in 0..m {
+        let i = k + 1;
+        let mut d = curve[i].map(|x| 6.0 * x);
+        if i == 1 {
+            for a in 0..3 {
+                d[a] -= curve[0][a];
+            }
+        }
+        if i == n - 2 {
+            for a in 0..3 {
+                d[a] -= curve[n - 1][a];
+            }
+        }
+        let (den, prev) = if k == 0 {
+            (4.0, [0.0; 3])
+        } else {
+            (4.0 - cp[k - 1], dp[k - 1])
+        };
+        cp[k] = 1.0 / den;
+        for a in 0..3 {
+            dp[k][a] = (d[a] - prev[a]) / den;
+        }
+    }
+    for k in (0..m).rev() {
+        let next = if k + 1 < m { p[k + 2] } else { [0.0; 3] };
+        for a in 0..3 {
+            p[k + 1][a] = dp[k][a] - if k + 1 < m { cp[k] * next[a] } else { 0.0 };
+        }
+    }
+    p
+}
+
+/// Control points of a closed B-spline whose limit at control vertex `i` is `curve[i]`:
+/// the cyclic system `(p_{i-1} + 4 p_i + p_{i+1}) / 6 = c_i`, solved by Jacobi iteration
+/// (the iteration matrix has norm 1/2, so 60 sweeps reach rounding level).
+fn fit_closed(curve: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let n = curve.len();
+    let mut p = curve.to_vec();
+    for _ in 0..200 {
+        let q = p.clone();
+        let mut change: f64 = 0.0;
+        for i in 0..n {
+            let (a, b) = (q[(i + n - 1) % n], q[(i + 1) % n]);
+            for k in 0..3 {
+                let x = (6.0 * curve[i][k] - a[k] - b[k]) / 4.0;
+                change = change.max((x - p[i][k]).abs());
+                p[i][k] = x;
+            }
+        }
+        if change == 0.0 {
+            break;
+        }
+    }
+    p
+}
+
+// ---------------------------------------------------------------------------------------
+// Catenoid.
 
 /// A triangulated band between two rings of `n` control points, `rings` rings between
 /// them; every vertex regular (boundary vertices on 3 faces, interior valence 6).
@@ -46,8 +224,8 @@ pub fn catenoid_a() -> f64 {
 
 /// `catenoid`: two rings of `segments` control points, scaled so that the B-spline limit
 /// passes through radius 1 at the control points (it stays within about `(2 pi / n)^4 / 20`
-/// of the circle between them).
-pub fn catenoid(segments: usize) -> Result<(ObjMesh, Exact)> {
+/// of the circle between them); the interior starts as a cylinder.
+fn catenoid(segments: usize) -> Result<(ObjFile, Exact)> {
     if segments < 6 {
         bail!("catenoid: --segments must be at least 6");
     }
@@ -67,8 +245,580 @@ pub fn catenoid(segments: usize) -> Result<(ObjMesh, Exact)> {
         }),
         area: PI * a * (1.0 + a * (1.0 / a).sinh()),
     };
-    Ok((mesh, exact))
+    Ok((mesh_file(mesh, vec![]), exact))
 }
 
-/// The names `soapfilm example` knows.
-pub const NAMES: &[&str] = &["catenoid"];
+// ---------------------------------------------------------------------------------------
+// Helicoid.
+
+/// Pitch of the helicoid `(t cos s, t sin s, C s)`.
+const HELICOID_C: f64 = 0.5;
+
+fn helicoid_point(s: f64, t: f64) -> [f64; 3] {
+    [t * s.cos(), t * s.sin(), HELICOID_C * s]
+}
+
+/// Grid intervals `(along s, along t)` for `segments` boundary control points: the four
+/// sides share them in proportion to their lengths (helix arcs `pi sqrt(1 + C^2)`,
+/// straight sides 2).
+fn helicoid_grid(segments: usize) -> (usize, usize) {
+    let ls = PI * (1.0 + HELICOID_C * HELICOID_C).sqrt();
+    let half = segments / 2;
+    let n = ((half as f64 * ls / (ls + 2.0)).round() as usize).max(3);
+    (n, half.saturating_sub(n).max(2))
+}
+
+/// Closest point of the helix `t = tt`, `s` in `[0, pi]`, to `p`: its distance.
+fn helix_distance(p: [f64; 3], tt: f64) -> f64 {
+    let mut s = (p[2] / HELICOID_C).clamp(0.0, PI);
+    for _ in 0..50 {
+        let r = sub(helicoid_point(s, tt), p);
+        let d = [-tt * s.sin(), tt * s.cos(), HELICOID_C];
+        let step = dot(r, d) / dot(d, d);
+        let next = (s - step).clamp(0.0, PI);
+        let done = (next - s).abs() < 1e-16;
+        s = next;
+        if done {
+            break;
+        }
+    }
+    norm(sub(helicoid_point(s, tt), p))
+}
+
+/// Distance from `p` to the segment `a b`.
+fn segment_distance(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let d = sub(b, a);
+    let u = (dot(sub(p, a), d) / dot(d, d)).clamp(0.0, 1.0);
+    norm(sub(p, [a[0] + u * d[0], a[1] + u * d[1], a[2] + u * d[2]]))
+}
+
+/// Distance from `p` to the (whole) helicoid `(t cos s, t sin s, C s)`: Gauss-Newton in
+/// `(s, t)` (the tangents are orthogonal, so each step is two projections) from
+/// `s = z / C` and the signed distance from the axis.
+fn helicoid_distance(p: [f64; 3]) -> f64 {
+    let mut s = p[2] / HELICOID_C;
+    let mut t = p[0] * s.cos() + p[1] * s.sin();
+    for _ in 0..100 {
+        let r = sub(helicoid_point(s, t), p);
+        let xs = [-t * s.sin(), t * s.cos(), HELICOID_C];
+        let xt = [s.cos(), s.sin(), 0.0];
+        let ds = dot(r, xs) / dot(xs, xs);
+        let dt = dot(r, xt);
+        s -= ds;
+        t -= dt;
+        if ds.abs() < 1e-16 && dt.abs() < 1e-16 {
+            break;
+        }
+    }
+    norm(sub(helicoid_point(s, t), p))
+}
+
+/// `helicoid`: `(t cos s, t sin s, s / 2)` over `s` in `[0, pi]`, `t` in `[-1, 1]`,
+/// bounded by two helix arcs (`t = +-1`) and two segments (`s = 0, pi`) meeting at four
+/// corners. The control mesh is the triangulated `(s, t)` grid with its interior vertices
+/// on the helicoid and its boundary control points fitted so that the limit boundary
+/// interpolates the four curves at the control vertices; every boundary vertex but the
+/// corners lies on three faces, every interior vertex has valence 6.
+fn helicoid(segments: usize) -> Result<(ObjFile, Exact)> {
+    if segments < 10 {
+        bail!("helicoid: --segments must be at least 10");
+    }
+    let (n, m) = helicoid_grid(segments);
+    let s_of = |i: usize| PI * i as f64 / n as f64;
+    let t_of = |j: usize| -1.0 + 2.0 * j as f64 / m as f64;
+    let id = |i: usize, j: usize| j * (n + 1) + i;
+    let mut positions = vec![[0.0; 3]; (n + 1) * (m + 1)];
+    for j in 0..=m {
+        for i in 0..=n {
+            positions[id(i, j)] = helicoid_point(s_of(i), t_of(j));
+        }
+    }
+    // The four sides, each an open span between two corners.
+    for j in [0, m] {
+        let curve: Vec<_> = (0..=n).map(|i| positions[id(i, j)]).collect();
+        for (i, p) in fit_open(&curve).into_iter().enumerate() {
+            positions[id(i, j)] = p;
+        }
+    }
+    for i in [0, n] {
+        let curve: Vec<_> = (0..=m).map(|j| positions[id(i, j)]).collect();
+        for (j, p) in fit_open(&curve).into_iter().enumerate() {
+            positions[id(i, j)] = p;
+        }
+    }
+    let mut faces = vec![];
+    for j in 0..m {
+        for i in 0..n {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            faces.push([a as u32, b as u32, c as u32]);
+            faces.push([a as u32, c as u32, d as u32]);
+        }
+    }
+    let corners = vec![id(0, 0), id(n, 0), id(n, m), id(0, m)]
+        .into_iter()
+        .map(|v| v as u32)
+        .collect();
+    let c = HELICOID_C;
+    let q = (1.0 + c * c).sqrt();
+    let exact = Exact {
+        distance: Box::new(helicoid_distance),
+        boundary_distance: Box::new(|p: [f64; 3]| {
+            let top = HELICOID_C * PI;
+            helix_distance(p, 1.0)
+                .min(helix_distance(p, -1.0))
+                .min(segment_distance(p, [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]))
+                .min(segment_distance(p, [1.0, 0.0, top], [-1.0, 0.0, top]))
+        }),
+        // pi * int_{-1}^{1} sqrt(t^2 + c^2) dt.
+        area: PI * (q + c * c * ((1.0 + q) / c).ln()),
+    };
+    Ok((mesh_file(ObjMesh { positions, faces }, corners), exact))
+}
+
+// ---------------------------------------------------------------------------------------
+// Enneper.
+
+/// Radius of the parameter disk of the Enneper patch (stable for radii below 1).
+const ENNEPER_R: f64 = 0.8;
+
+fn enneper_point(u: f64, v: f64) -> [f64; 3] {
+    [
+        u - u * u * u / 3.0 + u * v * v,
+        v - v * v * v / 3.0 + v * u * u,
+        u * u - v * v,
+    ]
+}
+
+/// `(E_u, E_v)`: orthogonal, both of length `1 + u^2 + v^2` (the map is conformal).
+fn enneper_tangents(u: f64, v: f64) -> ([f64; 3], [f64; 3]) {
+    (
+        [1.0 - u * u + v * v, 2.0 * u * v, 2.0 * u],
+        [2.0 * u * v, 1.0 - v * v + u * u, -2.0 * v],
+    )
+}
+
+/// Parameters `(u, v)` whose image projects onto `(p_x, p_y)`: Newton on the planar part
+/// of the map (a diffeomorphism of the unit disk: its Jacobian is `1 - (u^2 + v^2)^2`),
+/// from `(p_x, p_y)`.
+fn enneper_planar_inverse(p: [f64; 3]) -> (f64, f64) {
+    let (mut u, mut v) = (p[0], p[1]);
+    for _ in 0..50 {
+        let e = enneper_point(u, v);
+        let (fx, fy) = (e[0] - p[0], e[1] - p[1]);
+        let (a, b, d) = (1.0 - u * u + v * v, 2.0 * u * v, 1.0 + u * u - v * v);
+        let det = a * d - b * b;
+        if det.abs() < 1e-12 {
+            break;
+        }
+        let du = (d * fx - b * fy) / det;
+        let dv = (a * fy - b * fx) / det;
+        u -= du;
+        v -= dv;
+        if du.abs() < 1e-16 && dv.abs() < 1e-16 {
+            break;
+        }
+    }
+    (u, v)
+}
+
+/// Distance from `p` to Enneper's surface: Gauss-Newton in `(u, v)` (orthogonal tangents
+/// of equal length) from the planar inverse.
+fn enneper_distance(p: [f64; 3]) -> f64 {
+    let (mut u, mut v) = enneper_planar_inverse(p);
+    for _ in 0..100 {
+        let r = sub(enneper_point(u, v), p);
+        let (eu, ev) = enneper_tangents(u, v);
+        let l = dot(eu, eu);
+        let (du, dv) = (dot(r, eu) / l, dot(r, ev) / l);
+        u -= du;
+        v -= dv;
+        if du.abs() < 1e-16 && dv.abs() < 1e-16 {
+            break;
+        }
+    }
+    norm(sub(enneper_point(u, v), p))
+}
+
+/// Distance from `p` to the boundary curve `E(R cos th, R sin th)`: Gauss-Newton in `th`.
+fn enneper_boundary_distance(p: [f64; 3]) -> f64 {
+    let (u, v) = enneper_planar_inverse(p);
+    let mut th = v.atan2(u);
+    let at = |th: f64| enneper_point(ENNEPER_R * th.cos(), ENNEPER_R * th.sin());
+    for _ in 0..100 {
+        let (u, v) = (ENNEPER_R * th.cos(), ENNEPER_R * th.sin());
+        let (eu, ev) = enneper_tangents(u, v);
+        let d: [f64; 3] = std::array::from_fn(|k| -v * eu[k] + u * ev[k]);
+        let step = dot(sub(at(th), p), d) / dot(d, d);
+        th -= step;
+        if step.abs() < 1e-16 {
+            break;
+        }
+    }
+    norm(sub(at(th), p))
+}
+
+/// The parameter circle of the Enneper patch: `n` points, counter-clockwise.
+fn enneper_circle(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let th = 2.0 * PI * i as f64 / n as f64;
+            (ENNEPER_R * th.cos(), ENNEPER_R * th.sin())
+        })
+        .collect()
+}
+
+/// Rings of the hexagonal lattice patch for `segments` boundary control points: the
+/// boundary has `6 rings` of them.
+fn enneper_rings(segments: usize) -> usize {
+    ((segments + 3) / 6).max(2)
+}
+
+/// `enneper`: Enneper's surface over the parameter disk of radius 0.8. The control mesh
+/// is a hexagonal patch of the triangular lattice with `R = round(segments / 6)` rings
+/// (`6 R` boundary control points, `6 R^2` faces): every interior vertex has valence 6,
+/// every boundary vertex three faces except the hexagon's six corners, which have two
+/// (crease sectors, not corners: the boundary stays smooth). Lattice ring `m` goes to the
+/// circle of radius `0.8 m / R` of the parameter plane with its points at equal angles,
+/// and the interior vertices onto the surface; the boundary control points are fitted
+/// (closed B-spline) so that the limit boundary interpolates the image of the circle at
+/// the control vertices. (The core's disk builder would put extraordinary vertices of
+/// valence 5, 7 and 8 inside, where Loop surfaces cannot carry a saddle's curvature.)
+fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
+    if segments < 8 {
+        bail!("enneper: --segments must be at least 8");
+    }
+    let rings = enneper_rings(segments);
+    let n = 6 * rings;
+    // Axial lattice directions at 0, 60, ..., 300 degrees.
+    const D: [(i64, i64); 6] = [(1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1)];
+    let mut index = std::collections::HashMap::new();
+    let mut p = vec![];
+    for m in (1..=rings).rev() {
+        for (j, &(da, db)) in D.iter().enumerate() {
+            let (sa, sb) = D[(j + 2) % 6];
+            for k in 0..m {
+                let (a, b) = (m as i64 * da + k as i64 * sa, m as i64 * db + k as i64 * sb);
+                let th = PI / 3.0 * (j as f64 + k as f64 / m as f64);
+                let r = ENNEPER_R * m as f64 / rings as f64;
+                index.insert((a, b), p.len() as u32);
+                p.push(enneper_point(r * th.cos(), r * th.sin()));
+            }
+        }
+    }
+    index.insert((0, 0), p.len() as u32);
+    p.push(enneper_point(0.0, 0.0));
+    let r = rings as i64;
+    let mut f = vec![];
+    for a in -r..=r {
+        for b in -r..=r {
+            for tri in [
+                [(a, b), (a + 1, b), (a, b + 1)],
+                [(a + 1, b), (a + 1, b + 1), (a, b + 1)],
+            ] {
+                if let [Some(&x), Some(&y), Some(&z)] = tri.map(|q| index.get(&q)) {
+                    f.push([x, y, z]);
+                }
+            }
+        }
+    }
+    let circle = enneper_circle(n);
+    let curve: Vec<[f64; 3]> = circle.iter().map(|&(u, v)| enneper_point(u, v)).collect();
+    p[..n].copy_from_slice(&fit_closed(&curve));
+    let r2 = ENNEPER_R * ENNEPER_R;
+    let exact = Exact {
+        distance: Box::new(enneper_distance),
+        boundary_distance: Box::new(enneper_boundary_distance),
+        area: PI * (r2 + r2 * r2 + r2 * r2 * r2 / 3.0),
+    };
+    Ok((
+        mesh_file(
+            ObjMesh {
+                positions: p,
+                faces: f,
+            },
+            vec![],
+        ),
+        exact,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use soapfilm_core::mesh::{ControlMesh, MeshLayout, TagOptions};
+    use soapfilm_core::VertexTag;
+
+    /// The B-spline limit at control vertex `v` of a chain `a v b`.
+    fn limit(a: [f64; 3], v: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| (a[k] + 4.0 * v[k] + b[k]) / 6.0)
+    }
+
+    /// Builds the initial mesh and tags it with the core; returns the corners it tagged.
+    fn tagged(m: &Model, name: &str) -> Vec<u32> {
+        let init = crate::initial::build(&m.file, 40.0, name).unwrap();
+        let l = MeshLayout::new(init.mesh.positions.len(), init.mesh.faces.len());
+        let mut p = init.mesh.positions.clone();
+        let mut w = vec![0u32; l.words()];
+        let mut b = vec![0u8; l.bytes()];
+        let mut s = vec![0.0f64; l.scalars()];
+        let tags = TagOptions {
+            corners: &init.corners,
+            ..Default::default()
+        };
+        let mesh = ControlMesh::new(&mut p, &init.mesh.faces, &mut w, &mut b, &mut s, &tags)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        (0..mesh.vertex_count() as u32)
+            .filter(|&v| mesh.tag(v) == VertexTag::Corner)
+            .collect()
+    }
+
+    #[test]
+    fn every_model_builds_and_tags() {
+        for (row, &name) in NAMES.iter().enumerate() {
+            let m = model(name, 32).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(m.paper, PAPER[row]);
+            assert_eq!(
+                m.exact.is_some(),
+                ["helicoid", "catenoid", "enneper"].contains(&name)
+            );
+            let corners = tagged(&m, name);
+            let want = match name {
+                "helicoid" | "pavilion" | "palace" => 4,
+                "freeform-kinks" => 3,
+                "umbrella" => 8,
+                _ => 0,
+            };
+            assert_eq!(corners.len(), want, "{name}: corners {corners:?}");
+            if m.file.faces.is_empty() {
+                let n = m.file.loops[0].len();
+                assert!((16..=48).contains(&n), "{name}: {n} points per loop");
+            }
+        }
+        assert!(model("nosuch", 32).is_err());
+        assert!(model("helicoid", 4).is_err());
+    }
+
+    #[test]
+    fn fits_solve_their_systems() {
+        let curve: Vec<[f64; 3]> = (0..9)
+            .map(|i| {
+                let x = i as f64 * 0.3;
+                [x.sin(), x * x, (2.0 * x).cos()]
+            })
+            .collect();
+        let p = fit_open(&curve);
+        assert_eq!(p[0], curve[0]);
+        assert_eq!(p[8], curve[8]);
+        for i in 1..8 {
+            let l = limit(p[i - 1], p[i], p[i + 1]);
+            assert!(norm(sub(l, curve[i])) < 1e-14, "open {i}");
+        }
+        let p = fit_closed(&curve);
+        let n = p.len();
+        for i in 0..n {
+            let l = limit(p[(i + n - 1) % n], p[i], p[(i + 1) % n]);
+            assert!(norm(sub(l, curve[i])) < 1e-14, "closed {i}");
+        }
+    }
+
+    #[test]
+    fn helicoid_boundary_interpolates_its_curves() {
+        for segments in [12, 32, 48] {
+            let (file, ex) = helicoid(segments).unwrap();
+            let (n, m) = helicoid_grid(segments);
+            let id = |i: usize, j: usize| j * (n + 1) + i;
+            let p = &file.positions;
+            assert_eq!(p.len(), (n + 1) * (m + 1));
+            let check = |i: usize, j: usize, l: [f64; 3]| {
+                let c = helicoid_point(PI * i as f64 / n as f64, -1.0 + 2.0 * j as f64 / m as f64);
+                assert!(norm(sub(l, c)) < 1e-12, "({i}, {j}): {l:?} vs {c:?}");
+                assert!((ex.boundary_distance)(l) < 1e-12);
+                assert!((ex.distance)(l) < 1e-12);
+            };
+            for (i, j) in [(0, 0), (n, 0), (0, m), (n, m)] {
+                check(i, j, p[id(i, j)]);
+            }
+            for j in [0, m] {
+                for i in 1..n {
+                    check(i, j, limit(p[id(i - 1, j)], p[id(i, j)], p[id(i + 1, j)]));
+                }
+            }
+            for i in [0, n] {
+                for j in 1..m {
+                    check(i, j, limit(p[id(i, j - 1)], p[id(i, j)], p[id(i, j + 1)]));
+                }
+            }
+            // Interior vertices on the surface; boundary vertices on three faces.
+            let mut count = vec![0; p.len()];
+            for f in &file.faces {
+                for &v in f {
+                    count[v as usize] += 1;
+                }
+            }
+            for j in 0..=m {
+                for i in 0..=n {
+                    let on_side = i == 0 || i == n || j == 0 || j == m;
+                    let corner = (i == 0 || i == n) && (j == 0 || j == m);
+                    if !on_side {
+                        assert!((ex.distance)(p[id(i, j)]) < 1e-12);
+                        assert_eq!(count[id(i, j)], 6);
+                    } else if !corner {
+                        assert_eq!(count[id(i, j)], 3);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn enneper_boundary_interpolates_its_curve() {
+        for segments in [8, 16, 32, 48] {
+            let (file, ex) = enneper(segments).unwrap();
+            let rings = enneper_rings(segments);
+            let n = 6 * rings;
+            let p = &file.positions;
+            assert_eq!(p.len(), 3 * rings * (rings + 1) + 1);
+            assert_eq!(file.faces.len(), 6 * rings * rings);
+            for (i, &(u, v)) in enneper_circle(n).iter().enumerate() {
+                let l = limit(p[(i + n - 1) % n], p[i], p[(i + 1) % n]);
+                assert!(norm(sub(l, enneper_point(u, v))) < 1e-12, "vertex {i}");
+                assert!((ex.boundary_distance)(l) < 1e-12);
+            }
+            for q in &p[n..] {
+                assert!((ex.distance)(*q) < 1e-12);
+            }
+            // Interior valence 6; boundary vertices on 3 faces, the six corners on 2.
+            let mut count = vec![0; p.len()];
+            for f in &file.faces {
+                for &v in f {
+                    count[v as usize] += 1;
+                }
+            }
+            for (v, &c) in count.iter().enumerate() {
+                let want = match v {
+                    v if v >= n => 6,
+                    v if v % rings == 0 => 2,
+                    _ => 3,
+                };
+                assert_eq!(c, want, "vertex {v}");
+            }
+            // Consecutive boundary vertices share a boundary edge, in loop order.
+            for i in 0..n {
+                let (a, b) = (i as u32, ((i + 1) % n) as u32);
+                assert!(file
+                    .faces
+                    .iter()
+                    .any(|f| (0..3).any(|k| f[k] == a && f[(k + 1) % 3] == b)));
+            }
+        }
+    }
+
+    /// Points `X(a, b) + d N` for a grid of parameters: distance `|d|`, to `curv d^2`
+    /// (0 for an exact closest-point distance).
+    fn check_distance(
+        x: impl Fn(f64, f64) -> [f64; 3],
+        dist: &dyn Fn([f64; 3]) -> f64,
+        params: &[(f64, f64)],
+        curv: f64,
+    ) {
+        for &(a, b) in params {
+            let p = x(a, b);
+            assert!(dist(p) < 1e-12, "on the surface at ({a}, {b}): {}", dist(p));
+            let h = 1e-6;
+            let da = sub(x(a + h, b), x(a - h, b));
+            let db = sub(x(a, b + h), x(a, b - h));
+            let nrm = [
+                da[1] * db[2] - da[2] * db[1],
+                da[2] * db[0] - da[0] * db[2],
+                da[0] * db[1] - da[1] * db[0],
+            ];
+            let l = norm(nrm);
+            for d in [1e-3, -2e-2] {
+                let q: [f64; 3] = std::array::from_fn(|k| p[k] + d * nrm[k] / l);
+                assert!(
+                    (dist(q) - d.abs()).abs() < 1e-9 + curv * d * d,
+                    "offset {d} at ({a}, {b}): {}",
+                    dist(q)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn distances_vanish_on_the_exact_surfaces() {
+        let grid = |a0: f64, a1: f64, b0: f64, b1: f64| -> Vec<(f64, f64)> {
+            let mut v = vec![];
+            for i in 0..=6 {
+                for j in 0..=6 {
+                    v.push((
+                        a0 + (a1 - a0) * i as f64 / 6.0,
+                        b0 + (b1 - b0) * j as f64 / 6.0,
+                    ));
+                }
+            }
+            v
+        };
+        let (_, ex) = helicoid(32).unwrap();
+        check_distance(helicoid_point, &ex.distance, &grid(0.0, PI, -1.0, 1.0), 0.0);
+        let (_, ex) = enneper(32).unwrap();
+        let disk: Vec<(f64, f64)> = grid(0.0, 0.8, 0.0, 2.0 * PI)
+            .into_iter()
+            .map(|(r, th)| (r * th.cos(), r * th.sin()))
+            .collect();
+        check_distance(enneper_point, &ex.distance, &disk, 0.0);
+        let (_, ex) = catenoid(32).unwrap();
+        let a = catenoid_a();
+        check_distance(
+            |th, z| {
+                let r = a * (z / a).cosh();
+                [r * th.cos(), r * th.sin(), z]
+            },
+            &ex.distance,
+            &grid(0.0, 2.0 * PI, -0.5, 0.5),
+            // The catenoid's distance is first order: radial gap over cosh.
+            1.0 / a,
+        );
+        // Boundary curves.
+        let (_, ex) = helicoid(32).unwrap();
+        for k in 0..=10 {
+            let u = k as f64 / 10.0;
+            for p in [
+                helicoid_point(PI * u, 1.0),
+                helicoid_point(PI * u, -1.0),
+                helicoid_point(0.0, 2.0 * u - 1.0),
+                helicoid_point(PI, 2.0 * u - 1.0),
+            ] {
+                assert!((ex.boundary_distance)(p) < 1e-12);
+            }
+        }
+        assert!(((ex.boundary_distance)([0.0, 0.0, 0.3]) - 0.3).abs() < 1e-12);
+    }
+
+    /// Midpoint rule on a fine grid.
+    fn integrate(f: impl Fn(f64, f64) -> f64, a: (f64, f64), b: (f64, f64)) -> f64 {
+        let k = 800;
+        let (ha, hb) = ((a.1 - a.0) / k as f64, (b.1 - b.0) / k as f64);
+        let mut sum = 0.0;
+        for i in 0..k {
+            for j in 0..k {
+                sum += f(a.0 + (i as f64 + 0.5) * ha, b.0 + (j as f64 + 0.5) * hb);
+            }
+        }
+        sum * ha * hb
+    }
+
+    #[test]
+    fn exact_areas_match_quadrature() {
+        let (_, ex) = helicoid(32).unwrap();
+        let c = HELICOID_C;
+        let q = integrate(|_, t| (t * t + c * c).sqrt(), (0.0, PI), (-1.0, 1.0));
+        assert!((q - ex.area).abs() < 1e-5 * ex.area, "{q} vs {}", ex.area);
+        let (_, ex) = enneper(32).unwrap();
+        let q = integrate(
+            |r, _| r * (1.0 + r * r).powi(2),
+            (0.0, ENNEPER_R),
+            (0.0, 2.0 * PI),
+        );
+        assert!((q - ex.area).abs() < 1e-5 * ex.area, "{q} vs {}", ex.area);
+    }
+}

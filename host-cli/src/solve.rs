@@ -44,6 +44,8 @@ pub struct Job {
     pub output: Option<PathBuf>,
     /// JSON Lines on stdout.
     pub json: bool,
+    /// No per-step lines at all (the summary is still returned).
+    pub quiet: bool,
     /// Analytic reference, for the paper's analytic models.
     pub exact: Option<Exact>,
 }
@@ -105,12 +107,14 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T>();
         let mut flow = Flow::new(mesh, job.flow, &mut words, &mut scalars, &mut ws)
             .map_err(|e| anyhow!("{e}"))?;
+        let setup_seconds = start.elapsed().as_secs_f64();
         let mut converged = false;
         let mut last_change = T::ZERO;
         for _ in 0..job.flow.max_steps {
             let r = flow.step().map_err(|e| anyhow!("{e}"))?;
             last_change = r.max_normal_change;
-            if job.json {
+            if job.quiet {
+            } else if job.json {
                 println!(
                     "{}",
                     json!({"step": r.step, "max_change": r.max_change.to_f64(),
@@ -133,9 +137,12 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             }
         }
         let m = flow.measures().map_err(|e| anyhow!("{e}"))?;
+        let size_t = flow.boundary_size();
         let steps = flow.steps();
         let size = flow.boundary_size().to_f64();
+        let h_face = face_point_curvature(mesh, size_t)?;
         let seconds = start.elapsed().as_secs_f64();
+        let step_seconds = (seconds - setup_seconds) / f64::from(steps.max(1));
         let mut summary = json!({
             "model": job.model,
             "level": job.level,
@@ -146,11 +153,14 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             "converged": converged,
             "last_normal_change": last_change.to_f64(),
             "boundary_size": size,
-            "max_abs_h": m.max_abs_h.to_f64(),
-            "max_abs_h_interior": m.max_abs_h_interior.to_f64(),
+            "max_abs_h": h_face.0,
+            "max_abs_h_interior": h_face.1,
+            "max_abs_h_quadrature": m.max_abs_h.to_f64(),
             "area": m.area.to_f64(),
             "core_bytes": core_bytes,
             "seconds": seconds,
+            "setup_seconds": setup_seconds,
+            "seconds_per_step": step_seconds,
         });
         if let Some(ex) = &job.exact {
             let (d, bd) = distances(mesh, ex)?;
@@ -163,6 +173,48 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
         }
         Ok(summary)
     })
+}
+
+/// `max |H|` at the seven degree-5 points of every control face (the paper's "Gaussian
+/// quadrature knots" of each triangle), over all faces and over points at least
+/// `INTERIOR_DISTANCE` times the boundary's size from every fixed control point.
+fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result<(f64, f64)> {
+    let fixed: Vec<[f64; 3]> = (0..mesh.vertex_count() as u32)
+        .filter(|&v| !soapfilm_core::flow::is_free(mesh, v))
+        .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
+        .collect();
+    let min_d = soapfilm_core::flow::INTERIOR_DISTANCE * size.to_f64();
+    let (mut all, mut inner): (f64, f64) = (0.0, 0.0);
+    for f in 0..mesh.face_count() {
+        for (b, _) in soapfilm_core::quadrature::RULE7 {
+            let lp = evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))
+                .map_err(|e| anyhow!("{e}"))?;
+            let d = |a: [T; 3], c: [T; 3]| {
+                a[0].to_f64() * c[0].to_f64()
+                    + a[1].to_f64() * c[1].to_f64()
+                    + a[2].to_f64() * c[2].to_f64()
+            };
+            let (g11, g12, g22) = (d(lp.du, lp.du), d(lp.du, lp.dv), d(lp.dv, lp.dv));
+            let det = g11 * g22 - g12 * g12;
+            if det <= 0.0 || !det.is_finite() {
+                return Err(anyhow!("face {f}: the limit surface is degenerate"));
+            }
+            let n = lp.normal();
+            let h = ((d(lp.duu, n) * g22 - 2.0 * d(lp.duv, n) * g12 + d(lp.dvv, n) * g11)
+                / (2.0 * det))
+                .abs();
+            all = all.max(h);
+            let p = lp.position.map(|c| c.to_f64());
+            let far = fixed.iter().all(|q| {
+                let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() >= min_d
+            });
+            if far {
+                inner = inner.max(h);
+            }
+        }
+    }
+    Ok((all, inner))
 }
 
 /// Largest distance of the limit surface (7 points per face) to the exact surface, and
