@@ -8,7 +8,11 @@
 //! `(p_{i-1} + 4 p_i + p_{i+1}) / 6`, and a corner is interpolated. The analytic models
 //! place their boundary control points so that these limits are points of the exact
 //! boundary curve (one tridiagonal solve per span between corners, a cyclic one for a
-//! closed loop); between control vertices the limit stays within `O(h^4)` of the curve.
+//! closed loop). Between control vertices the limit stays within `O(h^4)` of the curve,
+//! except next to a corner: there the scheme's end condition (the phantom point
+//! `2 p_0 - p_1`) makes the limit's curvature vanish, so a curved span leaves its curve by
+//! `O(kappa h^2)` in its first and last intervals (the helicoid's helix arcs: 4.9e-3 at 32
+//! segments, 1.2e-3 at 64).
 
 use crate::obj::{ObjFile, ObjMesh};
 use crate::solve::Exact;
@@ -318,7 +322,9 @@ fn helicoid_distance(p: [f64; 3]) -> f64 {
 /// corners. The control mesh is the triangulated `(s, t)` grid with its interior vertices
 /// on the helicoid and its boundary control points fitted so that the limit boundary
 /// interpolates the four curves at the control vertices; every boundary vertex but the
-/// corners lies on three faces, every interior vertex has valence 6.
+/// corners lies on three faces, every interior vertex has valence 6. The `segments`
+/// boundary control points are shared by the sides in proportion to their lengths
+/// ([`helicoid_grid`]: 32 give a 10 x 6 grid of 120 faces).
 fn helicoid(segments: usize) -> Result<(ObjFile, Exact)> {
     if segments < 10 {
         bail!("helicoid: --segments must be at least 10");
