@@ -337,3 +337,39 @@ fn solve_flattens_a_planar_boundary() {
         .fold(0.0, f64::max);
     assert!(zmax < 1e-12, "surface off the plane by {zmax}");
 }
+
+#[test]
+fn solve_spans_boundary_files() {
+    for name in ["pavilion.obj", "freeform-annulus.obj"] {
+        let o = run(&["solve", data(name).to_str().unwrap(), "--json"]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let text = String::from_utf8(o.stdout).unwrap();
+        let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+        assert_eq!(last["converged"], true, "{name}: {last}");
+    }
+}
+
+#[test]
+fn degenerate_boundaries_are_errors() {
+    let dup = tmp(
+        "dup.obj",
+        "v 0 0 0\nv 1 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3 4 1\n",
+    );
+    assert_fails(&["solve", dup.to_str().unwrap()], "dup.obj");
+    let line = tmp(
+        "line.obj",
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nl 1 2 3 4 1\n",
+    );
+    assert_fails(&["solve", line.to_str().unwrap()], "line.obj");
+    let short = tmp("short.obj", "v 0 0 0\nv 1 0 0\nl 1 2 1\n");
+    assert_fails(&["solve", short.to_str().unwrap()], "at least 3 points");
+    let three = tmp(
+        "three.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 0 0 2\nv 1 0 2\nv 0 1 2\nl 1 2 3 1\nl 4 5 6 4\nl 7 8 9 7\n",
+    );
+    assert_fails(&["solve", three.to_str().unwrap()], "3 boundary loops");
+}
