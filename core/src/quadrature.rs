@@ -33,7 +33,7 @@ pub struct QuadratureOptions {
 
 impl Default for QuadratureOptions {
     fn default() -> Self {
-        QuadratureOptions { grading: 4 }
+        QuadratureOptions { grading: 2 }
     }
 }
 

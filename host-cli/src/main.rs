@@ -82,6 +82,9 @@ struct FlowArgs {
     /// surface and converges slowly).
     #[arg(long)]
     full_update: bool,
+    /// Quadrature grading toward irregular vertices (levels of sub-triangles; 0: none).
+    #[arg(long, default_value_t = 2)]
+    grading: u8,
     /// With --full-update: Anderson acceleration over this many previous steps (0: off).
     #[arg(long, default_value_t = 0)]
     anderson: u8,
@@ -359,6 +362,7 @@ fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
         regularize: a.regularize,
         normal_only: !a.full_update,
         anderson: a.anderson,
+        quadrature: soapfilm_core::quadrature::QuadratureOptions { grading: a.grading },
         ..Default::default()
     })
 }
