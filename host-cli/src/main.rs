@@ -138,6 +138,12 @@ enum Command {
         /// Most steps per run.
         #[arg(long, default_value_t = 200)]
         max_steps: u32,
+        /// Keep the tangential part of each update (see `solve --full-update`).
+        #[arg(long)]
+        full_update: bool,
+        /// With --full-update: Anderson acceleration depth.
+        #[arg(long, default_value_t = 0)]
+        anderson: u8,
         /// JSON Lines on stdout.
         #[arg(long)]
         json: bool,
@@ -445,12 +451,15 @@ fn run(cli: Cli) -> Result<()> {
             segments,
             tol,
             max_steps,
+            full_update,
+            anderson,
             json,
         } => {
             let flow = soapfilm_core::flow::FlowOptions {
                 tol,
                 max_steps,
-                normal_only: true,
+                normal_only: !full_update,
+                anderson,
                 ..Default::default()
             };
             table::run(&models, max_level, segments, flow, json)

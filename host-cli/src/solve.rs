@@ -155,6 +155,8 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             "boundary_size": size,
             "max_abs_h": h_face.0,
             "max_abs_h_interior": h_face.1,
+            "max_abs_h_at": h_face.2,
+            "max_abs_h_interior_at": h_face.3,
             "max_abs_h_quadrature": m.max_abs_h.to_f64(),
             "area": m.area.to_f64(),
             "core_bytes": core_bytes,
@@ -178,13 +180,17 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
 /// `max |H|` at the seven degree-5 points of every control face (the paper's "Gaussian
 /// quadrature knots" of each triangle), over all faces and over points at least
 /// `INTERIOR_DISTANCE` times the boundary's size from every fixed control point.
-fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result<(f64, f64)> {
+fn face_point_curvature<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    size: T,
+) -> Result<(f64, f64, [f64; 3], [f64; 3])> {
     let fixed: Vec<[f64; 3]> = (0..mesh.vertex_count() as u32)
         .filter(|&v| !soapfilm_core::flow::is_free(mesh, v))
         .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
         .collect();
     let min_d = soapfilm_core::flow::INTERIOR_DISTANCE * size.to_f64();
     let (mut all, mut inner): (f64, f64) = (0.0, 0.0);
+    let (mut at_all, mut at_inner) = ([0.0; 3], [0.0; 3]);
     for f in 0..mesh.face_count() {
         for (b, _) in soapfilm_core::quadrature::RULE7 {
             let lp = evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))
@@ -203,18 +209,22 @@ fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result
             let h = ((d(lp.duu, n) * g22 - 2.0 * d(lp.duv, n) * g12 + d(lp.dvv, n) * g11)
                 / (2.0 * det))
                 .abs();
-            all = all.max(h);
             let p = lp.position.map(|c| c.to_f64());
+            if h > all {
+                all = h;
+                at_all = p;
+            }
             let far = fixed.iter().all(|q| {
                 let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
                 (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() >= min_d
             });
-            if far {
-                inner = inner.max(h);
+            if far && h > inner {
+                inner = h;
+                at_inner = p;
             }
         }
     }
-    Ok((all, inner))
+    Ok((all, inner, at_all, at_inner))
 }
 
 /// Largest distance of the limit surface (7 points per face) to the exact surface, and
