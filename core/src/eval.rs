@@ -634,13 +634,17 @@ pub fn evaluate<T: Scalar>(
     })
 }
 
-/// The limit position and unit normal at control vertex `v` (limit masks: Loop's for
-/// interior vertices, the cubic B-spline's along creases, the vertex itself at corners;
-/// at a crease or corner inside the mesh, the normal of the sector of its first face).
-pub fn vertex_limit<T: Scalar>(
+/// The limit masks of control vertex `v` as weights over control vertices: for each
+/// entry `[position, tangent_a, tangent_b]` (the tangents toward the next two corners of
+/// the vertex's first face). Writes at most [`REGION_VERTICES`] entries into `vertices` and
+/// `weights` and returns their number. The masks are exact for every vertex class (the
+/// neighbourhood is refined once first, so a tagged neighbour's gamma is accounted for).
+pub fn vertex_limit_stencil<T: Scalar>(
     mesh: &ControlMesh<'_, T>,
     v: u32,
-) -> Result<(Vec3<T>, Vec3<T>), EvalError> {
+    vertices: &mut [u32],
+    weights: &mut [[T; 3]],
+) -> Result<usize, EvalError> {
     if v as usize >= mesh.vertex_count() {
         return Err(EvalError::VertexOutOfRange { vertex: v });
     }
@@ -648,26 +652,58 @@ pub fn vertex_limit<T: Scalar>(
     let face = (h / 3) as usize;
     let slot = (h % 3) as usize;
     let region = Region::from_mesh(mesh, face)?;
+    let n0 = region.vertex_count();
+    if vertices.len() < n0 || weights.len() < n0 {
+        return Err(EvalError::Capacity {
+            needed: n0,
+            provided: vertices.len().min(weights.len()),
+        });
+    }
     // One level of local refinement first: the masks assume standard edge rules around
     // the vertex, which a tagged neighbour's gamma can break at level 0.
     let (child, rules) = region.refine(slot)?;
-    let pos = mesh.positions();
-    let mut a = [T::ZERO; 3 * REGION_VERTICES];
-    let mut b = [T::ZERO; 3 * REGION_VERTICES];
-    for q in 0..region.vertex_count() {
-        a[3 * q..3 * q + 3].copy_from_slice(&pos[region.origin(q) as usize]);
-    }
-    rules.apply(&a, &mut b, 3);
     let mut m = [[T::ZERO; 3]; REGION_VERTICES];
     child.vertex_masks(slot, &mut m);
+    let mut acc = [[T::ZERO; 3]; REGION_VERTICES];
+    for q in 0..child.vertex_count() {
+        for k in 0..rules.len[q] as usize {
+            let j = rules.idx[q][k] as usize;
+            let w = rules.w[q][k];
+            for c in 0..3 {
+                acc[j][c] += m[q][c] * w;
+            }
+        }
+    }
+    let mut n = 0;
+    for j in 0..n0 {
+        if acc[j].iter().any(|&x| x != T::ZERO) {
+            vertices[n] = region.origin(j);
+            weights[n] = acc[j];
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
+/// The limit position and unit normal at control vertex `v` (limit masks: Loop's for
+/// interior vertices, the cubic B-spline's along creases, the vertex itself at corners;
+/// at a crease or corner inside the mesh, the normal of the sector of its first face).
+pub fn vertex_limit<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    v: u32,
+) -> Result<(Vec3<T>, Vec3<T>), EvalError> {
+    let mut vs = [0u32; REGION_VERTICES];
+    let mut ws = [[T::ZERO; 3]; REGION_VERTICES];
+    let n = vertex_limit_stencil(mesh, v, &mut vs, &mut ws)?;
+    let pos = mesh.positions();
     let mut p = [T::ZERO; 3];
     let mut ta = [T::ZERO; 3];
     let mut tb = [T::ZERO; 3];
-    for q in 0..child.vertex_count() {
-        let x = [b[3 * q], b[3 * q + 1], b[3 * q + 2]];
-        p = add(p, scale(m[q][0], x));
-        ta = add(ta, scale(m[q][1], x));
-        tb = add(tb, scale(m[q][2], x));
+    for i in 0..n {
+        let x = pos[vs[i] as usize];
+        p = add(p, scale(ws[i][0], x));
+        ta = add(ta, scale(ws[i][1], x));
+        tb = add(tb, scale(ws[i][2], x));
     }
     Ok((p, normalize(cross(ta, tb))))
 }

@@ -13,7 +13,7 @@
 //! vertices store their own stencils, on sub-triangles graded toward the vertex.
 
 use crate::boxspline;
-use crate::eval::EvalError;
+use crate::eval::{vertex_limit_stencil, EvalError};
 use crate::mesh::{prev, ControlMesh, NONE};
 use crate::quadrature::{for_each_point, QuadratureOptions, RULE7};
 use crate::region::{Region, REGION_VERTICES};
@@ -43,8 +43,8 @@ pub struct FlowOptions {
     pub cg_max_iter: u32,
     /// Weight of the tangential regularization (0 disables it).
     pub regularize: f64,
-    /// Move control points only along their normals (the control mesh's vertex normals
-    /// before the step): the tangential part of each update, which only reparametrizes
+    /// Move control points only along their normals (the limit surface's normals at the
+    /// control vertices, from the limit masks, before the step): the tangential part of each update, which only reparametrizes
     /// the surface and converges slowly, is dropped.
     pub normal_only: bool,
     /// Anderson acceleration of the steady-state iteration with this many previous steps
@@ -172,6 +172,8 @@ pub struct FlowLayout {
     pub irregular_entries: usize,
     /// Non-zeros of the matrix rows (unknown rows, all columns).
     pub nonzeros: usize,
+    /// Entries of the limit-normal stencils of the unknowns.
+    pub normal_entries: usize,
     /// `u32` words needed.
     pub words: usize,
     /// Scalars needed.
@@ -228,9 +230,12 @@ impl FlowLayout {
             }
         }
         let mut cols = [0u32; ROW_CAPACITY];
+        let mut nvs = [0u32; REGION_VERTICES];
+        let mut nws = [[T::ZERO; 3]; REGION_VERTICES];
         for v in 0..nv as u32 {
             if is_free(mesh, v) {
                 l.nonzeros += row_columns(mesh, v, &mut cols)?;
+                l.normal_entries += vertex_limit_stencil(mesh, v, &mut nvs, &mut nws)?;
             }
         }
         let n = unknowns;
@@ -238,12 +243,14 @@ impl FlowLayout {
             + 12 * l.regular_faces + l.regular_faces // stencils and face numbers
             + l.irregular_points + 1 + l.irregular_entries // irregular CSR
             + l.irregular_points // face of each irregular point
-            + n + 1 + l.nonzeros; // matrix pattern
+            + n + 1 + l.nonzeros // matrix pattern
+            + n + 1 + l.normal_entries; // limit-normal stencils
         l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
             + l.irregular_points + 6 * l.irregular_entries
             + 2 * l.nonzeros // M and L
             + 3 * nv // previous positions
             + 3 * n // right-hand sides
+            + 2 * l.normal_entries // tangent-mask weights
             + 5 * n // CG vectors and diagonal
             + (2 * opts.anderson as usize + 2) * 3 * n // Anderson history
             + 4 * opts.anderson as usize * opts.anderson as usize; // its small system
@@ -355,7 +362,7 @@ pub struct StepReport<T> {
     pub step: u32,
     /// Largest control-point change.
     pub max_change: T,
-    /// Largest change along the control mesh's vertex normal.
+    /// Largest change along the limit normal at the control vertex.
     pub max_normal_change: T,
     /// Area of the limit surface before the step.
     pub area: T,
@@ -403,6 +410,9 @@ pub struct Flow<'m, 'a, 'b, T: Scalar> {
     old: &'b mut [T],
     rhs: &'b mut [T],
     cg: &'b mut [T],
+    nrm_offsets: &'b mut [u32],
+    nrm_vertices: &'b mut [u32],
+    nrm_weights: &'b mut [T],
     anderson: &'b mut [T],
     anderson_count: u32,
     boundary_size: T,
@@ -444,6 +454,8 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let irr_point_face = take(&mut w, l.irregular_points);
         let row_offsets = take(&mut w, n + 1);
         let cols = take(&mut w, l.nonzeros);
+        let nrm_offsets = take(&mut w, n + 1);
+        let nrm_vertices = take(&mut w, l.normal_entries);
         let mut s: &mut [T] = scalars;
         let reg_block = take(&mut s, 7 * 12 * 6);
         let reg_weights = take(&mut s, 7);
@@ -454,6 +466,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let old = take(&mut s, 3 * l.vertices);
         let rhs = take(&mut s, 3 * n);
         let cg = take(&mut s, 5 * n);
+        let nrm_weights = take(&mut s, 2 * l.normal_entries);
         let anderson = take(
             &mut s,
             (2 * opts.anderson as usize + 2) * 3 * n
@@ -537,6 +550,26 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             row += 1;
             row_offsets[row] = at as u32;
         }
+        // Limit-normal stencils (tangent masks) of the unknowns.
+        let mut at = 0usize;
+        nrm_offsets[0] = 0;
+        let mut row = 0;
+        let mut nvs = [0u32; REGION_VERTICES];
+        let mut nws = [[T::ZERO; 3]; REGION_VERTICES];
+        for v in 0..l.vertices as u32 {
+            if unknown_of[v as usize] == NONE {
+                continue;
+            }
+            let k = vertex_limit_stencil(mesh, v, &mut nvs, &mut nws)?;
+            nrm_vertices[at..at + k].copy_from_slice(&nvs[..k]);
+            for i in 0..k {
+                nrm_weights[2 * (at + i)] = nws[i][1];
+                nrm_weights[2 * (at + i) + 1] = nws[i][2];
+            }
+            at += k;
+            row += 1;
+            nrm_offsets[row] = at as u32;
+        }
         // Boundary size: the diagonal of the fixed vertices' bounding box.
         let pos = mesh.positions();
         let mut lo = [T::ZERO; 3];
@@ -579,6 +612,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             old,
             rhs,
             cg,
+            nrm_offsets,
+            nrm_vertices,
+            nrm_weights,
             anderson,
             anderson_count: 0,
             boundary_size,
@@ -887,7 +923,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             }
             let p_new = if self.opts.normal_only {
                 let x = [self.old[3 * v], self.old[3 * v + 1], self.old[3 * v + 2]];
-                let n = old_normal(self.mesh, self.old, v as u32);
+                let n = self.limit_normal(row - 1);
                 add(x, scale(dot(sub(p_new, x), n), n))
             } else {
                 p_new
@@ -921,7 +957,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             if ch > max_change {
                 max_change = ch;
             }
-            let normal = old_normal(self.mesh, self.old, v);
+            let normal = self.limit_normal(self.unknown_of[v as usize] as usize);
             let nc = dot(dx, normal).abs();
             if nc > max_normal {
                 max_normal = nc;
@@ -934,6 +970,29 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             area,
             cg_iterations: iterations,
         })
+    }
+
+    /// The limit normal of unknown `row` on the surface before the step (`old`).
+    fn limit_normal(&self, row: usize) -> Vec3<T> {
+        let (a, b) = (
+            self.nrm_offsets[row] as usize,
+            self.nrm_offsets[row + 1] as usize,
+        );
+        let mut ta = [T::ZERO; 3];
+        let mut tb = [T::ZERO; 3];
+        for e in a..b {
+            let v = self.nrm_vertices[e] as usize;
+            let x = [self.old[3 * v], self.old[3 * v + 1], self.old[3 * v + 2]];
+            ta = add(ta, scale(self.nrm_weights[2 * e], x));
+            tb = add(tb, scale(self.nrm_weights[2 * e + 1], x));
+        }
+        let n = cross(ta, tb);
+        let len = norm(n);
+        if len > T::ZERO {
+            scale(T::ONE / len, n)
+        } else {
+            n
+        }
     }
 
     /// Anderson mixing: replaces `G(x)` (in `rhs`) by the combination of the last steps
@@ -1263,30 +1322,6 @@ fn dot_n<T: Scalar>(a: &[T], b: &[T]) -> T {
         s += a[i] * b[i];
     }
     s
-}
-
-/// The control mesh's area-weighted normal at `v`, for positions `old` (3 per vertex).
-fn old_normal<T: Scalar>(mesh: &ControlMesh<'_, T>, old: &[T], v: u32) -> Vec3<T> {
-    let p = |i: u32| {
-        [
-            old[3 * i as usize],
-            old[3 * i as usize + 1],
-            old[3 * i as usize + 2],
-        ]
-    };
-    let x = p(v);
-    let mut n = [T::ZERO; 3];
-    mesh.for_each_outgoing(v, |m, h| {
-        let a = p(m.target(h));
-        let b = p(m.origin(prev(h)));
-        n = add(n, cross(sub(a, x), sub(b, x)));
-    });
-    let len = norm(n);
-    if len > T::ZERO {
-        scale(T::ONE / len, n)
-    } else {
-        n
-    }
 }
 
 /// The mean of `v`'s one-ring and the control mesh's area-weighted normal at `v`.
