@@ -193,7 +193,11 @@ fn fit_closed(curve: &[[f64; 3]]) -> Vec<[f64; 3]> {
 fn band(n: usize, rings: usize, rho: f64, h: f64) -> ObjMesh {
     let mut positions = vec![];
     for j in 0..=rings + 1 {
-        let z = -h + 2.0 * h * j as f64 / (rings + 1) as f64;
+        // Rings spaced by the cosine rule: finer next to the boundary, where the scheme's
+        // vanishing cross-boundary second derivative makes the error largest.
+        let tt = j as f64 / (rings + 1) as f64;
+        let tt = 0.5 - 0.5 * (PI * tt).cos();
+        let z = -h + 2.0 * h * tt;
         for i in 0..n {
             let a = 2.0 * PI * (i as f64 + 0.5 * j as f64) / n as f64;
             positions.push([rho * a.cos(), rho * a.sin(), z]);
@@ -234,7 +238,9 @@ fn catenoid(segments: usize) -> Result<(ObjFile, Exact)> {
         bail!("catenoid: --segments must be at least 6");
     }
     let rho = 3.0 / (2.0 + (2.0 * PI / segments as f64).cos());
-    let rings = ((segments as f64 / (2.0 * PI)).round() as usize).max(3) - 1;
+    // About one ring per two circumferential intervals of the unit height: measured best
+    // for the distance to the catenoid at a given number of control points.
+    let rings = ((segments as f64 / (4.0 * PI)).round() as usize).max(3) - 1;
     let mesh = band(segments, rings, rho, 0.5);
     let a = catenoid_a();
     let exact = Exact {

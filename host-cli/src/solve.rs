@@ -136,6 +136,7 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
                 break;
             }
         }
+        let solve_seconds = start.elapsed().as_secs_f64();
         let m = flow.measures().map_err(|e| anyhow!("{e}"))?;
         let size_t = flow.boundary_size();
         let steps = flow.steps();
@@ -162,6 +163,7 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             "core_bytes": core_bytes,
             "seconds": seconds,
             "setup_seconds": setup_seconds,
+            "solve_seconds": solve_seconds,
             "seconds_per_step": step_seconds,
         });
         if let Some(ex) = &job.exact {
