@@ -83,6 +83,19 @@ pub struct LimitPoint<T> {
 }
 
 impl<T: Scalar> LimitPoint<T> {
+    /// From the rows `[position, du, dv, duu, duv, dvv]`.
+    pub fn from_rows(r: [Vec3<T>; 6], singular: bool) -> Self {
+        LimitPoint {
+            position: r[0],
+            du: r[1],
+            dv: r[2],
+            duu: r[3],
+            duv: r[4],
+            dvv: r[5],
+            singular,
+        }
+    }
+
     /// Unit normal `du x dv / |du x dv|`.
     pub fn normal(&self) -> Vec3<T> {
         normalize(cross(self.du, self.dv))
@@ -593,15 +606,7 @@ pub fn evaluate<T: Scalar>(
                 }
             }
         }
-        return Ok(LimitPoint {
-            position: acc[0],
-            du: acc[1],
-            dv: acc[2],
-            duu: acc[3],
-            duv: acc[4],
-            dvv: acc[5],
-            singular: false,
-        });
+        return Ok(LimitPoint::from_rows(acc, false));
     }
     let region = Region::from_mesh(mesh, face)?;
     let mut a = [T::ZERO; 3 * REGION_VERTICES];
@@ -623,15 +628,8 @@ pub fn evaluate<T: Scalar>(
             }
         }
     }
-    Ok(LimitPoint {
-        position: add(offset, acc[0]),
-        du: acc[1],
-        dv: acc[2],
-        duu: acc[3],
-        duv: acc[4],
-        dvv: acc[5],
-        singular: basis.singular,
-    })
+    acc[0] = add(offset, acc[0]);
+    Ok(LimitPoint::from_rows(acc, basis.singular))
 }
 
 /// The limit masks of control vertex `v` as weights over control vertices: for each

@@ -200,35 +200,13 @@ impl FlowLayout {
             unknowns,
             ..Default::default()
         };
-        let mut vbuf = [0u32; REGION_VERTICES];
-        let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
-        for f in 0..mesh.face_count() {
-            if mesh.is_regular_face(f) {
-                l.regular_faces += 1;
-                continue;
-            }
-            let mut err = None;
-            for_each_point(mesh, f, opts.quadrature, |u, v, _| {
-                l.irregular_points += 1;
-                match point_stencil(
-                    mesh,
-                    FacePoint {
-                        face: f as u32,
-                        u,
-                        v,
-                    },
-                    &mut vbuf,
-                    &mut wbuf,
-                    ws,
-                ) {
-                    Ok((n, _)) => l.irregular_entries += n,
-                    Err(e) => err = Some(e),
-                }
-            });
-            if let Some(e) = err {
-                return Err(e.into());
-            }
-        }
+        l.regular_faces = (0..mesh.face_count())
+            .filter(|&f| mesh.is_regular_face(f))
+            .count();
+        for_each_irregular_stencil(mesh, opts, ws, |_, _, vs, _| {
+            l.irregular_points += 1;
+            l.irregular_entries += vs.len();
+        })?;
         let mut cols = [0u32; ROW_CAPACITY];
         let mut nvs = [0u32; REGION_VERTICES];
         let mut nws = [[T::ZERO; 3]; REGION_VERTICES];
@@ -261,6 +239,42 @@ impl FlowLayout {
     pub const fn bytes<T>(&self) -> usize {
         4 * self.words + core::mem::size_of::<T>() * self.scalars
     }
+}
+
+/// Calls `visit(face, weight, vertices, weights)` for every quadrature point on the faces
+/// that are not one regular patch, in face order, with its stencil.
+fn for_each_irregular_stencil<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    opts: &FlowOptions,
+    ws: &mut StencilWorkspace<T>,
+    mut visit: impl FnMut(u32, T, &[u32], &[[T; 6]]),
+) -> Result<(), FlowError> {
+    let mut vbuf = [0u32; REGION_VERTICES];
+    let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
+    for f in 0..mesh.face_count() {
+        if mesh.is_regular_face(f) {
+            continue;
+        }
+        let mut err = None;
+        for_each_point(mesh, f, opts.quadrature, |u, v, wq| {
+            if err.is_some() {
+                return;
+            }
+            let point = FacePoint {
+                face: f as u32,
+                u,
+                v,
+            };
+            match point_stencil(mesh, point, &mut vbuf, &mut wbuf, ws) {
+                Ok((n, _)) => visit(f as u32, wq, &vbuf[..n], &wbuf[..n]),
+                Err(e) => err = Some(e),
+            }
+        });
+        if let Some(e) = err {
+            return Err(e.into());
+        }
+    }
+    Ok(())
 }
 
 /// Whether control vertex `v` is an unknown of the flow (untagged).
@@ -495,46 +509,25 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let mut p = 0usize;
         let mut e = 0usize;
         irr_offsets[0] = 0;
-        let mut vbuf = [0u32; REGION_VERTICES];
-        let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
         for f in 0..mesh.face_count() {
             if mesh.is_regular_face(f) {
                 reg_stencils[12 * r..12 * r + 12].copy_from_slice(&mesh.regular_stencil(f));
                 reg_faces[r] = f as u32;
                 r += 1;
-                continue;
-            }
-            let mut err = None;
-            for_each_point(mesh, f, opts.quadrature, |u, v, wq| {
-                match point_stencil(
-                    mesh,
-                    FacePoint {
-                        face: f as u32,
-                        u,
-                        v,
-                    },
-                    &mut vbuf,
-                    &mut wbuf,
-                    ws,
-                ) {
-                    Ok((cnt, _)) => {
-                        irr_vertices[e..e + cnt].copy_from_slice(&vbuf[..cnt]);
-                        for j in 0..cnt {
-                            irr_entries[6 * (e + j)..6 * (e + j) + 6].copy_from_slice(&wbuf[j]);
-                        }
-                        e += cnt;
-                        irr_faces_weights[p] = wq;
-                        irr_point_face[p] = f as u32;
-                        p += 1;
-                        irr_offsets[p] = e as u32;
-                    }
-                    Err(x) => err = Some(x),
-                }
-            });
-            if let Some(x) = err {
-                return Err(x.into());
             }
         }
+        for_each_irregular_stencil(mesh, &opts, ws, |f, wq, vs, wsx| {
+            let cnt = vs.len();
+            irr_vertices[e..e + cnt].copy_from_slice(vs);
+            for j in 0..cnt {
+                irr_entries[6 * (e + j)..6 * (e + j) + 6].copy_from_slice(&wsx[j]);
+            }
+            e += cnt;
+            irr_faces_weights[p] = wq;
+            irr_point_face[p] = f;
+            p += 1;
+            irr_offsets[p] = e as u32;
+        })?;
         // Matrix pattern.
         let mut at = 0usize;
         row_offsets[0] = 0;

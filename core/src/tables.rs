@@ -268,14 +268,6 @@ impl<'a, T: Scalar> StencilTable<'a, T> {
                 }
             }
         }
-        LimitPoint {
-            position: acc[0],
-            du: acc[1],
-            dv: acc[2],
-            duu: acc[3],
-            duv: acc[4],
-            dvv: acc[5],
-            singular: false,
-        }
+        LimitPoint::from_rows(acc, false)
     }
 }
