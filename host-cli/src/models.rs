@@ -278,6 +278,16 @@ fn helicoid_grid(segments: usize) -> (usize, usize) {
     (n, half.saturating_sub(n).max(2))
 }
 
+/// The grid spacing of the helicoid's parameter rectangle (`x` in `[0, 1]`): graded toward
+/// the corners, where the scheme's end condition (zero curvature at a corner) pulls the
+/// limit boundary off a curved side, and toward the boundary, where the cross-boundary
+/// second derivative vanishes. Three quarters cosine, one quarter uniform: measured best
+/// for the distance and for max|H| away from the boundary at levels 1..3 (32 segments,
+/// level 3: 1.2e-4 and 2.6e-3, against 3.7e-4 at level 2 and 6.0e-2 uniformly).
+fn helicoid_warp(x: f64) -> f64 {
+    0.25 * x + 0.75 * (0.5 - 0.5 * (PI * x).cos())
+}
+
 /// Closest point of the helix `t = tt`, `s` in `[0, pi]`, to `p`: its distance.
 fn helix_distance(p: [f64; 3], tt: f64) -> f64 {
     let mut s = (p[2] / HELICOID_C).clamp(0.0, PI);
@@ -336,15 +346,8 @@ fn helicoid(segments: usize) -> Result<(ObjFile, Exact)> {
         bail!("helicoid: --segments must be at least 10");
     }
     let (n, m) = helicoid_grid(segments);
-    // Graded spacing: finer toward the corners, where the scheme's end condition (zero
-    // curvature at a corner) pulls the limit boundary off a curved side, and toward the
-    // boundary, where the cross-boundary second derivative vanishes.
-    // Three quarters cosine, one quarter uniform: measured best for the distance and
-    // for max|H| away from the boundary at levels 1..3 (32 segments, level 3: 1.2e-4 and
-    // 2.6e-3 against 3.7e-4 at level 2 and 6.0e-2 uniformly).
-    let warp = |x: f64| 0.25 * x + 0.75 * (0.5 - 0.5 * (PI * x).cos());
-    let s_of = |i: usize| PI * warp(i as f64 / n as f64);
-    let t_of = |j: usize| -1.0 + 2.0 * warp(j as f64 / m as f64);
+    let s_of = |i: usize| PI * helicoid_warp(i as f64 / n as f64);
+    let t_of = |j: usize| -1.0 + 2.0 * helicoid_warp(j as f64 / m as f64);
     let id = |i: usize, j: usize| j * (n + 1) + i;
     let mut positions = vec![[0.0; 3]; (n + 1) * (m + 1)];
     for j in 0..=m {
@@ -649,7 +652,10 @@ mod tests {
             let p = &file.positions;
             assert_eq!(p.len(), (n + 1) * (m + 1));
             let check = |i: usize, j: usize, l: [f64; 3]| {
-                let c = helicoid_point(PI * i as f64 / n as f64, -1.0 + 2.0 * j as f64 / m as f64);
+                let c = helicoid_point(
+                    PI * helicoid_warp(i as f64 / n as f64),
+                    -1.0 + 2.0 * helicoid_warp(j as f64 / m as f64),
+                );
                 assert!(norm(sub(l, c)) < 1e-12, "({i}, {j}): {l:?} vs {c:?}");
                 assert!((ex.boundary_distance)(l) < 1e-12);
                 assert!((ex.distance)(l) < 1e-12);
