@@ -1247,3 +1247,155 @@ mod tests {
         ));
     }
 }
+
+/// `(vertices, faces)` of [`disk_sectors`] for `n` boundary points in `sectors` sectors
+/// (`n` must be a multiple of `sectors`; `K = n / sectors`): `n + sectors K (K - 1) / 2 + 1`
+/// vertices and `sectors K^2` faces.
+pub const fn disk_sectors_size(n: usize, sectors: usize) -> (usize, usize) {
+    if sectors == 0 {
+        return (0, 0);
+    }
+    let k = n / sectors;
+    (
+        n + sectors * k * (k.saturating_sub(1)) / 2 + 1,
+        sectors * k * k,
+    )
+}
+
+/// Builds a disk from `sectors` (3..=6) triangular pieces of the regular triangle lattice
+/// meeting at a centre of valence `sectors`, each piece spanning `K = n / sectors`
+/// consecutive boundary intervals. Every other interior vertex has valence 6 — no
+/// extraordinary vertex of valence 7 or more, where a Loop surface's curvature is
+/// unbounded — every boundary vertex lies on 3 faces except the `sectors` piece corners
+/// (2 faces, vertices `0, K, 2K, ...`). Vertices `0..n` are the boundary points; the
+/// interior is interpolated toward the centroid. Errors as for [`disk`], and
+/// [`BoundaryError::CountMismatch`] when `n` is not a multiple of `sectors` with `K >= 2`.
+pub fn disk_sectors<T: Scalar>(
+    boundary: &[Vec3<T>],
+    sectors: usize,
+    positions: &mut [Vec3<T>],
+    faces: &mut [[u32; 3]],
+) -> Result<Built, BoundaryError> {
+    let n = boundary.len();
+    if n < 3 {
+        return Err(BoundaryError::TooFewPoints);
+    }
+    if !(3..=6).contains(&sectors) || n % sectors != 0 || n / sectors < 2 {
+        return Err(BoundaryError::CountMismatch);
+    }
+    let k = n / sectors;
+    let (nv, nf) = disk_sectors_size(n, sectors);
+    check_capacity(nv, nf, positions.len(), faces.len())?;
+    check_loop(boundary, 0)?;
+    let fr = frame(boundary)?;
+    let c = fr.centre;
+    // Ring r (1..K-1) holds sectors * r vertices after the boundary; the centre is last.
+    let ring_base = |r: usize| n + sectors * r * (r - 1) / 2;
+    let centre = nv - 1;
+    let id = |sec: usize, r: usize, j: usize| -> usize {
+        let (sec, j) = if j == r && r > 0 {
+            ((sec + 1) % sectors, 0)
+        } else {
+            (sec, j)
+        };
+        if r == 0 {
+            centre
+        } else if r == k {
+            (sec * k + j) % n
+        } else {
+            ring_base(r) + sec * r + j
+        }
+    };
+    let at = |x: f64| -> Vec3<T> {
+        // The boundary polygon at fractional index x (linear between points).
+        let i = libm::floor(x);
+        let t = T::from_f64(x - i);
+        let a = boundary[(i as usize) % n];
+        let b = boundary[(i as usize + 1) % n];
+        add(a, scale(t, sub(b, a)))
+    };
+    positions[..n].copy_from_slice(boundary);
+    positions[centre] = c;
+    for r in 1..k {
+        let s = T::from_f64(r as f64 / k as f64);
+        for sec in 0..sectors {
+            for j in 0..r {
+                let b = at((sec * k) as f64 + j as f64 * k as f64 / r as f64);
+                positions[id(sec, r, j)] = add(c, scale(s, sub(b, c)));
+            }
+        }
+    }
+    let mut f = 0;
+    for sec in 0..sectors {
+        for r in 0..k {
+            for j in 0..=r {
+                faces[f] =
+                    [id(sec, r, j), id(sec, r + 1, j), id(sec, r + 1, j + 1)].map(|x| x as u32);
+                f += 1;
+                if j < r {
+                    faces[f] =
+                        [id(sec, r, j), id(sec, r + 1, j + 1), id(sec, r, j + 1)].map(|x| x as u32);
+                    f += 1;
+                }
+            }
+        }
+    }
+    check_faces(&positions[..nv], &faces[..f], Some(fr.normal))?;
+    Ok(Built {
+        vertices: nv,
+        faces: f,
+        boundary: n,
+    })
+}
+
+#[cfg(test)]
+mod sector_tests {
+    extern crate std;
+    use super::*;
+    use crate::mesh::{ControlMesh, MeshLayout, TagOptions};
+    use crate::rules::VertexTag;
+    use std::vec;
+
+    #[test]
+    fn sector_disks_are_regular_but_for_the_centre() {
+        for (n, s) in [(36usize, 6usize), (32, 4), (30, 5), (12, 3), (48, 6)] {
+            let pts: std::vec::Vec<[f64; 3]> = (0..n)
+                .map(|i| {
+                    let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
+                    [libm::cos(t), libm::sin(t), 0.3 * libm::cos(3.0 * t)]
+                })
+                .collect();
+            let (nv, nf) = disk_sectors_size(n, s);
+            let mut p = vec![[0.0f64; 3]; nv];
+            let mut f = vec![[0u32; 3]; nf];
+            let b = disk_sectors(&pts, s, &mut p, &mut f).unwrap();
+            assert_eq!((b.vertices, b.faces), (nv, nf));
+            let l = MeshLayout::new(nv, nf);
+            let mut w = vec![0u32; l.words()];
+            let mut by = vec![0u8; l.bytes()];
+            let mut sc = vec![0.0f64; l.scalars()];
+            let mesh =
+                ControlMesh::new(&mut p, &f, &mut w, &mut by, &mut sc, &TagOptions::default())
+                    .unwrap();
+            for v in 0..nv as u32 {
+                let faces = mesh.for_each_outgoing(v, |_, _| {});
+                if (v as usize) < n {
+                    let expect = if v as usize % (n / s) == 0 { 2 } else { 3 };
+                    assert_eq!(faces, expect, "n {n}: boundary vertex {v}");
+                    assert_eq!(mesh.tag(v), VertexTag::Crease);
+                } else if v as usize == nv - 1 {
+                    assert_eq!(faces, s);
+                } else {
+                    assert_eq!(faces, 6, "n {n}: interior vertex {v}");
+                }
+            }
+        }
+        let pts = [[0.0f64; 3]; 10];
+        let mut p = [[0.0f64; 3]; 64];
+        let mut f = [[0u32; 3]; 64];
+        assert_eq!(
+            disk_sectors(&pts, 4, &mut p, &mut f),
+            Err(BoundaryError::CountMismatch)
+        );
+    }
+}

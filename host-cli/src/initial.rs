@@ -3,7 +3,9 @@
 
 use crate::obj::{ObjFile, ObjMesh};
 use anyhow::{anyhow, bail, Result};
-use soapfilm_core::boundary::{annulus, annulus_size, disk, disk_size};
+use soapfilm_core::boundary::{
+    annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size,
+};
 
 /// A control mesh ready for tagging.
 pub struct Initial {
@@ -63,7 +65,14 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
         0 => bail!("{name}: no faces and no boundary loops (`l` records)"),
         k => bail!("{name}: {k} boundary loops; one (a disk) or two (an annulus) are supported"),
     }
-    let (mesh, firsts) = if loops.len() == 1 {
+    let sectored = if loops.len() == 1 {
+        sector_disk(&loops[0])
+    } else {
+        None
+    };
+    let (mesh, firsts) = if let Some(mesh) = sectored {
+        (mesh, vec![0usize])
+    } else if loops.len() == 1 {
         let n = loops[0].len();
         let (nv, nf) = disk_size(n);
         let mut p = vec![[0.0f64; 3]; nv];
@@ -123,6 +132,25 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
     corners.sort_unstable();
     corners.dedup();
     Ok(Initial { mesh, corners })
+}
+
+/// A disk of 6, 5, 4 or 3 lattice sectors (no interior vertex of valence above 6) when
+/// the loop's size allows it and the interpolation does not fold.
+fn sector_disk(points: &[[f64; 3]]) -> Option<ObjMesh> {
+    let n = points.len();
+    let sectors = [6, 5, 4, 3]
+        .into_iter()
+        .find(|&s| n % s == 0 && n / s >= 2)?;
+    let (nv, nf) = disk_sectors_size(n, sectors);
+    let mut p = vec![[0.0f64; 3]; nv];
+    let mut f = vec![[0u32; 3]; nf];
+    let b = disk_sectors(points, sectors, &mut p, &mut f).ok()?;
+    p.truncate(b.vertices);
+    f.truncate(b.faces);
+    Some(ObjMesh {
+        positions: p,
+        faces: f,
+    })
 }
 
 fn centroid(p: &[[f64; 3]]) -> [f64; 3] {
