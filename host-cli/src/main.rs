@@ -77,16 +77,17 @@ struct FlowArgs {
     /// Weight of the tangential regularization (0: none).
     #[arg(long, default_value_t = 0.0)]
     regularize: f64,
-    /// Apply the full update to the control points, tangential part included (by default
-    /// they move only along their normals: tangential sliding only reparametrizes the
-    /// surface and converges slowly).
+    /// Move control points only along their limit normals (drops the tangential part of
+    /// each update, which only reparametrizes the surface; more robust on coarse meshes,
+    /// less accurate, and can distort fine meshes near corners).
     #[arg(long)]
-    full_update: bool,
+    normal_only: bool,
     /// Quadrature grading toward irregular vertices (levels of sub-triangles; 0: none).
     #[arg(long, default_value_t = 2)]
     grading: u8,
-    /// With --full-update: Anderson acceleration over this many previous steps (0: off).
-    #[arg(long, default_value_t = 0)]
+    /// Anderson acceleration over this many previous steps (0: off; ignored with
+    /// --normal-only).
+    #[arg(long, default_value_t = 3)]
     anderson: u8,
     /// Write the limit surface (OBJ, with normals) here.
     #[arg(short, long)]
@@ -138,11 +139,11 @@ enum Command {
         /// Most steps per run.
         #[arg(long, default_value_t = 200)]
         max_steps: u32,
-        /// Keep the tangential part of each update (see `solve --full-update`).
+        /// Move control points only along their normals (see `solve --normal-only`).
         #[arg(long)]
-        full_update: bool,
-        /// With --full-update: Anderson acceleration depth.
-        #[arg(long, default_value_t = 0)]
+        normal_only: bool,
+        /// Anderson acceleration depth (0: off).
+        #[arg(long, default_value_t = 3)]
         anderson: u8,
         /// JSON Lines on stdout.
         #[arg(long)]
@@ -366,7 +367,7 @@ fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
         tol: a.tol,
         max_steps: a.max_steps,
         regularize: a.regularize,
-        normal_only: !a.full_update,
+        normal_only: a.normal_only,
         anderson: a.anderson,
         quadrature: soapfilm_core::quadrature::QuadratureOptions { grading: a.grading },
         ..Default::default()
@@ -451,14 +452,14 @@ fn run(cli: Cli) -> Result<()> {
             segments,
             tol,
             max_steps,
-            full_update,
+            normal_only,
             anderson,
             json,
         } => {
             let flow = soapfilm_core::flow::FlowOptions {
                 tol,
                 max_steps,
-                normal_only: !full_update,
+                normal_only,
                 anderson,
                 ..Default::default()
             };
@@ -479,7 +480,7 @@ fn run(cli: Cli) -> Result<()> {
                 models
             };
             let flow = soapfilm_core::flow::FlowOptions {
-                normal_only: true,
+                anderson: 3,
                 tol: 1e-6,
                 ..Default::default()
             };

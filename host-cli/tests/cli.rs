@@ -316,7 +316,8 @@ fn solve_flattens_a_planar_boundary() {
     let o = run(&[
         "solve",
         input.to_str().unwrap(),
-        "--full-update",
+        "--anderson",
+        "0",
         "--json",
         "-o",
         out.to_str().unwrap(),
