@@ -632,6 +632,12 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         self.steps
     }
 
+    /// Switches normal-only updates on or off for the following steps (for example to
+    /// finish a run whose tangential part keeps sliding).
+    pub fn set_normal_only(&mut self, on: bool) {
+        self.opts.normal_only = on;
+    }
+
     /// Calls `visit(face, weight, vertices, weights)` for every quadrature point.
     fn for_each_qpoint(
         &self,

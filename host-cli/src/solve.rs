@@ -109,6 +109,7 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             .map_err(|e| anyhow!("{e}"))?;
         let setup_seconds = start.elapsed().as_secs_f64();
         let mut converged = false;
+        let mut switched: Option<u32> = None;
         let mut last_change = T::ZERO;
         for _ in 0..job.flow.max_steps {
             let r = flow.step().map_err(|e| anyhow!("{e}"))?;
@@ -135,6 +136,12 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
                 converged = true;
                 break;
             }
+            // Tangential sliding can keep a full update from settling: after half the
+            // steps, finish along the normals only.
+            if r.step == job.flow.max_steps / 2 && !job.flow.normal_only {
+                flow.set_normal_only(true);
+                switched = Some(r.step);
+            }
         }
         let solve_seconds = start.elapsed().as_secs_f64();
         let m = flow.measures().map_err(|e| anyhow!("{e}"))?;
@@ -153,6 +160,7 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             "steps": steps,
             "converged": converged,
             "last_normal_change": last_change.to_f64(),
+            "normal_only_from_step": switched,
             "boundary_size": size,
             "max_abs_h": h_face.0,
             "max_abs_h_interior": h_face.1,
