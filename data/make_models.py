@@ -12,6 +12,12 @@ and prints, per loop, its size and the sharpest turn of its control polygon away
 the marked corners (it should stay below the 40 degrees at which `soapfilm solve`
 turns kinks into corners by default).
 
+Loop sizes: `soapfilm solve` spans one loop by lattice sectors (no interior vertex of
+valence above 6) when its point count is a multiple of 6, 5, 4 or 3 (the first that
+divides it), the piece corners at points 0, K, 2K, ...; the sizes here are chosen so the
+marked corners fall on piece corners where they can (pavilion: 4 x 8, palace: 6 x 6,
+kinks: 6 x 6, with the tips at 0, 12, 24).
+
 Python 3 standard library only.
 """
 
@@ -124,10 +130,10 @@ def umbrella():
 
 def palace():
     # A rectangular eave line, nearly straight and level in the middle of each side,
-    # sweeping up (z = 0.2 w^4) and out (0.06 w^4) toward the four corners.
-    X, Y, d, h = 1.2, 0.8, 0.06, 0.2
+    # sweeping up (z = 0.3 w^4) and out (0.12 w^4) toward the four corners.
+    X, Y, d, h = 1.2, 0.8, 0.12, 0.3
     cs = [(X + d, -(Y + d)), (X + d, Y + d), (-(X + d), Y + d), (-(X + d), -(Y + d))]
-    nint = [7, 10, 7, 10]
+    nint = [6, 12, 6, 12]
 
     def point(k, u):
         w = 2.0 * u - 1.0  # -1 .. 1 along the side
@@ -146,8 +152,8 @@ def palace():
         "palace",
         [
             "Chinese palace roof (Fig 4.3(c)): an eave line around a 2.4 x 1.6 rectangle, level in",
-            "the middle of each side, sweeping up (0.2 w^4) and out (0.06 w^4) to the",
-            "four corners (w = -1..1 along a side); 10 intervals on the long, 7 on the short sides.",
+            "the middle of each side, sweeping up (0.3 w^4) and out (0.12 w^4) to the",
+            "four corners (w = -1..1 along a side); 12 intervals on the long, 6 on the short sides.",
         ],
         [pts],
         corners,

@@ -11,8 +11,8 @@
 //! closed loop). Between control vertices the limit stays within `O(h^4)` of the curve,
 //! except next to a corner: there the scheme's end condition (the phantom point
 //! `2 p_0 - p_1`) makes the limit's curvature vanish, so a curved span leaves its curve by
-//! `O(kappa h^2)` in its first and last intervals (the helicoid's helix arcs: 4.9e-3 at 32
-//! segments, 1.2e-3 at 64).
+//! `O(kappa h^2)` in its first and last intervals (the helicoid's helix arcs on a uniform
+//! grid: 4.9e-3 at 32 segments, 1.2e-3 at 64; hence its grid graded toward the corners).
 
 use crate::obj::{ObjFile, ObjMesh};
 use crate::solve::Exact;
