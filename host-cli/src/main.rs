@@ -165,7 +165,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run one of the paper's models (now: catenoid).
+    /// Run one of the paper's nine models (`soapfilm table` lists them with the paper's values).
     Example {
         /// Model name.
         name: String,
