@@ -842,7 +842,6 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let area = self.assemble()?;
         self.steps += 1;
         let step = self.steps;
-        let n = self.layout.unknowns;
         let nv = self.layout.vertices;
         {
             let pos = self.mesh.positions();
@@ -890,7 +889,6 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             }
             row += 1;
         }
-        let _ = n;
         // Solve per coordinate, warm-started at the current positions.
         let mut iterations = 0;
         for d in 0..3 {
