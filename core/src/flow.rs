@@ -429,6 +429,7 @@ pub struct Flow<'m, 'a, 'b, T: Scalar> {
     nrm_weights: &'b mut [T],
     anderson: &'b mut [T],
     anderson_count: u32,
+    last_area: Option<T>,
     boundary_size: T,
     steps: u32,
 }
@@ -610,6 +611,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             nrm_weights,
             anderson,
             anderson_count: 0,
+            last_area: None,
             boundary_size,
             steps: 0,
         })
@@ -842,6 +844,18 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let area = self.assemble()?;
         self.steps += 1;
         let step = self.steps;
+        // Plain time steps of the flow never increase the area; growth beyond rounding
+        // means the step is unstable (steady-state and accelerated iterations are judged
+        // by their convergence instead).
+        if self.opts.tau.is_some() && self.opts.anderson == 0 && !self.opts.normal_only {
+            if let Some(prev) = self.last_area {
+                let slack = T::ONE + T::from_f64(100.0) * T::EPSILON.sqrt();
+                if area > prev * slack {
+                    return Err(FlowError::AreaGrowing { step });
+                }
+            }
+        }
+        self.last_area = Some(area);
         let nv = self.layout.vertices;
         {
             let pos = self.mesh.positions();
