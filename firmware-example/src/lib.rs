@@ -7,7 +7,9 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+use soapfilm_core::flow::{Flow, FlowError, FlowLayout, FlowOptions};
 use soapfilm_core::mesh::{ControlMesh, MeshLayout, TagOptions};
+use soapfilm_core::tables::StencilWorkspace;
 use soapfilm_core::{evaluate, EvalError, MeshError};
 
 /// Grid resolution of the demo panel (squares per side).
@@ -34,6 +36,29 @@ pub enum JobError {
     Mesh(MeshError),
     /// A limit point could not be evaluated.
     Eval(EvalError),
+    /// The flow failed (capacity, divergence).
+    Flow(FlowError),
+}
+
+/// What a solved panel reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PanelSummary {
+    /// Control vertices.
+    pub control_vertices: usize,
+    /// Steps taken.
+    pub steps: u32,
+    /// Whether the run met its tolerance.
+    pub converged: bool,
+    /// Area of the limit surface.
+    pub area: f32,
+    /// Largest |H| over the quadrature points.
+    pub max_abs_h: f32,
+    /// Height of the limit surface at the panel's centre.
+    pub centre_height: f32,
+    /// FNV-1a hash of the bits of the final control points.
+    pub hash: u64,
+    /// Words and scalars of the flow arenas used.
+    pub arena: (usize, usize),
 }
 
 impl PanelStorage {
@@ -55,9 +80,7 @@ impl Default for PanelStorage {
     }
 }
 
-/// Builds a square panel with sagging edges and returns the height of the limit surface
-/// at the panel's centre: the first thing a pin-bed controller would ask.
-pub fn centre_height(s: &mut PanelStorage, sag: f32) -> Result<f32, JobError> {
+fn fill_panel(s: &mut PanelStorage, sag: f32) {
     for j in 0..=N {
         for i in 0..=N {
             let (x, y) = (i as f32 / N as f32, j as f32 / N as f32);
@@ -72,9 +95,21 @@ pub fn centre_height(s: &mut PanelStorage, sag: f32) -> Result<f32, JobError> {
             s.faces[2 * (j * N + i) + 1] = [id(i, j), id(i + 1, j + 1), id(i, j + 1)];
         }
     }
-    let corners = [id(0, 0), id(N, 0), id(N, N), id(0, N)];
+}
+
+const CORNERS: [u32; 4] = [
+    0,
+    N as u32,
+    ((N + 1) * (N + 1) - 1) as u32,
+    (N * (N + 1)) as u32,
+];
+
+/// Builds a square panel whose edges sag by `sag` and returns the height of the limit
+/// surface at the panel's centre (before any flow).
+pub fn centre_height(s: &mut PanelStorage, sag: f32) -> Result<f32, JobError> {
+    fill_panel(s, sag);
     let tags = TagOptions {
-        corners: &corners,
+        corners: &CORNERS,
         ..TagOptions::default()
     };
     let mesh = ControlMesh::new(
@@ -89,4 +124,82 @@ pub fn centre_height(s: &mut PanelStorage, sag: f32) -> Result<f32, JobError> {
     let centre_face = 2 * ((N / 2) * N + N / 2);
     let p = evaluate(&mesh, centre_face, 0.0, 0.0).map_err(JobError::Eval)?;
     Ok(p.position[2])
+}
+
+/// The fabrication job: the panel's boundary is fixed (edges sagging by `sag`, corners
+/// kinked), the interior is solved as a minimal surface in f32 with the flow's arenas in
+/// `words` and `scalars`; `on_step` sees each step.
+pub fn solve_panel(
+    s: &mut PanelStorage,
+    sag: f32,
+    words: &mut [u32],
+    scalars: &mut [f32],
+    ws: &mut StencilWorkspace<f32>,
+    mut on_step: impl FnMut(u32, f32, f32),
+) -> Result<PanelSummary, JobError> {
+    fill_panel(s, sag);
+    // Lift the interior off the boundary's surface: the flow must bring it back.
+    for j in 1..N {
+        for i in 1..N {
+            s.positions[j * (N + 1) + i][2] += 0.2;
+        }
+    }
+    let tags = TagOptions {
+        corners: &CORNERS,
+        ..TagOptions::default()
+    };
+    let mut mesh = ControlMesh::new(
+        &mut s.positions,
+        &s.faces,
+        &mut s.words,
+        &mut s.bytes,
+        &mut s.scalars,
+        &tags,
+    )
+    .map_err(JobError::Mesh)?;
+    let opts = FlowOptions {
+        tol: 1e-5,
+        max_steps: 60,
+        cg_tol: 1e-6,
+        anderson: 3,
+        ..FlowOptions::default()
+    };
+    let layout = FlowLayout::new(&mesh, &opts, ws).map_err(JobError::Flow)?;
+    let mut flow = Flow::new(&mut mesh, opts, words, scalars, ws).map_err(JobError::Flow)?;
+    let mut converged = false;
+    for _ in 0..opts.max_steps {
+        let r = flow.step().map_err(JobError::Flow)?;
+        on_step(r.step, r.max_normal_change, r.area);
+        if flow.converged(&r) {
+            converged = true;
+            break;
+        }
+        // As the host CLI does: finish along the normals if the full update keeps sliding.
+        if r.step == opts.max_steps / 2 {
+            flow.set_normal_only(true);
+        }
+    }
+    let m = flow.measures().map_err(JobError::Flow)?;
+    let steps = flow.steps();
+    let centre_face = 2 * ((N / 2) * N + N / 2);
+    let p = evaluate(&mesh, centre_face, 0.0, 0.0).map_err(JobError::Eval)?;
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for q in mesh.positions() {
+        for c in q {
+            for b in c.to_bits().to_le_bytes() {
+                hash ^= u64::from(b);
+                hash = hash.wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+    }
+    Ok(PanelSummary {
+        control_vertices: mesh.vertex_count(),
+        steps,
+        converged,
+        area: m.area,
+        max_abs_h: m.max_abs_h,
+        centre_height: p.position[2],
+        hash,
+        arena: (layout.words, layout.scalars),
+    })
 }
