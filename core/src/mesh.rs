@@ -605,6 +605,21 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
     pub fn positions_mut(&mut self) -> &mut [Vec3<T>] {
         self.positions
     }
+    /// FNV-1a hash of the bits of all control points (as `f64`, little-endian): the same
+    /// input gives the same hash on every platform, which is how runs are compared.
+    pub fn positions_hash(&self) -> u64 {
+        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+        for p in self.positions.iter() {
+            for c in p {
+                for b in c.to_f64().to_bits().to_le_bytes() {
+                    hash ^= u64::from(b);
+                    hash = hash.wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
+        hash
+    }
+
     /// The three vertices of face `f`.
     pub fn face(&self, f: usize) -> [u32; 3] {
         [

@@ -55,7 +55,7 @@ pub struct PanelSummary {
     pub max_abs_h: f32,
     /// Height of the limit surface at the panel's centre.
     pub centre_height: f32,
-    /// FNV-1a hash of the bits of the final control points.
+    /// Hash of the bits of the final control points ([`ControlMesh::positions_hash`]).
     pub hash: u64,
     /// Words and scalars of the flow arenas used.
     pub arena: (usize, usize),
@@ -183,15 +183,7 @@ pub fn solve_panel(
     let steps = flow.steps();
     let centre_face = 2 * ((N / 2) * N + N / 2);
     let p = evaluate(&mesh, centre_face, 0.0, 0.0).map_err(JobError::Eval)?;
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for q in mesh.positions() {
-        for c in q {
-            for b in c.to_bits().to_le_bytes() {
-                hash ^= u64::from(b);
-                hash = hash.wrapping_mul(0x0100_0000_01b3);
-            }
-        }
-    }
+    let hash = mesh.positions_hash();
     Ok(PanelSummary {
         control_vertices: mesh.vertex_count(),
         steps,

@@ -149,17 +149,9 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
         let steps = flow.steps();
         let size = flow.boundary_size().to_f64();
         let h_face = face_point_curvature(mesh, size_t)?;
-        // FNV-1a over the bits of the final control points: the same input gives the same
-        // hash on every platform (checked in CI between x86-64 and 32-bit ARM).
-        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-        for p in mesh.positions() {
-            for c in p {
-                for b in c.to_f64().to_bits().to_le_bytes() {
-                    hash ^= u64::from(b);
-                    hash = hash.wrapping_mul(0x0100_0000_01b3);
-                }
-            }
-        }
+        // The same input gives the same hash on every platform (checked in CI between
+        // x86-64, 32-bit ARM and the Cortex-M4F).
+        let hash = mesh.positions_hash();
         let seconds = start.elapsed().as_secs_f64();
         let step_seconds = (seconds - setup_seconds) / f64::from(steps.max(1));
         let mut summary = json!({
