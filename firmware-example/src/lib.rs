@@ -104,26 +104,38 @@ const CORNERS: [u32; 4] = [
     (N * (N + 1)) as u32,
 ];
 
+impl PanelStorage {
+    /// The panel's tagged control mesh (corners fixed) over this storage.
+    fn mesh(&mut self) -> Result<ControlMesh<'_, f32>, JobError> {
+        let tags = TagOptions {
+            corners: &CORNERS,
+            ..TagOptions::default()
+        };
+        ControlMesh::new(
+            &mut self.positions,
+            &self.faces,
+            &mut self.words,
+            &mut self.bytes,
+            &mut self.scalars,
+            &tags,
+        )
+        .map_err(JobError::Mesh)
+    }
+}
+
+/// The height of the limit surface at the panel's centre vertex.
+fn centre_of(mesh: &ControlMesh<'_, f32>) -> Result<f32, JobError> {
+    let centre_face = 2 * ((N / 2) * N + N / 2);
+    let p = evaluate(mesh, centre_face, 0.0, 0.0).map_err(JobError::Eval)?;
+    Ok(p.position[2])
+}
+
 /// Builds a square panel whose edges sag by `sag` and returns the height of the limit
 /// surface at the panel's centre (before any flow).
 pub fn centre_height(s: &mut PanelStorage, sag: f32) -> Result<f32, JobError> {
     fill_panel(s, sag);
-    let tags = TagOptions {
-        corners: &CORNERS,
-        ..TagOptions::default()
-    };
-    let mesh = ControlMesh::new(
-        &mut s.positions,
-        &s.faces,
-        &mut s.words,
-        &mut s.bytes,
-        &mut s.scalars,
-        &tags,
-    )
-    .map_err(JobError::Mesh)?;
-    let centre_face = 2 * ((N / 2) * N + N / 2);
-    let p = evaluate(&mesh, centre_face, 0.0, 0.0).map_err(JobError::Eval)?;
-    Ok(p.position[2])
+    let mesh = s.mesh()?;
+    centre_of(&mesh)
 }
 
 /// The fabrication job: the panel's boundary is fixed (edges sagging by `sag`, corners
@@ -144,19 +156,7 @@ pub fn solve_panel(
             s.positions[j * (N + 1) + i][2] += 0.2;
         }
     }
-    let tags = TagOptions {
-        corners: &CORNERS,
-        ..TagOptions::default()
-    };
-    let mut mesh = ControlMesh::new(
-        &mut s.positions,
-        &s.faces,
-        &mut s.words,
-        &mut s.bytes,
-        &mut s.scalars,
-        &tags,
-    )
-    .map_err(JobError::Mesh)?;
+    let mut mesh = s.mesh()?;
     let opts = FlowOptions {
         tol: 1e-5,
         max_steps: 60,
@@ -181,8 +181,7 @@ pub fn solve_panel(
     }
     let m = flow.measures().map_err(JobError::Flow)?;
     let steps = flow.steps();
-    let centre_face = 2 * ((N / 2) * N + N / 2);
-    let p = evaluate(&mesh, centre_face, 0.0, 0.0).map_err(JobError::Eval)?;
+    let centre_height = centre_of(&mesh)?;
     let hash = mesh.positions_hash();
     Ok(PanelSummary {
         control_vertices: mesh.vertex_count(),
@@ -190,7 +189,7 @@ pub fn solve_panel(
         converged,
         area: m.area,
         max_abs_h: m.max_abs_h,
-        centre_height: p.position[2],
+        centre_height,
         hash,
         arena: (layout.words, layout.scalars),
     })
