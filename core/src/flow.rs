@@ -225,7 +225,8 @@ impl FlowLayout {
             + n + 1 + l.normal_entries; // limit-normal stencils
         l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
             + l.irregular_points + 6 * l.irregular_entries
-            + 2 * l.nonzeros // M and L
+            + l.nonzeros // L
+            + if opts.tau.is_some() { l.nonzeros } else { 0 } // M (time steps only)
             + 3 * nv // previous positions
             + 3 * n // right-hand sides
             + 2 * l.normal_entries // tangent-mask weights
@@ -476,7 +477,8 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let reg_weights = take(&mut s, 7);
         let irr_faces_weights = take(&mut s, l.irregular_points);
         let irr_entries = take(&mut s, 6 * l.irregular_entries);
-        let mass = take(&mut s, l.nonzeros);
+        // The steady-state iteration (`tau = infinity`) never uses the mass matrix.
+        let mass = take(&mut s, if opts.tau.is_some() { l.nonzeros } else { 0 });
         let stiff = take(&mut s, l.nonzeros);
         let old = take(&mut s, 3 * l.vertices);
         let rhs = take(&mut s, 3 * n);
@@ -832,7 +834,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             let cols = &self.cols[a..b];
             for j in 0..el.n {
                 if let Ok(k) = cols.binary_search(&el.verts[j]) {
-                    self.mass[a + k] += el.m[i][j];
+                    if let Some(m) = self.mass.get_mut(a + k) {
+                        *m += el.m[i][j];
+                    }
                     self.stiff[a + k] += el.l[i][j];
                 }
             }
