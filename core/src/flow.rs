@@ -9,8 +9,12 @@
 //! Storage: all of it lives in two caller arenas (`u32` words and scalars) whose sizes
 //! [`FlowLayout::new`] computes from the mesh. Regular faces share one table of basis
 //! weights at the seven quadrature points (the paper's "categories": same configuration,
-//! same basis values) and store only their 12 control vertices; faces at irregular
-//! vertices store their own stencils, on sub-triangles graded toward the vertex.
+//! same basis values) and store only their 12 control vertices. The other faces (near
+//! extraordinary vertices and the boundary) have stencils on sub-triangles graded toward
+//! irregular corners; faces whose stencils are bit for bit the same up to the numbering
+//! of their control vertices (the same local configuration: a straight run of boundary
+//! faces, the faces around isolated extraordinary vertices of one valence) share one
+//! copy, a *class*, and keep only the map from the class's local vertices to theirs.
 
 use crate::boxspline;
 use crate::eval::{vertex_limit_stencil, EvalError};
@@ -18,7 +22,7 @@ use crate::mesh::{prev, ControlMesh, NONE};
 use crate::quadrature::{for_each_point, QuadratureOptions, RULE7};
 use crate::region::{Region, REGION_VERTICES};
 use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
-use crate::tables::{point_stencil, FacePoint, StencilWorkspace};
+use crate::tables::{point_stencil, FacePoint, StencilWorkspace, STENCIL_CLASSES};
 
 /// How far from the fixed control points (relative to the boundary's size) a quadrature
 /// point must be to count for [`Measures::max_abs_h_interior`].
@@ -110,6 +114,12 @@ pub enum FlowError {
         /// Step number.
         step: u32,
     },
+    /// Two different stencil classes have the same 64-bit hash (never seen; the flow
+    /// reports it rather than share a wrong table).
+    ClassCollision {
+        /// The face whose stencils differ from its class's.
+        face: u32,
+    },
     /// Conjugate gradients did not reach the tolerance.
     SolverFailed {
         /// Step number.
@@ -139,6 +149,10 @@ impl core::fmt::Display for FlowError {
                 "vertex {vertex}: more than {ROW_CAPACITY} control points overlap its basis function"
             ),
             FlowError::Eval(e) => write!(f, "{e}"),
+            FlowError::ClassCollision { face } => write!(
+                f,
+                "face {face}: its stencils differ from a class with the same hash"
+            ),
             FlowError::NonFinite { step } => write!(f, "diverged at step {step}: a coordinate is not finite"),
             FlowError::Collapsed { step, face } => write!(
                 f,
@@ -166,10 +180,20 @@ pub struct FlowLayout {
     pub unknowns: usize,
     /// Faces that are one regular patch.
     pub regular_faces: usize,
-    /// Quadrature points on the other faces.
+    /// Faces that are not one regular patch.
+    pub irregular_faces: usize,
+    /// Quadrature points on those faces (before sharing).
     pub irregular_points: usize,
-    /// Stencil entries of those points.
+    /// Stencil entries of those points (before sharing).
     pub irregular_entries: usize,
+    /// Distinct stencil classes of those faces (stored once each).
+    pub classes: usize,
+    /// Quadrature points of the classes.
+    pub class_points: usize,
+    /// Stencil entries of the classes.
+    pub class_entries: usize,
+    /// Entries of the faces' maps from class-local to mesh vertices.
+    pub map_entries: usize,
     /// Non-zeros of the matrix rows (unknown rows, all columns).
     pub nonzeros: usize,
     /// Entries of the limit-normal stencils of the unknowns.
@@ -203,10 +227,28 @@ impl FlowLayout {
         l.regular_faces = (0..mesh.face_count())
             .filter(|&f| mesh.is_regular_face(f))
             .count();
-        for_each_irregular_stencil(mesh, opts, ws, |_, _, vs, _| {
-            l.irregular_points += 1;
-            l.irregular_entries += vs.len();
-        })?;
+        let mut map = [0u32; REGION_VERTICES];
+        let mut shared = 0usize;
+        for f in 0..mesh.face_count() {
+            if mesh.is_regular_face(f) {
+                continue;
+            }
+            let sig = face_signature(mesh, f, opts, ws, &mut map)?;
+            l.irregular_faces += 1;
+            l.irregular_points += sig.points;
+            l.irregular_entries += sig.entries;
+            l.map_entries += sig.map_len;
+            // Counting trusts the hash; `Flow::new` checks the stencils themselves.
+            if find_class(ws, shared, sig.hash).is_none() {
+                if shared < STENCIL_CLASSES {
+                    ws.class_hashes[shared] = sig.hash;
+                    shared += 1;
+                }
+                l.classes += 1;
+                l.class_points += sig.points;
+                l.class_entries += sig.entries;
+            }
+        }
         let mut cols = [0u32; ROW_CAPACITY];
         let mut nvs = [0u32; REGION_VERTICES];
         let mut nws = [[T::ZERO; 3]; REGION_VERTICES];
@@ -219,12 +261,12 @@ impl FlowLayout {
         let n = unknowns;
         l.words = nv // unknown index per vertex
             + 12 * l.regular_faces + l.regular_faces // stencils and face numbers
-            + l.irregular_points + 1 + l.irregular_entries // irregular CSR
-            + l.irregular_points // face of each irregular point
+            + 2 * l.irregular_faces + l.irregular_faces + 1 + l.map_entries // faces, classes, maps
+            + l.classes + 1 + l.class_points + 1 + l.class_entries // class CSR
             + n + 1 + l.nonzeros // matrix pattern
             + n + 1 + l.normal_entries; // limit-normal stencils
         l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
-            + l.irregular_points + 6 * l.irregular_entries
+            + l.class_points + 6 * l.class_entries
             + l.nonzeros // L
             + if opts.tau.is_some() { l.nonzeros } else { 0 } // M (time steps only)
             + 3 * nv // previous positions
@@ -242,40 +284,110 @@ impl FlowLayout {
     }
 }
 
-/// Calls `visit(face, weight, vertices, weights)` for every quadrature point on the faces
-/// that are not one regular patch, in face order, with its stencil.
-fn for_each_irregular_stencil<T: Scalar>(
+/// Calls `visit(weight, vertices, weights)` for every quadrature point of face `f` (not
+/// one regular patch), in order, with its stencil.
+fn face_stencils<T: Scalar>(
     mesh: &ControlMesh<'_, T>,
+    f: usize,
     opts: &FlowOptions,
     ws: &mut StencilWorkspace<T>,
-    mut visit: impl FnMut(u32, T, &[u32], &[[T; 6]]),
+    mut visit: impl FnMut(T, &[u32], &[[T; 6]]),
 ) -> Result<(), FlowError> {
     let mut vbuf = [0u32; REGION_VERTICES];
     let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
-    for f in 0..mesh.face_count() {
-        if mesh.is_regular_face(f) {
-            continue;
+    let mut err = None;
+    for_each_point(mesh, f, opts.quadrature, |u, v, wq| {
+        if err.is_some() {
+            return;
         }
-        let mut err = None;
-        for_each_point(mesh, f, opts.quadrature, |u, v, wq| {
-            if err.is_some() {
-                return;
-            }
-            let point = FacePoint {
-                face: f as u32,
-                u,
-                v,
-            };
-            match point_stencil(mesh, point, &mut vbuf, &mut wbuf, ws) {
-                Ok((n, _)) => visit(f as u32, wq, &vbuf[..n], &wbuf[..n]),
-                Err(e) => err = Some(e),
-            }
-        });
-        if let Some(e) = err {
-            return Err(e.into());
+        let point = FacePoint {
+            face: f as u32,
+            u,
+            v,
+        };
+        match point_stencil(mesh, point, &mut vbuf, &mut wbuf, ws) {
+            Ok((n, _)) => visit(wq, &vbuf[..n], &wbuf[..n]),
+            Err(e) => err = Some(e),
         }
+    });
+    match err {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// What identifies a face's stencil class: a hash of its points' weights and stencils in
+/// face-local vertex numbers (vertices numbered in order of first use), and its sizes.
+struct FaceSignature {
+    hash: u64,
+    points: usize,
+    entries: usize,
+    map_len: usize,
+}
+
+/// 64-bit FNV-1a, one `u64` at a time.
+fn mix(h: u64, x: u64) -> u64 {
+    let mut h = h;
+    for k in 0..8 {
+        h ^= (x >> (8 * k)) & 0xff;
+        h = h.wrapping_mul(0x100_0000_01b3);
+    }
+    h
+}
+
+/// The local number of mesh vertex `g` in `map[..*len]`, appending it if new.
+fn local_of(map: &mut [u32; REGION_VERTICES], len: &mut usize, g: u32) -> Option<u32> {
+    if let Some(i) = map[..*len].iter().position(|&x| x == g) {
+        return Some(i as u32);
+    }
+    if *len == map.len() {
+        return None;
+    }
+    map[*len] = g;
+    *len += 1;
+    Some(*len as u32 - 1)
+}
+
+/// The signature of non-regular face `f`; `map` receives its local-to-mesh vertex map.
+fn face_signature<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    f: usize,
+    opts: &FlowOptions,
+    ws: &mut StencilWorkspace<T>,
+    map: &mut [u32; REGION_VERTICES],
+) -> Result<FaceSignature, FlowError> {
+    let mut sig = FaceSignature {
+        hash: 0xcbf2_9ce4_8422_2325,
+        points: 0,
+        entries: 0,
+        map_len: 0,
+    };
+    let mut overflow = false;
+    face_stencils(mesh, f, opts, ws, |wq, vs, wx| {
+        sig.points += 1;
+        sig.entries += vs.len();
+        let mut h = mix(sig.hash, wq.to_f64().to_bits());
+        h = mix(h, vs.len() as u64);
+        for (&g, w) in vs.iter().zip(wx) {
+            match local_of(map, &mut sig.map_len, g) {
+                Some(i) => h = mix(h, u64::from(i)),
+                None => overflow = true,
+            }
+            for x in w {
+                h = mix(h, x.to_f64().to_bits());
+            }
+        }
+        sig.hash = h;
+    })?;
+    if overflow {
+        return Err(FlowError::Eval(EvalError::RegionOverflow));
+    }
+    Ok(sig)
+}
+
+/// The shared class among the first `shared` with hash `h`.
+fn find_class<T: Scalar>(ws: &StencilWorkspace<T>, shared: usize, h: u64) -> Option<usize> {
+    ws.class_hashes[..shared].iter().position(|&x| x == h)
 }
 
 /// Whether control vertex `v` is an unknown of the flow (untagged).
@@ -413,11 +525,15 @@ pub struct Flow<'m, 'a, 'b, T: Scalar> {
     reg_stencils: &'b mut [u32],
     reg_block: &'b mut [T],
     reg_weights: &'b mut [T],
-    irr_offsets: &'b mut [u32],
-    irr_vertices: &'b mut [u32],
-    irr_point_face: &'b mut [u32],
-    irr_faces_weights: &'b mut [T],
-    irr_entries: &'b mut [T],
+    irr_faces: &'b mut [u32],
+    irr_face_class: &'b mut [u32],
+    irr_map_offsets: &'b mut [u32],
+    irr_map: &'b mut [u32],
+    class_points: &'b mut [u32],
+    point_entries: &'b mut [u32],
+    entry_local: &'b mut [u32],
+    point_weights: &'b mut [T],
+    entry_weights: &'b mut [T],
     row_offsets: &'b mut [u32],
     cols: &'b mut [u32],
     mass: &'b mut [T],
@@ -465,9 +581,13 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let unknown_of = take(&mut w, l.vertices);
         let reg_stencils = take(&mut w, 12 * l.regular_faces);
         let reg_faces = take(&mut w, l.regular_faces);
-        let irr_offsets = take(&mut w, l.irregular_points + 1);
-        let irr_vertices = take(&mut w, l.irregular_entries);
-        let irr_point_face = take(&mut w, l.irregular_points);
+        let irr_faces = take(&mut w, l.irregular_faces);
+        let irr_face_class = take(&mut w, l.irregular_faces);
+        let irr_map_offsets = take(&mut w, l.irregular_faces + 1);
+        let irr_map = take(&mut w, l.map_entries);
+        let class_points = take(&mut w, l.classes + 1);
+        let point_entries = take(&mut w, l.class_points + 1);
+        let entry_local = take(&mut w, l.class_entries);
         let row_offsets = take(&mut w, n + 1);
         let cols = take(&mut w, l.nonzeros);
         let nrm_offsets = take(&mut w, n + 1);
@@ -475,8 +595,8 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let mut s: &mut [T] = scalars;
         let reg_block = take(&mut s, 7 * 12 * 6);
         let reg_weights = take(&mut s, 7);
-        let irr_faces_weights = take(&mut s, l.irregular_points);
-        let irr_entries = take(&mut s, 6 * l.irregular_entries);
+        let point_weights = take(&mut s, l.class_points);
+        let entry_weights = take(&mut s, 6 * l.class_entries);
         // The steady-state iteration (`tau = infinity`) never uses the mass matrix.
         let mass = take(&mut s, if opts.tau.is_some() { l.nonzeros } else { 0 });
         let stiff = take(&mut s, l.nonzeros);
@@ -509,9 +629,6 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             reg_weights[q] = T::from_f64(0.5 * wq);
         }
         let mut r = 0;
-        let mut p = 0usize;
-        let mut e = 0usize;
-        irr_offsets[0] = 0;
         for f in 0..mesh.face_count() {
             if mesh.is_regular_face(f) {
                 reg_stencils[12 * r..12 * r + 12].copy_from_slice(&mesh.regular_stencil(f));
@@ -519,18 +636,79 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                 r += 1;
             }
         }
-        for_each_irregular_stencil(mesh, &opts, ws, |f, wq, vs, wsx| {
-            let cnt = vs.len();
-            irr_vertices[e..e + cnt].copy_from_slice(vs);
-            for j in 0..cnt {
-                irr_entries[6 * (e + j)..6 * (e + j) + 6].copy_from_slice(&wsx[j]);
+        // Other faces: one class per distinct stencil set, one vertex map per face. The
+        // first `STENCIL_CLASSES` classes are looked up by hash, in the same order as
+        // `FlowLayout::new` counted them; a face whose hash matches is checked entry by
+        // entry against its class.
+        let (mut r, mut map_at, mut classes, mut shared) = (0usize, 0usize, 0usize, 0usize);
+        let (mut pt_at, mut e_at) = (0usize, 0usize);
+        let mut map = [0u32; REGION_VERTICES];
+        irr_map_offsets[0] = 0;
+        class_points[0] = 0;
+        point_entries[0] = 0;
+        for f in 0..mesh.face_count() {
+            if mesh.is_regular_face(f) {
+                continue;
             }
-            e += cnt;
-            irr_faces_weights[p] = wq;
-            irr_point_face[p] = f;
-            p += 1;
-            irr_offsets[p] = e as u32;
-        })?;
+            let sig = face_signature(mesh, f, &opts, ws, &mut map)?;
+            irr_faces[r] = f as u32;
+            irr_map[map_at..map_at + sig.map_len].copy_from_slice(&map[..sig.map_len]);
+            map_at += sig.map_len;
+            irr_map_offsets[r + 1] = map_at as u32;
+            let local = |g: u32| map[..sig.map_len].iter().position(|&x| x == g);
+            if let Some(c) = find_class(ws, shared, sig.hash) {
+                // Same hash: the stencils must be the class's, bit for bit.
+                let (pa, pb) = (class_points[c] as usize, class_points[c + 1] as usize);
+                let mut p = pa;
+                let mut same = pb - pa == sig.points;
+                face_stencils(mesh, f, &opts, ws, |wq, vs, wx| {
+                    if !same || p >= pb {
+                        same = false;
+                        return;
+                    }
+                    let (ea, eb) = (point_entries[p] as usize, point_entries[p + 1] as usize);
+                    same = point_weights[p] == wq && eb - ea == vs.len();
+                    for (i, (&g, w)) in vs.iter().zip(wx).enumerate() {
+                        if !same {
+                            break;
+                        }
+                        same = local(g) == Some(entry_local[ea + i] as usize)
+                            && entry_weights[6 * (ea + i)..6 * (ea + i) + 6] == w[..];
+                    }
+                    p += 1;
+                })?;
+                if !same {
+                    return Err(FlowError::ClassCollision { face: f as u32 });
+                }
+                irr_face_class[r] = c as u32;
+            } else {
+                if classes >= l.classes {
+                    return Err(FlowError::Capacity {
+                        buffer: "stencil classes",
+                        needed: classes + 1,
+                        provided: l.classes,
+                    });
+                }
+                face_stencils(mesh, f, &opts, ws, |wq, vs, wx| {
+                    point_weights[pt_at] = wq;
+                    for (&g, w) in vs.iter().zip(wx) {
+                        entry_local[e_at] = local(g).unwrap_or(0) as u32;
+                        entry_weights[6 * e_at..6 * e_at + 6].copy_from_slice(w);
+                        e_at += 1;
+                    }
+                    pt_at += 1;
+                    point_entries[pt_at] = e_at as u32;
+                })?;
+                class_points[classes + 1] = pt_at as u32;
+                if shared < STENCIL_CLASSES {
+                    ws.class_hashes[shared] = sig.hash;
+                    shared += 1;
+                }
+                irr_face_class[r] = classes as u32;
+                classes += 1;
+            }
+            r += 1;
+        }
         // Matrix pattern.
         let mut at = 0usize;
         row_offsets[0] = 0;
@@ -596,11 +774,15 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             reg_stencils,
             reg_block,
             reg_weights,
-            irr_offsets,
-            irr_vertices,
-            irr_point_face,
-            irr_faces_weights,
-            irr_entries,
+            irr_faces,
+            irr_face_class,
+            irr_map_offsets,
+            irr_map,
+            class_points,
+            point_entries,
+            entry_local,
+            point_weights,
+            entry_weights,
             row_offsets,
             cols,
             mass,
@@ -658,18 +840,27 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                 visit(self.reg_faces[r], self.reg_weights[q], st, &mut it);
             }
         }
-        for p in 0..self.irr_faces_weights.len() {
-            let (a, b) = (
-                self.irr_offsets[p] as usize,
-                self.irr_offsets[p + 1] as usize,
-            );
-            let vs = &self.irr_vertices[a..b];
-            let ent = &self.irr_entries[6 * a..6 * b];
-            let mut it = (0..b - a).map(|i| {
-                let x = &ent[6 * i..6 * i + 6];
-                [x[0], x[1], x[2], x[3], x[4], x[5]]
-            });
-            visit(u32::MAX, self.irr_faces_weights[p], vs, &mut it);
+        let mut vs = [0u32; REGION_VERTICES];
+        for r in 0..self.irr_faces.len() {
+            let c = self.irr_face_class[r] as usize;
+            let map = &self.irr_map
+                [self.irr_map_offsets[r] as usize..self.irr_map_offsets[r + 1] as usize];
+            for p in self.class_points[c] as usize..self.class_points[c + 1] as usize {
+                let (a, b) = (
+                    self.point_entries[p] as usize,
+                    self.point_entries[p + 1] as usize,
+                );
+                let n = (b - a).min(REGION_VERTICES);
+                for i in 0..n {
+                    vs[i] = map[self.entry_local[a + i] as usize];
+                }
+                let ent = &self.entry_weights[6 * a..6 * b];
+                let mut it = (0..n).map(|i| {
+                    let x = &ent[6 * i..6 * i + 6];
+                    [x[0], x[1], x[2], x[3], x[4], x[5]]
+                });
+                visit(self.irr_faces[r], self.point_weights[p], &vs[..n], &mut it);
+            }
         }
     }
 
@@ -774,27 +965,26 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             }
             self.scatter(&el);
         }
-        // Other faces: their points are stored consecutively, face by face.
-        let mut p = 0;
-        while p < self.irr_faces_weights.len() {
+        // Other faces: their class's points, through their vertex maps.
+        for r in 0..self.irr_faces.len() {
             el.clear();
-            let face = self.irr_point_face[p];
-            let start = p;
-            while p < self.irr_faces_weights.len() && self.irr_point_face[p] == face {
-                p += 1;
-            }
-            for pt in start..p {
+            let face = self.irr_faces[r];
+            let c = self.irr_face_class[r] as usize;
+            let (ma, mb) = (
+                self.irr_map_offsets[r] as usize,
+                self.irr_map_offsets[r + 1] as usize,
+            );
+            for pt in self.class_points[c] as usize..self.class_points[c + 1] as usize {
                 let (a, b) = (
-                    self.irr_offsets[pt] as usize,
-                    self.irr_offsets[pt + 1] as usize,
+                    self.point_entries[pt] as usize,
+                    self.point_entries[pt + 1] as usize,
                 );
-                let vs = &self.irr_vertices[a..b];
-                let n = vs.len().min(REGION_VERTICES);
+                let n = (b - a).min(REGION_VERTICES);
                 let mut idx = [0u8; REGION_VERTICES];
                 let mut w = [[T::ZERO; 3]; REGION_VERTICES];
                 for i in 0..n {
-                    idx[i] = el.local(vs[i]);
-                    let e = &self.irr_entries[6 * (a + i)..6 * (a + i) + 3];
+                    idx[i] = el.local(self.irr_map[ma..mb][self.entry_local[a + i] as usize]);
+                    let e = &self.entry_weights[6 * (a + i)..6 * (a + i) + 3];
                     w[i] = [e[0], e[1], e[2]];
                 }
                 let pos = self.mesh.positions();
@@ -803,7 +993,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                     &el.verts_copy(),
                     &idx[..n],
                     &w[..n],
-                    self.irr_faces_weights[pt],
+                    self.point_weights[pt],
                 ) {
                     Some(x) => area += x,
                     None => {

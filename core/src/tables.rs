@@ -12,11 +12,18 @@ use crate::mesh::ControlMesh;
 use crate::region::{Region, REGION_VERTICES};
 use crate::scalar::{Scalar, Vec3};
 
+/// Most stencil classes the flow can share between faces (see [`crate::flow`]); faces
+/// of further classes keep their own copy.
+pub const STENCIL_CLASSES: usize = 256;
+
 /// Scratch for computing one stencil: two `REGION_VERTICES^2` weight blocks
-/// (43 KiB in `f64`, 22 KiB in `f32`). Keep one and reuse it.
+/// (43 KiB in `f64`, 22 KiB in `f32`), plus the hashes of up to [`STENCIL_CLASSES`]
+/// shared stencil classes (2 KiB). Keep one and reuse it.
 pub struct StencilWorkspace<T: Scalar> {
     a: [T; REGION_VERTICES * REGION_VERTICES],
     b: [T; REGION_VERTICES * REGION_VERTICES],
+    /// Hashes of the shared stencil classes found so far (the flow's table sharing).
+    pub(crate) class_hashes: [u64; STENCIL_CLASSES],
 }
 
 impl<T: Scalar> StencilWorkspace<T> {
@@ -25,6 +32,7 @@ impl<T: Scalar> StencilWorkspace<T> {
         StencilWorkspace {
             a: [T::ZERO; REGION_VERTICES * REGION_VERTICES],
             b: [T::ZERO; REGION_VERTICES * REGION_VERTICES],
+            class_hashes: [0; STENCIL_CLASSES],
         }
     }
 }

@@ -316,3 +316,91 @@ fn anderson_acceleration_reaches_the_minimum_faster() {
         "Anderson did not reduce the error: {results:?}"
     );
 }
+
+/// Area and max |H| by direct evaluation at the flow's quadrature points, face by face.
+fn direct_measures(mesh: &ControlMesh<'_, f64>, opts: &FlowOptions) -> (f64, f64) {
+    let (mut area, mut hmax) = (0.0f64, 0.0f64);
+    for f in 0..mesh.face_count() {
+        soapfilm_core::quadrature::for_each_point(mesh, f, opts.quadrature, |u, v, w| {
+            let p = evaluate(mesh, f, u, v).unwrap();
+            let d = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            let (g11, g12, g22) = (d(p.du, p.du), d(p.du, p.dv), d(p.dv, p.dv));
+            let det = g11 * g22 - g12 * g12;
+            area += w * det.sqrt();
+            let n = p.normal();
+            let h = (d(p.duu, n) * g22 - 2.0 * d(p.duv, n) * g12 + d(p.dvv, n) * g11) / (2.0 * det);
+            hmax = hmax.max(h.abs());
+        });
+    }
+    (area, hmax)
+}
+
+/// Faces with the same local configuration share one stencil table (a class): far fewer
+/// classes than faces, and the area and max |H| measured through the shared tables equal
+/// a direct evaluation at every quadrature point of every face.
+#[test]
+fn shared_stencil_tables_give_the_directly_evaluated_surface() {
+    // A sagging roof panel (boundary runs of one configuration), a cylinder band (all
+    // boundary faces alike), and a refined fan (an extraordinary vertex of valence 5 and
+    // a boundary with irregular vertices); interiors perturbed so no two faces have the
+    // same geometry.
+    let panel = perturb(
+        grid(12, 12, |x, y| 0.3 * (x * (1.0 - x) + y * (1.0 - y))),
+        0.02,
+        7,
+    );
+    let band = perturb(band(24, 5, 1.0, 0.5), 0.02, 8);
+    let fan = {
+        let base = open_fan(5, 5);
+        let mut store = Store::<f64>::new(&base);
+        let mesh = store.mesh(&TagOptions::default()).unwrap();
+        with_refined(&mesh, Refinement::Loop, 2, |m| MeshData {
+            positions: m.positions().to_vec(),
+            faces: (0..m.face_count()).map(|f| m.face(f)).collect(),
+        })
+    };
+    let opts = FlowOptions::default();
+    // Least ratio of non-regular faces to classes: the panel's four boundary runs and
+    // corners, the band's two alike boundaries, the fan's five-fold symmetry.
+    for (name, data, corners, ratio) in [
+        ("panel", panel, vec![0u32, 12, 168, 156], 4),
+        ("band", band, vec![], 10),
+        ("fan", perturb(fan, 0.01, 9), vec![], 3),
+    ] {
+        let mut store = Store::<f64>::new(&data);
+        let mut mesh = store
+            .mesh(&TagOptions {
+                corners: &corners,
+                ..Default::default()
+            })
+            .unwrap();
+        let (area, hmax) = direct_measures(&mesh, &opts);
+        let mut ws = StencilWorkspace::new();
+        let layout = FlowLayout::new(&mesh, &opts, &mut ws).unwrap();
+        assert!(layout.irregular_faces > 0, "{name}");
+        assert!(
+            layout.classes * ratio <= layout.irregular_faces,
+            "{name}: {} classes for {} faces",
+            layout.classes,
+            layout.irregular_faces
+        );
+        assert!(
+            layout.class_entries * 2 <= layout.irregular_entries,
+            "{name}"
+        );
+        let mut words = vec![0u32; layout.words];
+        let mut scalars = vec![0.0f64; layout.scalars];
+        let flow = Flow::new(&mut mesh, opts, &mut words, &mut scalars, &mut ws).unwrap();
+        let m = flow.measures().unwrap();
+        assert!(
+            (m.area - area).abs() <= 1e-12 * area,
+            "{name}: {} vs {area}",
+            m.area
+        );
+        assert!(
+            (m.max_abs_h - hmax).abs() <= 1e-9 * hmax,
+            "{name}: {} vs {hmax}",
+            m.max_abs_h
+        );
+    }
+}
