@@ -17,7 +17,7 @@
 //! copy, a *class*, and keep only the map from the class's local vertices to theirs.
 
 use crate::boxspline;
-use crate::eval::{vertex_limit_stencil, EvalError};
+use crate::eval::{evaluate, vertex_limit_stencil, EvalError};
 use crate::mesh::{prev, ControlMesh, NONE};
 use crate::quadrature::{for_each_point, QuadratureOptions, RULE7};
 use crate::region::{Region, REGION_VERTICES};
@@ -266,7 +266,7 @@ impl FlowLayout {
             + n + 1 + l.nonzeros // matrix pattern
             + n + 1 + l.normal_entries; // limit-normal stencils
         l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
-            + l.class_points + 6 * l.class_entries
+            + l.class_points + 3 * l.class_entries
             + l.nonzeros // L
             + if opts.tau.is_some() { l.nonzeros } else { 0 } // M (time steps only)
             + 3 * nv // previous positions
@@ -373,7 +373,7 @@ fn face_signature<T: Scalar>(
                 Some(i) => h = mix(h, u64::from(i)),
                 None => overflow = true,
             }
-            for x in w {
+            for x in &w[..3] {
                 h = mix(h, x.to_f64().to_bits());
             }
         }
@@ -596,7 +596,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let reg_block = take(&mut s, 7 * 12 * 6);
         let reg_weights = take(&mut s, 7);
         let point_weights = take(&mut s, l.class_points);
-        let entry_weights = take(&mut s, 6 * l.class_entries);
+        // Value and first derivatives: all the assembly needs (curvature is evaluated
+        // directly, once, by `measures`).
+        let entry_weights = take(&mut s, 3 * l.class_entries);
         // The steady-state iteration (`tau = infinity`) never uses the mass matrix.
         let mass = take(&mut s, if opts.tau.is_some() { l.nonzeros } else { 0 });
         let stiff = take(&mut s, l.nonzeros);
@@ -673,7 +675,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                             break;
                         }
                         same = local(g) == Some(entry_local[ea + i] as usize)
-                            && entry_weights[6 * (ea + i)..6 * (ea + i) + 6] == w[..];
+                            && entry_weights[3 * (ea + i)..3 * (ea + i) + 3] == w[..3];
                     }
                     p += 1;
                 })?;
@@ -693,7 +695,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                     point_weights[pt_at] = wq;
                     for (&g, w) in vs.iter().zip(wx) {
                         entry_local[e_at] = local(g).unwrap_or(0) as u32;
-                        entry_weights[6 * e_at..6 * e_at + 6].copy_from_slice(w);
+                        entry_weights[3 * e_at..3 * e_at + 3].copy_from_slice(&w[..3]);
                         e_at += 1;
                     }
                     pt_at += 1;
@@ -824,47 +826,8 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         self.opts.normal_only = on;
     }
 
-    /// Calls `visit(face, weight, vertices, weights)` for every quadrature point.
-    fn for_each_qpoint(
-        &self,
-        mut visit: impl FnMut(u32, T, &[u32], &mut dyn Iterator<Item = [T; 6]>),
-    ) {
-        for r in 0..self.reg_faces.len() {
-            let st = &self.reg_stencils[12 * r..12 * r + 12];
-            for q in 0..7 {
-                let block = &self.reg_block[q * 72..q * 72 + 72];
-                let mut it = (0..12).map(|i| {
-                    let b = &block[6 * i..6 * i + 6];
-                    [b[0], b[1], b[2], b[3], b[4], b[5]]
-                });
-                visit(self.reg_faces[r], self.reg_weights[q], st, &mut it);
-            }
-        }
-        let mut vs = [0u32; REGION_VERTICES];
-        for r in 0..self.irr_faces.len() {
-            let c = self.irr_face_class[r] as usize;
-            let map = &self.irr_map
-                [self.irr_map_offsets[r] as usize..self.irr_map_offsets[r + 1] as usize];
-            for p in self.class_points[c] as usize..self.class_points[c + 1] as usize {
-                let (a, b) = (
-                    self.point_entries[p] as usize,
-                    self.point_entries[p + 1] as usize,
-                );
-                let n = (b - a).min(REGION_VERTICES);
-                for i in 0..n {
-                    vs[i] = map[self.entry_local[a + i] as usize];
-                }
-                let ent = &self.entry_weights[6 * a..6 * b];
-                let mut it = (0..n).map(|i| {
-                    let x = &ent[6 * i..6 * i + 6];
-                    [x[0], x[1], x[2], x[3], x[4], x[5]]
-                });
-                visit(self.irr_faces[r], self.point_weights[p], &vs[..n], &mut it);
-            }
-        }
-    }
-
-    /// Area and `max |H|` of the current limit surface.
+    /// Area and `max |H|` of the current limit surface, by direct evaluation at every
+    /// quadrature point (the tables hold no second derivatives).
     pub fn measures(&self) -> Result<Measures<T>, FlowError> {
         let pos = self.mesh.positions();
         let mut area = T::ZERO;
@@ -874,43 +837,52 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let unknown_of = &*self.unknown_of;
         let min_d = T::from_f64(INTERIOR_DISTANCE) * self.boundary_size;
         let min_d2 = min_d * min_d;
-        self.for_each_qpoint(|face, wq, vs, ws| {
-            let mut d = [[T::ZERO; 3]; 6];
-            for (&v, w) in vs.iter().zip(ws) {
-                let x = pos[v as usize];
-                for k in 0..6 {
-                    for c in 0..3 {
-                        d[k][c] += w[k] * x[c];
+        let mut eval_err = None;
+        for face in 0..self.mesh.face_count() {
+            for_each_point(self.mesh, face, self.opts.quadrature, |u, v, wq| {
+                if bad.is_some() || eval_err.is_some() {
+                    return;
+                }
+                let lp = match evaluate(self.mesh, face, u, v) {
+                    Ok(lp) => lp,
+                    Err(e) => {
+                        eval_err = Some(e);
+                        return;
+                    }
+                };
+                let face = face as u32;
+                let d = [lp.position, lp.du, lp.dv, lp.duu, lp.duv, lp.dvv];
+                let (g11, g12, g22) = (dot(d[1], d[1]), dot(d[1], d[2]), dot(d[2], d[2]));
+                let det = g11 * g22 - g12 * g12;
+                if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+                    bad = Some(face);
+                    return;
+                }
+                let sq = det.sqrt();
+                area += wq * sq;
+                let n = scale(T::ONE / sq, cross(d[1], d[2]));
+                let (b11, b12, b22) = (dot(d[3], n), dot(d[4], n), dot(d[5], n));
+                let h = (b11 * g22 - T::from_f64(2.0) * b12 * g12 + b22 * g11)
+                    / (T::from_f64(2.0) * det);
+                if h.abs() > hmax {
+                    hmax = h.abs();
+                }
+                if h.abs() > hmax_in {
+                    let far = (0..pos.len()).all(|v| {
+                        unknown_of[v] != NONE || {
+                            let e = sub(pos[v], d[0]);
+                            dot(e, e) >= min_d2
+                        }
+                    });
+                    if far {
+                        hmax_in = h.abs();
                     }
                 }
-            }
-            let (g11, g12, g22) = (dot(d[1], d[1]), dot(d[1], d[2]), dot(d[2], d[2]));
-            let det = g11 * g22 - g12 * g12;
-            if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
-                bad = Some(face);
-                return;
-            }
-            let sq = det.sqrt();
-            area += wq * sq;
-            let n = scale(T::ONE / sq, cross(d[1], d[2]));
-            let (b11, b12, b22) = (dot(d[3], n), dot(d[4], n), dot(d[5], n));
-            let h =
-                (b11 * g22 - T::from_f64(2.0) * b12 * g12 + b22 * g11) / (T::from_f64(2.0) * det);
-            if h.abs() > hmax {
-                hmax = h.abs();
-            }
-            if h.abs() > hmax_in {
-                let far = (0..pos.len()).all(|v| {
-                    unknown_of[v] != NONE || {
-                        let e = sub(pos[v], d[0]);
-                        dot(e, e) >= min_d2
-                    }
-                });
-                if far {
-                    hmax_in = h.abs();
-                }
-            }
-        });
+            });
+        }
+        if let Some(e) = eval_err {
+            return Err(e.into());
+        }
         if let Some(f) = bad {
             return Err(FlowError::Collapsed {
                 step: self.steps,
@@ -984,7 +956,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                 let mut w = [[T::ZERO; 3]; REGION_VERTICES];
                 for i in 0..n {
                     idx[i] = el.local(self.irr_map[ma..mb][self.entry_local[a + i] as usize]);
-                    let e = &self.entry_weights[6 * (a + i)..6 * (a + i) + 3];
+                    let e = &self.entry_weights[3 * (a + i)..3 * (a + i) + 3];
                     w[i] = [e[0], e[1], e[2]];
                 }
                 let pos = self.mesh.positions();

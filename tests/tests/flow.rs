@@ -336,8 +336,8 @@ fn direct_measures(mesh: &ControlMesh<'_, f64>, opts: &FlowOptions) -> (f64, f64
 }
 
 /// Faces with the same local configuration share one stencil table (a class): far fewer
-/// classes than faces, and the area and max |H| measured through the shared tables equal
-/// a direct evaluation at every quadrature point of every face.
+/// classes than faces, and the area a step integrates through the shared tables equals a
+/// direct evaluation at every quadrature point of every face (as do the measures).
 #[test]
 fn shared_stencil_tables_give_the_directly_evaluated_surface() {
     // A sagging roof panel (boundary runs of one configuration), a cylinder band (all
@@ -390,8 +390,14 @@ fn shared_stencil_tables_give_the_directly_evaluated_surface() {
         );
         let mut words = vec![0u32; layout.words];
         let mut scalars = vec![0.0f64; layout.scalars];
-        let flow = Flow::new(&mut mesh, opts, &mut words, &mut scalars, &mut ws).unwrap();
+        let mut flow = Flow::new(&mut mesh, opts, &mut words, &mut scalars, &mut ws).unwrap();
         let m = flow.measures().unwrap();
+        // A step assembles through the tables and reports the area it integrated.
+        let before = flow.step().unwrap().area;
+        assert!(
+            (before - area).abs() <= 1e-12 * area,
+            "{name}: {before} vs {area}"
+        );
         assert!(
             (m.area - area).abs() <= 1e-12 * area,
             "{name}: {} vs {area}",
