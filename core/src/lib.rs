@@ -11,6 +11,7 @@
 //! |---|---|---|
 //! | [`scalar`] | `f32`/`f64` behind one trait, math through `libm` | — |
 //! | [`rules`] | Loop/Warren `beta`, Biermann's `gamma`, limit-mask weights | Sdc |
+//! | [`fit`] | boundary control polygons whose limit passes through given points | — |
 //! | [`boundary`] | initial disk and annulus control meshes spanning boundary control polygons | — |
 //! | [`mesh`] | validated triangles, half-edges, crease edges, vertex tags, sector gammas | Vtr (topology) |
 //! | [`refine`] | one level of extended Loop or midpoint refinement of a whole mesh | Vtr (refinement) |
@@ -40,6 +41,7 @@
 pub mod boundary;
 pub mod boxspline;
 pub mod eval;
+pub mod fit;
 pub mod flow;
 pub mod mesh;
 pub mod quadrature;

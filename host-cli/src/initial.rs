@@ -23,7 +23,7 @@ fn len(a: [f64; 3]) -> f64 {
 }
 
 /// Loop positions whose control polygon turns by more than `kink_deg` degrees.
-fn kinks(points: &[[f64; 3]], kink_deg: f64) -> Vec<usize> {
+pub(crate) fn kinks(points: &[[f64; 3]], kink_deg: f64) -> Vec<usize> {
     if kink_deg <= 0.0 {
         return vec![];
     }

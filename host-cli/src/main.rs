@@ -1,10 +1,19 @@
 //! The `soapfilm` command: a thin layer over `soapfilm-core` that reads meshes, tags them,
 //! and prints limit points, vertex limits and normals.
 
+mod gltf_out;
 mod initial;
+mod input;
 mod models;
 mod obj;
+mod output;
+mod plot;
+mod points;
+mod preview;
+mod progress;
+mod report;
 mod solve;
+mod surface;
 mod table;
 
 use anyhow::{bail, Context, Result};
@@ -89,15 +98,42 @@ struct FlowArgs {
     /// --normal-only).
     #[arg(long, default_value_t = 3)]
     anderson: u8,
-    /// Write the limit surface (OBJ, with normals) here.
+    /// Write the limit surface here: OBJ (`.obj`, with normals) or glTF 2.0 (`.glb`, or
+    /// `.gltf` with a `.bin` beside it; with mean curvature and its colour map).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Write the solved control mesh with its tags here (`.obj`, `.glb` or `.gltf`), to
+    /// read it back as input.
+    #[arg(long, value_name = "FILE")]
+    control_mesh: Option<PathBuf>,
     /// Samples per control-face edge in the output.
     #[arg(long, default_value_t = 4)]
     tessellate: usize,
     /// JSON Lines on stdout: one object per step, then the summary.
     #[arg(long)]
     json: bool,
+    /// No human text on stderr (no step lines, progress bar or summary text); errors
+    /// still. JSON Lines on stdout stay with --json.
+    #[arg(short, long)]
+    quiet: bool,
+    /// Render the limit surface to this PNG: shaded, mean curvature as colour, boundary
+    /// drawn.
+    #[arg(long, value_name = "FILE.png")]
+    preview: Option<PathBuf>,
+    /// Size of the --preview picture, pixels.
+    #[arg(long, value_name = "WxH", default_value = "640x480")]
+    preview_size: String,
+    /// Plot the convergence of the flow to this file (`.svg` or `.png`): max change and
+    /// max normal change per step on a log axis, and the area per step.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+    /// Also run the job in the other precision (f32 for f64 and back) and report the
+    /// largest differences of the control points and of the limit surface.
+    #[arg(long)]
+    compare: bool,
+    /// Set by `soapfilm compare`: report only the comparison.
+    #[arg(skip)]
+    compare_only: bool,
 }
 
 #[derive(Subcommand)]
@@ -112,6 +148,34 @@ enum Command {
         /// (0: none; `# corners: i j` lines in the file name corners too).
         #[arg(long, default_value_t = 40.0)]
         kink: f64,
+        /// What the points of `l` loops are: B-spline control points (`control`, the
+        /// default), or points on the wanted boundary (`on-curve`: control points are
+        /// fitted so that the limit boundary passes through every point; corners, from
+        /// `# corners:` lines and from kinks of the point polyline, split a loop into
+        /// spans fitted separately).
+        #[arg(long, value_enum, default_value = "control")]
+        points: points::PointsMeaning,
+        /// Extra corner vertices (0-based), comma separated.
+        #[arg(long, value_delimiter = ',')]
+        corner: Vec<u32>,
+        /// Extra crease edges as `a-b` pairs, comma separated.
+        #[arg(long, value_delimiter = ',')]
+        crease: Vec<String>,
+        #[command(flatten)]
+        flow: FlowArgs,
+    },
+    /// Run a job in f32 and in f64 and compare them: largest difference of the control
+    /// points and of the limit surface (absolute and relative to the boundary's size),
+    /// steps of each, whether the f32 run converged. Input and options as for `solve`.
+    Compare {
+        /// Initial control mesh, or boundary loops (as for `solve`).
+        input: PathBuf,
+        /// Boundary loops: turns sharper than this (degrees) become corners (0: none).
+        #[arg(long, default_value_t = 40.0)]
+        kink: f64,
+        /// What the points of `l` loops are (as for `solve`).
+        #[arg(long, value_enum, default_value = "control")]
+        points: points::PointsMeaning,
         /// Extra corner vertices (0-based), comma separated.
         #[arg(long, value_delimiter = ',')]
         corner: Vec<u32>,
@@ -148,6 +212,10 @@ enum Command {
         /// JSON Lines on stdout.
         #[arg(long)]
         json: bool,
+        /// Plot max |H| (interior) against level for the models run, the paper's values
+        /// dashed, to this file (`.svg` or `.png`).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
     },
     /// Benchmark the flow: per model and level, control vertices, time per step, steps,
     /// time to converge and the core's storage (the table's runs, timing columns).
@@ -346,6 +414,28 @@ fn run_eval<T: Scalar + Display + std::str::FromStr>(
     Ok(())
 }
 
+impl FlowArgs {
+    /// The output files asked for (add new output options here: none may overwrite an
+    /// input or another output).
+    fn outputs(&self) -> Vec<&std::path::Path> {
+        [self.output.as_deref(), self.control_mesh.as_deref()]
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+
+    /// Checks the output formats, and that no output overwrites one of `inputs` or
+    /// another output, before anything runs.
+    fn check_outputs(&self, inputs: &[PathBuf]) -> Result<()> {
+        let meshes: Vec<&std::path::Path> = [self.output.as_deref(), self.control_mesh.as_deref()]
+            .into_iter()
+            .flatten()
+            .collect();
+        output::check_formats(&meshes)?;
+        output::check_outputs(inputs, &self.outputs())
+    }
+}
+
 fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
     let tau = match a.tau.as_str() {
         "inf" | "infinity" => None,
@@ -374,53 +464,92 @@ fn flow_options(a: &FlowArgs) -> Result<soapfilm_core::flow::FlowOptions> {
     })
 }
 
-fn run_job(job: solve::Job, precision: Precision) -> Result<()> {
-    let summary = match precision {
-        Precision::F64 => solve::run::<f64>(&job, "f64")?,
-        Precision::F32 => solve::run::<f32>(&job, "f32")?,
+fn run_job(job: solve::Job, flow: &FlowArgs, inputs: Vec<PathBuf>) -> Result<()> {
+    let extras = report::Extras {
+        inputs,
+        preview: flow.preview.clone(),
+        preview_size: preview::parse_size(&flow.preview_size)?,
+        plot: flow.plot.clone(),
+        compare: flow.compare || flow.compare_only,
+        compare_only: flow.compare_only,
+        quiet: flow.quiet,
     };
-    if job.json {
-        println!("{summary}");
-    } else {
-        eprintln!("{}", serde_json::to_string_pretty(&summary)?);
-    }
-    Ok(())
+    report::run_job(job, flow.precision, &extras)
 }
 
 fn run(cli: Cli) -> Result<()> {
-    match cli.command {
+    // `compare INPUT ...` is `solve INPUT ... --compare` reporting only the comparison.
+    let command = match cli.command {
+        Command::Compare {
+            input,
+            kink,
+            points,
+            corner,
+            crease,
+            mut flow,
+        } => {
+            flow.compare_only = true;
+            Command::Solve {
+                input,
+                kink,
+                points,
+                corner,
+                crease,
+                flow,
+            }
+        }
+        other => other,
+    };
+    match command {
         Command::Solve {
             input,
             kink,
+            points,
             corner,
             crease,
             flow,
         } => {
-            let file = obj::read_any(&input)?;
+            let read = input::read_input(&input)?;
+            flow.check_outputs(&read.sources)?;
+            let file = read.file;
             let name = input.display().to_string();
+            if read.dropped_vertices > 0 {
+                eprintln!(
+                    "{name}: {} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's",
+                    read.dropped_vertices
+                );
+            }
+            // Points on the curve: fit the control points; corners are decided on the
+            // points (kinks included), so none are looked for on the fitted polygon.
+            let (file, kink) = match points {
+                points::PointsMeaning::Control => (file, kink),
+                points::PointsMeaning::OnCurve => (points::fit_file(&file, kink, &name)?, 0.0),
+            };
             let init = initial::build(&file, kink, &name)?;
             let mut corners = init.corners;
             corners.extend(corner);
             let job = solve::Job {
                 model: name,
                 mesh: init.mesh,
-                creases: parse_creases(&crease)?,
+                creases: [read.creases, parse_creases(&crease)?].concat(),
                 corners,
                 level: flow.level,
                 flow: flow_options(&flow)?,
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
+                control_mesh: flow.control_mesh.clone(),
                 json: flow.json,
                 quiet: false,
                 exact: None,
             };
-            run_job(job, flow.precision)
+            run_job(job, &flow, vec![input.clone()])
         }
         Command::Example {
             name,
             segments,
             flow,
         } => {
+            flow.check_outputs(&[])?;
             let m = models::model(&name, segments)?;
             let init = initial::build(&m.file, 40.0, &name)?;
             let exact = m.exact;
@@ -433,12 +562,13 @@ fn run(cli: Cli) -> Result<()> {
                 flow: flow_options(&flow)?,
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
+                control_mesh: flow.control_mesh.clone(),
                 json: flow.json,
                 quiet: false,
                 exact,
             };
-            run_job(job, flow.precision)?;
-            if let Some(h) = m.paper.get(flow.level as usize) {
+            run_job(job, &flow, vec![])?;
+            if let Some(h) = m.paper.get(flow.level as usize).filter(|_| !flow.quiet) {
                 eprintln!(
                     "{name}: the paper's max |H| at level {} (Table 4.1): {h:.3e}",
                     flow.level
@@ -455,7 +585,11 @@ fn run(cli: Cli) -> Result<()> {
             normal_only,
             anderson,
             json,
+            plot,
         } => {
+            if let Some(p) = &plot {
+                plot::check_path(p)?;
+            }
             let flow = soapfilm_core::flow::FlowOptions {
                 tol,
                 max_steps,
@@ -463,7 +597,11 @@ fn run(cli: Cli) -> Result<()> {
                 anderson,
                 ..Default::default()
             };
-            table::run(&models, max_level, segments, flow, json)
+            let rows = table::run(&models, max_level, segments, flow, json)?;
+            match &plot {
+                Some(p) => report::table_plot(p, &rows),
+                None => Ok(()),
+            }
         }
         Command::Bench {
             models,
@@ -484,8 +622,9 @@ fn run(cli: Cli) -> Result<()> {
                 tol: 1e-6,
                 ..Default::default()
             };
-            table::run(&models, max_level, segments, flow, json)
+            table::run(&models, max_level, segments, flow, json).map(|_| ())
         }
+        Command::Compare { .. } => unreachable!("`compare` was rewritten to `solve` above"),
         Command::Limit { mesh } => match mesh.precision {
             Precision::F64 => with_mesh::<f64>(&mesh, run_limit),
             Precision::F32 => with_mesh::<f32>(&mesh, run_limit),

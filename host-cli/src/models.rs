@@ -116,74 +116,8 @@ fn norm(a: [f64; 3]) -> f64 {
 // ---------------------------------------------------------------------------------------
 // Fitting B-spline control points to curve points.
 
-/// Control points of an open span whose B-spline limit interpolates `curve`: the ends are
-/// corners (`p_0 = c_0`, `p_n = c_n`), and `(p_{i-1} + 4 p_i + p_{i+1}) / 6 = c_i` inside
-/// (Thomas algorithm on the diagonally dominant tridiagonal system).
-fn fit_open(curve: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    let n = curve.len();
-    let mut p = curve.to_vec();
-    if n < 3 {
-        return p;
-    }
-    // Unknowns p_1 .. p_{n-2}: p_{i-1} + 4 p_i + p_{i+1} = 6 c_i.
-    let m = n - 2;
-    let mut cp = vec![0.0; m];
-    let mut dp = vec![[0.0; 3]; m];
-    for k in 0..m {
-        let i = k + 1;
-        let mut d = curve[i].map(|x| 6.0 * x);
-        if i == 1 {
-            for a in 0..3 {
-                d[a] -= curve[0][a];
-            }
-        }
-        if i == n - 2 {
-            for a in 0..3 {
-                d[a] -= curve[n - 1][a];
-            }
-        }
-        let (den, prev) = if k == 0 {
-            (4.0, [0.0; 3])
-        } else {
-            (4.0 - cp[k - 1], dp[k - 1])
-        };
-        cp[k] = 1.0 / den;
-        for a in 0..3 {
-            dp[k][a] = (d[a] - prev[a]) / den;
-        }
-    }
-    for k in (0..m).rev() {
-        let next = if k + 1 < m { p[k + 2] } else { [0.0; 3] };
-        for a in 0..3 {
-            p[k + 1][a] = dp[k][a] - if k + 1 < m { cp[k] * next[a] } else { 0.0 };
-        }
-    }
-    p
-}
-
-/// Control points of a closed B-spline whose limit at control vertex `i` is `curve[i]`:
-/// the cyclic system `(p_{i-1} + 4 p_i + p_{i+1}) / 6 = c_i`, solved by Jacobi iteration
-/// (the iteration matrix has norm 1/2, so 60 sweeps reach rounding level).
-fn fit_closed(curve: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    let n = curve.len();
-    let mut p = curve.to_vec();
-    for _ in 0..200 {
-        let q = p.clone();
-        let mut change: f64 = 0.0;
-        for i in 0..n {
-            let (a, b) = (q[(i + n - 1) % n], q[(i + 1) % n]);
-            for k in 0..3 {
-                let x = (6.0 * curve[i][k] - a[k] - b[k]) / 4.0;
-                change = change.max((x - p[i][k]).abs());
-                p[i][k] = x;
-            }
-        }
-        if change == 0.0 {
-            break;
-        }
-    }
-    p
-}
+// `crate::points::fit_open` / `fit_closed`: the core's `soapfilm_core::fit`, host-side.
+use crate::points::{fit_closed, fit_open};
 
 // ---------------------------------------------------------------------------------------
 // Catenoid.
@@ -358,13 +292,21 @@ fn helicoid(segments: usize) -> Result<(ObjFile, Exact)> {
     // The four sides, each an open span between two corners.
     for j in [0, m] {
         let curve: Vec<_> = (0..=n).map(|i| positions[id(i, j)]).collect();
-        for (i, p) in fit_open(&curve).into_iter().enumerate() {
+        for (i, p) in fit_open(&curve)
+            .map_err(|e| anyhow!("helicoid: fitting a side: {e}"))?
+            .into_iter()
+            .enumerate()
+        {
             positions[id(i, j)] = p;
         }
     }
     for i in [0, n] {
         let curve: Vec<_> = (0..=m).map(|j| positions[id(i, j)]).collect();
-        for (j, p) in fit_open(&curve).into_iter().enumerate() {
+        for (j, p) in fit_open(&curve)
+            .map_err(|e| anyhow!("helicoid: fitting a side: {e}"))?
+            .into_iter()
+            .enumerate()
+        {
             positions[id(i, j)] = p;
         }
     }
@@ -545,7 +487,9 @@ fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
     }
     let circle = enneper_circle(n);
     let curve: Vec<[f64; 3]> = circle.iter().map(|&(u, v)| enneper_point(u, v)).collect();
-    p[..n].copy_from_slice(&fit_closed(&curve));
+    p[..n].copy_from_slice(
+        &fit_closed(&curve).map_err(|e| anyhow!("enneper: fitting the boundary: {e}"))?,
+    );
     let r2 = ENNEPER_R * ENNEPER_R;
     let exact = Exact {
         distance: Box::new(enneper_distance),
@@ -628,14 +572,14 @@ mod tests {
                 [x.sin(), x * x, (2.0 * x).cos()]
             })
             .collect();
-        let p = fit_open(&curve);
+        let p = fit_open(&curve).unwrap();
         assert_eq!(p[0], curve[0]);
         assert_eq!(p[8], curve[8]);
         for i in 1..8 {
             let l = limit(p[i - 1], p[i], p[i + 1]);
             assert!(norm(sub(l, curve[i])) < 1e-14, "open {i}");
         }
-        let p = fit_closed(&curve);
+        let p = fit_closed(&curve).unwrap();
         let n = p.len();
         for i in 0..n {
             let l = limit(p[(i + n - 1) % n], p[i], p[(i + 1) % n]);

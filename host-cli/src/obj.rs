@@ -134,13 +134,6 @@ pub fn parse(text: &str) -> Result<ObjMesh> {
     })
 }
 
-/// Reads an OBJ file of any content.
-pub fn read_any(path: &Path) -> Result<ObjFile> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    parse_any(&text).with_context(|| format!("{}", path.display()))
-}
-
 /// Reads and parses an OBJ file.
 pub fn read(path: &Path) -> Result<ObjMesh> {
     let text = std::fs::read_to_string(path)

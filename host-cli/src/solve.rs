@@ -40,11 +40,14 @@ pub struct Job {
     pub flow: FlowOptions,
     /// Samples per control-face edge in the output.
     pub tessellate: usize,
-    /// Output OBJ.
+    /// Output surface: OBJ, or glTF (`.glb`, `.gltf`), by extension.
     pub output: Option<PathBuf>,
+    /// Output solved control mesh with its tags: OBJ or glTF, by extension.
+    pub control_mesh: Option<PathBuf>,
     /// JSON Lines on stdout.
     pub json: bool,
-    /// No per-step lines at all (the summary is still returned).
+    /// No human text per step (no lines, no progress bar; JSON records still go to
+    /// stdout with `json`). The summary is still returned.
     pub quiet: bool,
     /// Analytic reference, for the paper's analytic models.
     pub exact: Option<Exact>,
@@ -80,6 +83,25 @@ fn with_level<T: Scalar, R>(
 
 /// Runs a job in precision `T`; returns the summary object (also printed).
 pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json::Value> {
+    Ok(run_with::<T, ()>(job, precision, |_| Ok(()))?.summary)
+}
+
+/// What [`run_with`] returns.
+pub struct Outcome<R> {
+    /// The summary object.
+    pub summary: serde_json::Value,
+    /// Every step of the flow.
+    pub steps: Vec<crate::progress::StepRow>,
+    /// What the caller's `finish` made of the solved mesh.
+    pub extra: R,
+}
+
+/// [`run`], then `finish` on the solved control mesh (for pictures and comparisons).
+pub fn run_with<T: Scalar + Display, R>(
+    job: &Job,
+    precision: &str,
+    finish: impl FnOnce(&ControlMesh<'_, T>) -> Result<R>,
+) -> Result<Outcome<R>> {
     let start = Instant::now();
     let tags = TagOptions {
         creases: &job.creases,
@@ -100,7 +122,8 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
         .map_err(|e| anyhow!("{}: {e}", job.model))?;
     with_level(&mut base, job.level, |mesh| {
         let mut ws = Box::new(StencilWorkspace::<T>::new());
-        let layout = FlowLayout::new(mesh, &job.flow, &mut ws).map_err(|e| anyhow!("{e}"))?;
+        let layout =
+            FlowLayout::new(mesh, &job.flow, &mut ws).map_err(|e| anyhow!("{}: {e}", job.model))?;
         let mut words = vec![0u32; layout.words];
         let mut scalars = vec![T::ZERO; layout.scalars];
         let core_bytes = layout.bytes::<T>()
@@ -111,27 +134,11 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
         let mut converged = false;
         let mut switched: Option<u32> = None;
         let mut last_change = T::ZERO;
+        let mut progress = crate::progress::Progress::new(job.flow.max_steps, job.json, job.quiet);
         for _ in 0..job.flow.max_steps {
             let r = flow.step().map_err(|e| anyhow!("{e}"))?;
             last_change = r.max_normal_change;
-            if job.quiet {
-            } else if job.json {
-                println!(
-                    "{}",
-                    json!({"step": r.step, "max_change": r.max_change.to_f64(),
-                           "max_normal_change": r.max_normal_change.to_f64(),
-                           "area": r.area.to_f64(), "cg_iterations": r.cg_iterations})
-                );
-            } else {
-                eprintln!(
-                    "step {:>4}  change {:.3e}  normal {:.3e}  area {:.10}  cg {}",
-                    r.step,
-                    r.max_change.to_f64(),
-                    r.max_normal_change.to_f64(),
-                    r.area.to_f64(),
-                    r.cg_iterations
-                );
-            }
+            progress.step(&r);
             if flow.converged(&r) {
                 converged = true;
                 break;
@@ -143,6 +150,7 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
                 switched = Some(r.step);
             }
         }
+        progress.finish();
         let solve_seconds = start.elapsed().as_secs_f64();
         let m = flow.measures().map_err(|e| anyhow!("{e}"))?;
         let size_t = flow.boundary_size();
@@ -185,9 +193,17 @@ pub fn run<T: Scalar + Display>(job: &Job, precision: &str) -> Result<serde_json
             summary["area_exact"] = json!(ex.area);
         }
         if let Some(out) = &job.output {
-            write_obj(mesh, job.tessellate, out)?;
+            crate::output::write_surface_file(mesh, job.tessellate, out)?;
         }
-        Ok(summary)
+        if let Some(out) = &job.control_mesh {
+            crate::output::write_control_file(mesh, out)?;
+        }
+        let extra = finish(mesh)?;
+        Ok(Outcome {
+            summary,
+            steps: std::mem::take(&mut progress.rows),
+            extra,
+        })
     })
 }
 
@@ -283,60 +299,12 @@ fn distances<T: Scalar>(mesh: &ControlMesh<'_, T>, ex: &Exact) -> Result<(f64, f
     Ok((d, bd))
 }
 
-/// Writes the limit surface as OBJ: each control face sampled on an `n`-per-edge grid,
-/// with normals; written to a temporary file and renamed, so a failure leaves nothing.
+/// Writes the limit surface as OBJ: the welded tessellation (`n` samples per control
+/// edge, see [`crate::surface::tessellate`]) as `v`, `vn` and `f a//a` records; written
+/// to a temporary file and renamed, so a failure leaves nothing.
 pub fn write_obj<T: Scalar>(mesh: &ControlMesh<'_, T>, n: usize, path: &Path) -> Result<()> {
-    let n = n.max(1);
-    let mut text = String::new();
-    use std::fmt::Write as _;
-    writeln!(
-        text,
-        "# soapfilm limit surface: {} control faces, {n} samples per edge",
-        mesh.face_count()
-    )?;
-    let mut base = 1usize;
-    let mut faces = String::new();
-    for f in 0..mesh.face_count() {
-        let idx = |i: usize, j: usize| -> usize {
-            // Row i has n + 1 - i samples.
-            let mut k = 0;
-            for r in 0..i {
-                k += n + 1 - r;
-            }
-            k + j
-        };
-        for i in 0..=n {
-            for j in 0..=(n - i) {
-                let (u, v) = (j as f64 / n as f64, i as f64 / n as f64);
-                let lp = evaluate(mesh, f, T::from_f64(u), T::from_f64(v))
-                    .map_err(|e| anyhow!("{e}"))?;
-                let p = lp.position.map(|c| c.to_f64());
-                let nn = lp.normal().map(|c| c.to_f64());
-                for c in p.iter().chain(nn.iter()) {
-                    if !c.is_finite() {
-                        return Err(anyhow!("face {f}: the limit surface is not finite"));
-                    }
-                }
-                writeln!(text, "v {} {} {}", p[0], p[1], p[2])?;
-                writeln!(text, "vn {} {} {}", nn[0], nn[1], nn[2])?;
-            }
-        }
-        for i in 0..n {
-            for j in 0..(n - i) {
-                let a = base + idx(i, j);
-                let b = base + idx(i, j + 1);
-                let c = base + idx(i + 1, j);
-                writeln!(faces, "f {a}//{a} {b}//{b} {c}//{c}")?;
-                if j + 1 < n - i {
-                    let d = base + idx(i + 1, j + 1);
-                    writeln!(faces, "f {b}//{b} {d}//{d} {c}//{c}")?;
-                }
-            }
-        }
-        base += (n + 1) * (n + 2) / 2;
-    }
-    text.push_str(&faces);
-    write_atomically(path, text.as_bytes())
+    let t = crate::surface::tessellate(mesh, n)?;
+    write_atomically(path, crate::surface::obj_text(&t).as_bytes())
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.

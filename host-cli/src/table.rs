@@ -8,14 +8,15 @@ use anyhow::Result;
 use serde_json::json;
 use soapfilm_core::flow::FlowOptions;
 
-/// Runs the table for `names` (all nine when empty) and levels `0..=max_level`.
+/// Runs the table for `names` (all nine when empty) and levels `0..=max_level`; returns
+/// the rows (as printed with `--json`).
 pub fn run(
     names: &[String],
     max_level: u32,
     segments: usize,
     flow: FlowOptions,
     json_out: bool,
-) -> Result<()> {
+) -> Result<Vec<serde_json::Value>> {
     let list: Vec<String> = if names.is_empty() {
         models::NAMES.iter().map(|s| s.to_string()).collect()
     } else {
@@ -36,6 +37,7 @@ pub fn run(
         "ms/step",
         "core MiB"
     );
+    let mut rows = vec![];
     for name in &list {
         for level in 0..=max_level {
             let m = models::model(name, segments)?;
@@ -49,6 +51,7 @@ pub fn run(
                 flow,
                 tessellate: 0,
                 output: None,
+                control_mesh: None,
                 json: false,
                 quiet: true,
                 exact: m.exact,
@@ -74,6 +77,7 @@ pub fn run(
             if json_out {
                 println!("{row}");
             }
+            rows.push(row);
             let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
             eprintln!(
                 "{:<18} {:>2} {:>8} {:>6} {:>11.3e} {:>11.3e} {:>11.3e} {:>10} {:>8.2} {:>9.2} {:>8.1} {:>9.2}",
@@ -95,5 +99,5 @@ pub fn run(
             );
         }
     }
-    Ok(())
+    Ok(rows)
 }

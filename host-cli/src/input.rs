@@ -1,0 +1,803 @@
+//! Reading the `solve` input by extension: OBJ control meshes (faces through tobj, with
+//! `l` crease chains and `# corners:` tags) or boundary loops, and glTF 2.0 meshes with tags.
+
+use crate::obj::{self, ObjFile};
+use anyhow::{anyhow, bail, Context, Result};
+use serde_json::Value;
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+/// What the input file gave: a control mesh (or boundary loops) and its tags.
+pub struct Input {
+    /// Vertices, faces, boundary loops (only for files without faces) and corners, in the
+    /// welded numbering.
+    pub file: ObjFile,
+    /// Crease edges from the file (OBJ `l` chains in a face file, glTF extras).
+    pub creases: Vec<[u32; 2]>,
+    /// Every file read (the input and any external glTF buffers): outputs must not be these.
+    pub sources: Vec<PathBuf>,
+    /// Vertices of the file that are not vertices of the mesh: merged into an earlier
+    /// vertex with the same coordinates, or used by no triangle.
+    pub dropped_vertices: usize,
+}
+
+/// Reads `path` as glTF (`.gltf`, `.glb`) or OBJ (anything else).
+pub fn read_input(path: &Path) -> Result<Input> {
+    match crate::gltf_out::extension(path).as_deref() {
+        Some("gltf" | "glb") => read_gltf(path),
+        _ => read_obj(path),
+    }
+}
+
+/// The key of a position for exact welding (`-0.0` and `0.0` are one).
+fn weld_key(p: [f64; 3]) -> [u64; 3] {
+    p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() })
+}
+
+/// A welded mesh: its positions (first occurrences, file order), its faces, and for each
+/// file vertex its mesh vertex (`None` if it is not one).
+struct Welded {
+    positions: Vec<[f64; 3]>,
+    faces: Vec<[u32; 3]>,
+    map: Vec<Option<u32>>,
+}
+
+/// Merges vertices with identical coordinates into the first and drops those no triangle
+/// uses; `positions` are the file's vertices in order, `faces` index them. Zero
+/// coordinates come out as `+0.0`.
+fn weld(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> Welded {
+    let mut first: HashMap<[u64; 3], usize> = HashMap::new();
+    let canon: Vec<usize> = positions
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| *first.entry(weld_key(p)).or_insert(i))
+        .collect();
+    let mut used = vec![false; positions.len()];
+    for f in faces {
+        for &v in f {
+            used[canon[v as usize]] = true;
+        }
+    }
+    let mut new_index = vec![None; positions.len()];
+    let mut out = vec![];
+    for i in 0..positions.len() {
+        if canon[i] == i && used[i] {
+            new_index[i] = Some(out.len() as u32);
+            // -0.0 becomes 0.0: equal coordinates have equal bits.
+            out.push(positions[i].map(|c| if c == 0.0 { 0.0 } else { c }));
+        }
+    }
+    let map: Vec<Option<u32>> = (0..positions.len()).map(|i| new_index[canon[i]]).collect();
+    let faces = faces
+        .iter()
+        .map(|f| f.map(|v| map[v as usize].expect("a face's vertex is used")))
+        .collect();
+    Welded {
+        positions: out,
+        faces,
+        map,
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// Faces whose corners coincide after welding, or whose corners are collinear (the sine
+/// of the corner angle below 1e-12): one error naming the face via `describe`.
+fn check_faces(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    describe: impl Fn(usize) -> String,
+) -> Result<()> {
+    for (k, f) in faces.iter().enumerate() {
+        if f[0] == f[1] || f[1] == f[2] || f[0] == f[2] {
+            bail!(
+                "{}: two of its corners are the same point (vertices {} {} {})",
+                describe(k),
+                f[0],
+                f[1],
+                f[2]
+            );
+        }
+        let [a, b, c] = f.map(|v| positions[v as usize]);
+        let (e1, e2) = (sub(b, a), sub(c, a));
+        let area2 = norm(cross(e1, e2));
+        // (NaN fails the test too.)
+        if area2.partial_cmp(&(1e-12 * norm(e1) * norm(e2))) != Some(std::cmp::Ordering::Greater) {
+            bail!(
+                "{}: zero area (vertices {} {} {} are collinear)",
+                describe(k),
+                f[0],
+                f[1],
+                f[2]
+            );
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// OBJ
+
+/// Whether an OBJ text has `f` records (a control mesh) rather than only `l` loops.
+fn has_faces(text: &str) -> bool {
+    text.lines()
+        .any(|l| l.split('#').next().unwrap_or("").split_whitespace().next() == Some("f"))
+}
+
+fn resolve_index(tok: &str, nv: usize, line: usize) -> Result<usize> {
+    let first = tok.split('/').next().unwrap_or("");
+    let i: i64 = first
+        .parse()
+        .map_err(|_| anyhow!("line {line}: bad vertex index `{tok}`"))?;
+    let idx = match i {
+        0 => bail!("line {line}: vertex index 0 (OBJ indices start at 1)"),
+        i if i > 0 => i - 1,
+        i => nv as i64 + i,
+    };
+    if idx < 0 || idx as usize >= nv {
+        bail!("line {line}: vertex index {i} out of range (the file has {nv} vertices so far)");
+    }
+    Ok(idx as usize)
+}
+
+/// The line-numbered pass over an OBJ face file: vertices, face records (to check and to
+/// name), crease chains, corners; and the text handed to tobj (comments and `l` removed).
+struct ObjScan {
+    positions: Vec<[f64; 3]>,
+    /// Per `f` record: its line and file vertex indices.
+    faces: Vec<(usize, Vec<usize>)>,
+    /// Per `l` record: its line and file vertex indices.
+    chains: Vec<(usize, Vec<usize>)>,
+    /// Per `# corners:` entry: its line and file vertex index.
+    corners: Vec<(usize, usize)>,
+    /// The text for tobj.
+    clean: String,
+}
+
+fn scan_obj(text: &str) -> Result<ObjScan> {
+    let mut s = ObjScan {
+        positions: vec![],
+        faces: vec![],
+        chains: vec![],
+        corners: vec![],
+        clean: String::with_capacity(text.len()),
+    };
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        if raw.trim_end().ends_with('\\') {
+            bail!("line {line}: line continuations (`\\`) are not supported");
+        }
+        if let Some(rest) = raw.trim().strip_prefix('#') {
+            if let Some(list) = rest.trim().strip_prefix("corners:") {
+                for tok in list.split_whitespace() {
+                    s.corners
+                        .push((line, resolve_index(tok, s.positions.len(), line)?));
+                }
+            }
+            s.clean.push('\n');
+            continue;
+        }
+        let l = raw.split('#').next().unwrap_or("").trim();
+        let mut it = l.split_whitespace();
+        let keep = match it.next() {
+            None => false,
+            Some("v") => {
+                let toks: Vec<&str> = it.collect();
+                let mut x = [0.0f64; 4];
+                if !matches!(toks.len(), 3 | 4 | 6) {
+                    bail!(
+                        "line {line}: a vertex has 3 coordinates (4 with w, 6 with a colour), not {}",
+                        toks.len()
+                    );
+                }
+                for (k, tok) in toks.iter().enumerate().take(4) {
+                    x[k] = tok.parse().map_err(|_| {
+                        anyhow!("line {line}: coordinate {} `{tok}` is not a number", k + 1)
+                    })?;
+                }
+                let mut p = [x[0], x[1], x[2]];
+                if toks.len() == 4 {
+                    if x[3] == 0.0 {
+                        bail!("line {line}: vertex weight w is 0");
+                    }
+                    p = p.map(|c| c / x[3]);
+                }
+                if let Some(k) = p.iter().position(|c| !c.is_finite()) {
+                    bail!("line {line}: coordinate {} is not finite", k + 1);
+                }
+                s.positions.push(p);
+                true
+            }
+            Some("f") => {
+                let toks: Vec<&str> = it.collect();
+                if toks.len() < 3 {
+                    bail!(
+                        "line {line}: a face needs at least 3 vertices, this one has {}",
+                        toks.len()
+                    );
+                }
+                let idx = toks
+                    .iter()
+                    .map(|t| resolve_index(t, s.positions.len(), line))
+                    .collect::<Result<Vec<_>>>()?;
+                s.faces.push((line, idx));
+                true
+            }
+            Some("l") => {
+                let idx = it
+                    .map(|t| resolve_index(t, s.positions.len(), line))
+                    .collect::<Result<Vec<_>>>()?;
+                if idx.len() < 2 {
+                    bail!("line {line}: a crease chain needs at least 2 vertices");
+                }
+                s.chains.push((line, idx));
+                false
+            }
+            Some("vt" | "vn" | "vp" | "o" | "g" | "s" | "usemtl" | "mtllib") => true,
+            Some(other) => bail!("line {line}: unknown OBJ record `{other}`"),
+        };
+        if keep {
+            s.clean.push_str(l);
+        }
+        s.clean.push('\n');
+    }
+    Ok(s)
+}
+
+/// A polygon of more than three vertices is fan-triangulated from its first vertex (as
+/// tobj does); that is only right when every fan triangle turns like the polygon.
+fn check_fan(p: &[[f64; 3]], line: usize) -> Result<()> {
+    let n = p.len();
+    if n <= 3 {
+        return Ok(());
+    }
+    // Newell's normal of the polygon.
+    let mut nn = [0.0f64; 3];
+    for i in 0..n {
+        let (a, b) = (p[i], p[(i + 1) % n]);
+        nn[0] += (a[1] - b[1]) * (a[2] + b[2]);
+        nn[1] += (a[2] - b[2]) * (a[0] + b[0]);
+        nn[2] += (a[0] - b[0]) * (a[1] + b[1]);
+    }
+    for i in 1..n - 1 {
+        let c = cross(sub(p[i], p[0]), sub(p[i + 1], p[0]));
+        if c[0] * nn[0] + c[1] * nn[1] + c[2] * nn[2] <= 0.0 {
+            bail!(
+                "line {line}: polygon of {n} vertices cannot be triangulated as a fan from its first vertex (not convex); triangulate it first"
+            );
+        }
+    }
+    Ok(())
+}
+
+fn read_obj(path: &Path) -> Result<Input> {
+    let name = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("{name}: cannot read"))?;
+    let sources = vec![path.to_path_buf()];
+    if !has_faces(&text) {
+        // Boundary loops: the strict reader, numbering as in the file.
+        let file = obj::parse_any(&text).with_context(|| format!("{name}"))?;
+        return Ok(Input {
+            file,
+            creases: vec![],
+            sources,
+            dropped_vertices: 0,
+        });
+    }
+    let scan = scan_obj(&text).with_context(|| format!("{name}"))?;
+    for (line, idx) in &scan.faces {
+        let p: Vec<[f64; 3]> = idx.iter().map(|&i| scan.positions[i]).collect();
+        check_fan(&p, *line).with_context(|| format!("{name}"))?;
+    }
+    // Faces through tobj, fan-triangulated, in file order.
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let (models, _) =
+        tobj::load_obj_buf(
+            &mut scan.clean.as_bytes(),
+            &opts,
+            |_| Ok(Default::default()),
+        )
+        .map_err(|e| anyhow!("{name}: {e}"))?;
+    // tobj numbers each model's vertices by first use; map its positions back to the
+    // file's vertex numbers (the first file vertex with those exact coordinates).
+    let mut by_position: HashMap<[u64; 3], u32> = HashMap::new();
+    for (i, &p) in scan.positions.iter().enumerate() {
+        by_position.entry(weld_key(p)).or_insert(i as u32);
+    }
+    let mut faces: Vec<[u32; 3]> = vec![];
+    for m in &models {
+        let mp = &m.mesh.positions;
+        let to_file = |k: u32| -> Result<u32> {
+            let k = k as usize;
+            let p = [mp[3 * k], mp[3 * k + 1], mp[3 * k + 2]];
+            by_position
+                .get(&weld_key(p))
+                .copied()
+                .ok_or_else(|| anyhow!("{name}: tobj returned a vertex {p:?} not in the file"))
+        };
+        for t in m.mesh.indices.chunks_exact(3) {
+            faces.push([to_file(t[0])?, to_file(t[1])?, to_file(t[2])?]);
+        }
+    }
+    // Which `f` record (line) each triangle came from.
+    let mut lines = vec![];
+    for (line, idx) in &scan.faces {
+        lines.extend(std::iter::repeat(*line).take(idx.len() - 2));
+    }
+    if lines.len() != faces.len() {
+        bail!(
+            "{name}: tobj read {} triangles, the file's faces make {}",
+            faces.len(),
+            lines.len()
+        );
+    }
+    let w = weld(&scan.positions, &faces);
+    check_faces(&w.positions, &w.faces, |k| {
+        format!("{name}: line {}: face {k}", lines[k])
+    })?;
+    let edges: HashSet<[u32; 2]> = w
+        .faces
+        .iter()
+        .flat_map(|f| (0..3).map(move |k| [f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])]))
+        .collect();
+    let mesh_vertex = |line: usize, i: usize| -> Result<u32> {
+        w.map[i].ok_or_else(|| anyhow!("{name}: line {line}: vertex {} is on no face", i + 1))
+    };
+    let mut creases = vec![];
+    for (line, idx) in &scan.chains {
+        for pair in idx.windows(2) {
+            let (a, b) = (mesh_vertex(*line, pair[0])?, mesh_vertex(*line, pair[1])?);
+            if !edges.contains(&[a.min(b), a.max(b)]) {
+                bail!(
+                    "{name}: line {line}: crease segment {}-{} is not an edge of the mesh",
+                    pair[0] + 1,
+                    pair[1] + 1
+                );
+            }
+            creases.push([a, b]);
+        }
+    }
+    let mut corners = vec![];
+    for &(line, i) in &scan.corners {
+        corners.push(mesh_vertex(line, i)?);
+    }
+    let dropped = scan.positions.len() - w.positions.len();
+    Ok(Input {
+        file: ObjFile {
+            positions: w.positions,
+            faces: w.faces,
+            loops: vec![],
+            corners,
+        },
+        creases,
+        sources,
+        dropped_vertices: dropped,
+    })
+}
+
+// ---------------------------------------------------------------------------------------
+// glTF
+
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let hex = |c: u8| (c as char).to_digit(16);
+    let mut out = vec![];
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// The bytes of every buffer, each at least its declared length (cut to it).
+fn load_buffers(path: &Path, g: &gltf::Gltf, sources: &mut Vec<PathBuf>) -> Result<Vec<Vec<u8>>> {
+    use base64::Engine as _;
+    let name = path.display();
+    let mut out = vec![];
+    for b in g.buffers() {
+        let i = b.index();
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => g
+                .blob
+                .clone()
+                .ok_or_else(|| anyhow!("{name}: buffer {i}: the file has no binary chunk"))?,
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                let (_, payload) = uri.split_once(";base64,").ok_or_else(|| {
+                    anyhow!("{name}: buffer {i}: only base64 data URIs are supported")
+                })?;
+                base64::engine::general_purpose::STANDARD
+                    .decode(payload)
+                    .map_err(|e| anyhow!("{name}: buffer {i}: bad base64 data: {e}"))?
+            }
+            gltf::buffer::Source::Uri(uri) => {
+                let rel = percent_decode(uri);
+                if rel.contains("://") {
+                    bail!("{name}: buffer {i}: `{uri}` is not a local file");
+                }
+                let file = path.parent().unwrap_or(Path::new("")).join(&rel);
+                let data = std::fs::read(&file).map_err(|e| {
+                    anyhow!("{name}: buffer {i}: cannot read {}: {e}", file.display())
+                })?;
+                sources.push(file);
+                data
+            }
+        };
+        if data.len() < b.length() {
+            bail!(
+                "{name}: buffer {i}: holds {} bytes, the glTF declares {} (truncated?)",
+                data.len(),
+                b.length()
+            );
+        }
+        let mut data = data;
+        data.truncate(b.length());
+        out.push(data);
+    }
+    Ok(out)
+}
+
+type Matrix = [[f64; 4]; 4];
+
+fn mat_mul(a: &Matrix, b: &Matrix) -> Matrix {
+    // Column-major, as glTF: m[column][row].
+    let mut c = [[0.0; 4]; 4];
+    for col in 0..4 {
+        for row in 0..4 {
+            c[col][row] = (0..4).map(|k| a[k][row] * b[col][k]).sum();
+        }
+    }
+    c
+}
+
+const IDENTITY: Matrix = [
+    [1.0, 0.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+];
+
+fn det3(m: &Matrix) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[2][1] * m[1][2])
+        - m[1][0] * (m[0][1] * m[2][2] - m[2][1] * m[0][2])
+        + m[2][0] * (m[0][1] * m[1][2] - m[1][1] * m[0][2])
+}
+
+/// The meshes to read with their world matrices: the default scene's (else the first
+/// scene's, else every root node's) node tree, then meshes no node uses, untransformed.
+fn mesh_instances(g: &gltf::Gltf) -> Vec<(usize, Matrix, String)> {
+    fn visit(n: gltf::Node<'_>, parent: &Matrix, out: &mut Vec<(usize, Matrix, String)>) {
+        let local = n.transform().matrix().map(|c| c.map(f64::from));
+        let m = mat_mul(parent, &local);
+        if let Some(mesh) = n.mesh() {
+            out.push((mesh.index(), m, format!("node {}", n.index())));
+        }
+        for c in n.children() {
+            visit(c, &m, out);
+        }
+    }
+    let mut out = vec![];
+    let scene = g.default_scene().or_else(|| g.scenes().next());
+    match scene {
+        Some(s) => {
+            for n in s.nodes() {
+                visit(n, &IDENTITY, &mut out);
+            }
+        }
+        None => {
+            let children: HashSet<usize> = g
+                .nodes()
+                .flat_map(|n| n.children().map(|c| c.index()).collect::<Vec<_>>())
+                .collect();
+            for n in g.nodes().filter(|n| !children.contains(&n.index())) {
+                visit(n, &IDENTITY, &mut out);
+            }
+        }
+    }
+    let used: HashSet<usize> = out.iter().map(|(m, _, _)| *m).collect();
+    for m in g.meshes() {
+        if !used.contains(&m.index()) {
+            out.push((m.index(), IDENTITY, "no node".to_string()));
+        }
+    }
+    out
+}
+
+/// Checks that accessor `a` lies inside its buffer view and the view inside its buffer.
+fn check_accessor(a: &gltf::Accessor<'_>, buffers: &[Vec<u8>], what: &str) -> Result<()> {
+    if a.count() == 0 {
+        bail!("{what}: accessor {} has no elements", a.index());
+    }
+    let check_view = |v: gltf::buffer::View<'_>, start: usize, elem: usize, count: usize| {
+        let stride = v.stride().unwrap_or(elem);
+        let end = v.offset() + start + stride * (count - 1) + elem;
+        let blen = buffers[v.buffer().index()].len();
+        if v.offset() + v.length() > blen || end > v.offset() + v.length() {
+            bail!(
+                "{what}: accessor {} reads past the end of buffer view {} or buffer {} (truncated?)",
+                a.index(),
+                v.index(),
+                v.buffer().index()
+            );
+        }
+        Ok(())
+    };
+    if let Some(v) = a.view() {
+        check_view(v, a.offset(), a.size(), a.count())?;
+    }
+    if let Some(s) = a.sparse() {
+        let i = s.indices();
+        check_view(i.view(), i.offset(), i.index_type().size(), s.count())?;
+        let v = s.values();
+        check_view(v.view(), v.offset(), a.size(), s.count())?;
+    }
+    Ok(())
+}
+
+/// The `extras.soapfilm` object of a mesh, if any.
+fn soapfilm_extras(m: &gltf::Mesh<'_>, what: &str) -> Result<Option<Value>> {
+    let Some(raw) = m.extras() else {
+        return Ok(None);
+    };
+    let v: Value = serde_json::from_str(raw.get())
+        .map_err(|e| anyhow!("{what}: extras are not valid JSON: {e}"))?;
+    Ok(v.get("soapfilm").cloned())
+}
+
+fn index_list(v: &Value, what: &str) -> Result<Vec<u32>> {
+    let arr = v
+        .as_array()
+        .ok_or_else(|| anyhow!("{what}: expected an array of vertex numbers"))?;
+    arr.iter()
+        .map(|x| {
+            x.as_u64()
+                .and_then(|x| u32::try_from(x).ok())
+                .ok_or_else(|| anyhow!("{what}: `{x}` is not a vertex number"))
+        })
+        .collect()
+}
+
+fn read_gltf(path: &Path) -> Result<Input> {
+    let name = path.display();
+    let bytes = std::fs::read(path).with_context(|| format!("{name}: cannot read"))?;
+    let g = gltf::Gltf::from_slice(&bytes)
+        .map_err(|e| anyhow!("{name}: not a valid glTF 2.0 file: {e}"))?;
+    let mut sources = vec![path.to_path_buf()];
+    let buffers = load_buffers(path, &g, &mut sources)?;
+    let mut positions: Vec<[f64; 3]> = vec![];
+    let mut faces: Vec<[u32; 3]> = vec![];
+    let mut face_names: Vec<(String, usize)> = vec![];
+    let mut tag_sets: Vec<(String, Value)> = vec![];
+    for (mi, matrix, via) in mesh_instances(&g) {
+        let mesh = g.meshes().nth(mi).expect("mesh index from the document");
+        let what_mesh = format!("{name}: mesh {mi} ({via})");
+        let extras = soapfilm_extras(&mesh, &what_mesh)?;
+        if extras
+            .as_ref()
+            .and_then(|e| e.get("role"))
+            .and_then(Value::as_str)
+            == Some("limit surface")
+        {
+            // soapfilm's own output: read its control mesh, not the tessellated surface.
+            continue;
+        }
+        let mut read_any = false;
+        for prim in mesh.primitives() {
+            let what = format!("{what_mesh} primitive {}", prim.index());
+            use gltf::mesh::Mode;
+            let mode = prim.mode();
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
+                continue;
+            }
+            let pa = prim
+                .get(&gltf::Semantic::Positions)
+                .ok_or_else(|| anyhow!("{what}: no POSITION attribute"))?;
+            if pa.data_type() != gltf::accessor::DataType::F32
+                || pa.dimensions() != gltf::accessor::Dimensions::Vec3
+            {
+                bail!("{what}: POSITION is not float VEC3 (quantized positions are not supported)");
+            }
+            check_accessor(&pa, &buffers, &what)?;
+            if let Some(ia) = prim.indices() {
+                check_accessor(&ia, &buffers, &what)?;
+            }
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
+            let local: Vec<[f32; 3]> = reader
+                .read_positions()
+                .ok_or_else(|| anyhow!("{what}: POSITION cannot be read (truncated buffer?)"))?
+                .collect();
+            let index: Vec<u32> = match reader.read_indices() {
+                Some(i) => i.into_u32().collect(),
+                None if prim.indices().is_some() => {
+                    bail!("{what}: indices cannot be read (truncated buffer?)")
+                }
+                None => (0..local.len() as u32).collect(),
+            };
+            let tris: Vec<[u32; 3]> = match mode {
+                Mode::Triangles => {
+                    if index.len() % 3 != 0 {
+                        bail!(
+                            "{what}: {} indices is not a whole number of triangles",
+                            index.len()
+                        );
+                    }
+                    index.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
+                }
+                Mode::TriangleStrip => (0..index.len().saturating_sub(2))
+                    .map(|k| {
+                        if k % 2 == 0 {
+                            [index[k], index[k + 1], index[k + 2]]
+                        } else {
+                            [index[k + 1], index[k], index[k + 2]]
+                        }
+                    })
+                    .collect(),
+                _ => (1..index.len().saturating_sub(1))
+                    .map(|k| [index[0], index[k], index[k + 1]])
+                    .collect(),
+            };
+            for (k, t) in tris.iter().enumerate() {
+                if let Some(&v) = t.iter().find(|&&v| v as usize >= local.len()) {
+                    bail!(
+                        "{what}: triangle {k} refers to vertex {v}, but POSITION has {}",
+                        local.len()
+                    );
+                }
+            }
+            let flip = det3(&matrix) < 0.0;
+            let base = positions.len() as u32;
+            for (k, p) in local.iter().enumerate() {
+                if let Some(c) = p.iter().position(|c| !c.is_finite()) {
+                    bail!("{what}: vertex {k}: coordinate {} is not finite", c + 1);
+                }
+                let p = p.map(f64::from);
+                let q = if matrix == IDENTITY {
+                    p
+                } else {
+                    let m = &matrix;
+                    [0, 1, 2].map(|r| m[0][r] * p[0] + m[1][r] * p[1] + m[2][r] * p[2] + m[3][r])
+                };
+                if q.iter().any(|c| !c.is_finite()) {
+                    bail!("{what}: vertex {k}: not finite after the node transform");
+                }
+                positions.push(q);
+            }
+            for (k, t) in tris.iter().enumerate() {
+                let t = if flip { [t[0], t[2], t[1]] } else { *t };
+                faces.push(t.map(|v| base + v));
+                face_names.push((what.clone(), k));
+            }
+            read_any = true;
+        }
+        if read_any {
+            if let Some(e) = extras {
+                tag_sets.push((what_mesh, e));
+            }
+        }
+    }
+    if faces.is_empty() {
+        bail!("{name}: no triangles (no mesh has a triangle primitive)");
+    }
+    let w = weld(&positions, &faces);
+    check_faces(&w.positions, &w.faces, |k| {
+        format!("{}: triangle {}", face_names[k].0, face_names[k].1)
+    })?;
+    let nv = w.positions.len() as u32;
+    let mut corners = vec![];
+    let mut creases = vec![];
+    for (what, e) in &tag_sets {
+        if let Some(c) = e.get("corners") {
+            let what = format!("{what}: extras.soapfilm.corners");
+            for v in index_list(c, &what)? {
+                if v >= nv {
+                    bail!("{what}: vertex {v} does not exist (the mesh has {nv} vertices)");
+                }
+                corners.push(v);
+            }
+        }
+        if let Some(c) = e.get("creases") {
+            let what = format!("{what}: extras.soapfilm.creases");
+            let arr = c
+                .as_array()
+                .ok_or_else(|| anyhow!("{what}: expected an array of [a, b] pairs"))?;
+            for pair in arr {
+                let ab = index_list(pair, &what)?;
+                if ab.len() != 2 {
+                    bail!("{what}: `{pair}` is not an [a, b] pair");
+                }
+                if let Some(&v) = ab.iter().find(|&&v| v >= nv) {
+                    bail!("{what}: vertex {v} does not exist (the mesh has {nv} vertices)");
+                }
+                creases.push([ab[0], ab[1]]);
+            }
+        }
+    }
+    let dropped = positions.len() - w.positions.len();
+    Ok(Input {
+        file: ObjFile {
+            positions: w.positions,
+            faces: w.faces,
+            loops: vec![],
+            corners,
+        },
+        creases,
+        sources,
+        dropped_vertices: dropped,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn welding_merges_equal_positions_and_drops_unused() {
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [9.0, 9.0, 9.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, -0.0],
+        ];
+        let w = weld(&p, &[[0, 1, 2], [4, 5, 2]]);
+        assert_eq!(w.positions.len(), 4);
+        assert_eq!(w.faces, vec![[0, 1, 2], [1, 3, 2]]);
+        assert_eq!(
+            w.map,
+            vec![Some(0), Some(1), Some(2), None, Some(1), Some(3)]
+        );
+    }
+
+    #[test]
+    fn fans_of_non_convex_polygons_are_refused() {
+        let square = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        assert!(check_fan(&square, 1).is_ok());
+        // An arrow head: the fan from its first vertex folds.
+        let dart = [
+            [0.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0],
+            [0.0, 2.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ];
+        assert!(check_fan(&dart, 1).is_err());
+    }
+
+    #[test]
+    fn percent_decoding() {
+        assert_eq!(percent_decode("a%20b.bin"), "a b.bin");
+        assert_eq!(percent_decode("100%"), "100%");
+    }
+}
