@@ -28,6 +28,11 @@ use crate::tables::{point_stencil, FacePoint, StencilWorkspace, STENCIL_CLASSES}
 /// point must be to count for [`Measures::max_abs_h_interior`].
 pub const INTERIOR_DISTANCE: f64 = 0.05;
 
+/// `|H|` times the boundary's size above which [`Flow::measures`] reports the surface as
+/// pinched ([`FlowError::Pinched`]); smooth minimal surfaces, corners included, stay
+/// orders of magnitude below it.
+pub const PINCH_CURVATURE: f64 = 1e6;
+
 /// Most columns of one matrix row (control points whose basis overlaps one unknown's).
 pub const ROW_CAPACITY: usize = 512;
 
@@ -120,6 +125,13 @@ pub enum FlowError {
         /// The face whose stencils differ from its class's.
         face: u32,
     },
+    /// The surface pinched: somewhere `|H|` times the boundary's size exceeds
+    /// [`PINCH_CURVATURE`]. The boundary spans no minimal surface of the mesh's topology
+    /// (two rings too far apart: the film breaks), or the mesh is far too coarse.
+    Pinched {
+        /// Face where `|H|` is largest.
+        face: u32,
+    },
     /// Conjugate gradients did not reach the tolerance.
     SolverFailed {
         /// Step number.
@@ -149,6 +161,10 @@ impl core::fmt::Display for FlowError {
                 "vertex {vertex}: more than {ROW_CAPACITY} control points overlap its basis function"
             ),
             FlowError::Eval(e) => write!(f, "{e}"),
+            FlowError::Pinched { face } => write!(
+                f,
+                "the surface pinched at face {face} (|H| above {PINCH_CURVATURE:.0e} over the boundary's size): the boundary spans no minimal surface of this topology, or the mesh is far too coarse"
+            ),
             FlowError::ClassCollision { face } => write!(
                 f,
                 "face {face}: its stencils differ from a class with the same hash"
@@ -838,6 +854,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let min_d = T::from_f64(INTERIOR_DISTANCE) * self.boundary_size;
         let min_d2 = min_d * min_d;
         let mut eval_err = None;
+        let mut hmax_face = 0u32;
         for face in 0..self.mesh.face_count() {
             for_each_point(self.mesh, face, self.opts.quadrature, |u, v, wq| {
                 if bad.is_some() || eval_err.is_some() {
@@ -866,6 +883,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                     / (T::from_f64(2.0) * det);
                 if h.abs() > hmax {
                     hmax = h.abs();
+                    hmax_face = face;
                 }
                 if h.abs() > hmax_in {
                     let far = (0..pos.len()).all(|v| {
@@ -888,6 +906,11 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                 step: self.steps,
                 face: f,
             });
+        }
+        // NaN counts as pinched.
+        let bound = T::from_f64(PINCH_CURVATURE);
+        if (hmax * self.boundary_size).partial_cmp(&bound) != Some(core::cmp::Ordering::Less) {
+            return Err(FlowError::Pinched { face: hmax_face });
         }
         Ok(Measures {
             area,

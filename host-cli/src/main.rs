@@ -1,6 +1,7 @@
 //! The `soapfilm` command: a thin layer over `soapfilm-core` that reads meshes, tags them,
 //! and prints limit points, vertex limits and normals.
 
+mod exit;
 mod gltf_out;
 mod initial;
 mod input;
@@ -306,8 +307,8 @@ fn with_mesh<T: Scalar + Display>(
     args: &MeshArgs,
     f: impl FnOnce(&ControlMesh<'_, T>) -> Result<()>,
 ) -> Result<()> {
-    let data = obj::read(&args.mesh)?;
-    let creases = parse_creases(&args.crease)?;
+    let data = obj::read(&args.mesh).map_err(exit::input)?;
+    let creases = parse_creases(&args.crease).map_err(exit::usage)?;
     let tags = TagOptions {
         creases: &creases,
         corners: &args.corner,
@@ -326,7 +327,7 @@ fn with_mesh<T: Scalar + Display>(
         &mut s.scalars,
         &tags,
     )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", args.mesh.display()))?;
+    .map_err(|e| exit::input(anyhow::anyhow!("{}: {e}", args.mesh.display())))?;
     f(&mesh)
 }
 
@@ -468,7 +469,7 @@ fn run_job(job: solve::Job, flow: &FlowArgs, inputs: Vec<PathBuf>) -> Result<()>
     let extras = report::Extras {
         inputs,
         preview: flow.preview.clone(),
-        preview_size: preview::parse_size(&flow.preview_size)?,
+        preview_size: preview::parse_size(&flow.preview_size).map_err(exit::usage)?,
         plot: flow.plot.clone(),
         compare: flow.compare || flow.compare_only,
         compare_only: flow.compare_only,
@@ -509,8 +510,8 @@ fn run(cli: Cli) -> Result<()> {
             crease,
             flow,
         } => {
-            let read = input::read_input(&input)?;
-            flow.check_outputs(&read.sources)?;
+            let read = input::read_input(&input).map_err(exit::input)?;
+            flow.check_outputs(&read.sources).map_err(exit::usage)?;
             let file = read.file;
             let name = input.display().to_string();
             if read.dropped_vertices > 0 {
@@ -523,18 +524,21 @@ fn run(cli: Cli) -> Result<()> {
             // points (kinks included), so none are looked for on the fitted polygon.
             let (file, kink) = match points {
                 points::PointsMeaning::Control => (file, kink),
-                points::PointsMeaning::OnCurve => (points::fit_file(&file, kink, &name)?, 0.0),
+                points::PointsMeaning::OnCurve => (
+                    points::fit_file(&file, kink, &name).map_err(exit::input)?,
+                    0.0,
+                ),
             };
-            let init = initial::build(&file, kink, &name)?;
+            let init = initial::build(&file, kink, &name).map_err(exit::input)?;
             let mut corners = init.corners;
             corners.extend(corner);
             let job = solve::Job {
                 model: name,
                 mesh: init.mesh,
-                creases: [read.creases, parse_creases(&crease)?].concat(),
+                creases: [read.creases, parse_creases(&crease).map_err(exit::usage)?].concat(),
                 corners,
                 level: flow.level,
-                flow: flow_options(&flow)?,
+                flow: flow_options(&flow).map_err(exit::usage)?,
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
                 control_mesh: flow.control_mesh.clone(),
@@ -549,9 +553,9 @@ fn run(cli: Cli) -> Result<()> {
             segments,
             flow,
         } => {
-            flow.check_outputs(&[])?;
-            let m = models::model(&name, segments)?;
-            let init = initial::build(&m.file, 40.0, &name)?;
+            flow.check_outputs(&[]).map_err(exit::usage)?;
+            let m = models::model(&name, segments).map_err(exit::usage)?;
+            let init = initial::build(&m.file, 40.0, &name).map_err(exit::input)?;
             let exact = m.exact;
             let job = solve::Job {
                 model: name.clone(),
@@ -559,7 +563,7 @@ fn run(cli: Cli) -> Result<()> {
                 creases: vec![],
                 corners: init.corners,
                 level: flow.level,
-                flow: flow_options(&flow)?,
+                flow: flow_options(&flow).map_err(exit::usage)?,
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
                 control_mesh: flow.control_mesh.clone(),
@@ -588,7 +592,7 @@ fn run(cli: Cli) -> Result<()> {
             plot,
         } => {
             if let Some(p) = &plot {
-                plot::check_path(p)?;
+                plot::check_path(p).map_err(exit::usage)?;
             }
             let flow = soapfilm_core::flow::FlowOptions {
                 tol,
@@ -597,7 +601,8 @@ fn run(cli: Cli) -> Result<()> {
                 anderson,
                 ..Default::default()
             };
-            let rows = table::run(&models, max_level, segments, flow, json)?;
+            let rows =
+                table::run(&models, max_level, segments, flow, json).map_err(exit::solver)?;
             match &plot {
                 Some(p) => report::table_plot(p, &rows),
                 None => Ok(()),
@@ -636,7 +641,9 @@ fn run(cli: Cli) -> Result<()> {
         } => match mesh.precision {
             Precision::F64 => with_mesh::<f64>(&mesh, |m| run_eval(m, &points, second)),
             Precision::F32 => with_mesh::<f32>(&mesh, |m| run_eval(m, &points, second)),
-        },
+        }
+        // A points file that cannot be read or names no point of the mesh.
+        .map_err(exit::input),
     }
 }
 
@@ -646,7 +653,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("soapfilm: error: {e:#}");
-            ExitCode::from(1)
+            ExitCode::from(exit::code(&e))
         }
     }
 }

@@ -63,16 +63,39 @@ fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// The distance from `p` to `b`'s limit surface, searched on face `f` from `(u, v)`:
-/// Gauss-Newton on the face's parameters (a few steps, kept inside the face). The
-/// smallest distance to an evaluated point is returned, an upper bound of the true one
-/// (equal to it when the nearest point lies on the face).
+/// The distance from `p` to `b`'s limit surface near face `f`: Gauss-Newton on `f` from
+/// `(u, v)`, and, when the nearest point seems to lie beyond `f`'s edges (the runs slid
+/// tangentially by different amounts), on every face around `f`'s corners too. The
+/// smallest distance to an evaluated point is returned: an upper bound of the true one,
+/// equal to it when the nearest point lies on one of those faces.
+fn distance_near<B: Scalar>(
+    b: &ControlMesh<'_, B>,
+    f: usize,
+    uv: (f64, f64),
+    p: [f64; 3],
+) -> Result<f64> {
+    let (mut d, on_edge) = distance_to(b, f, uv, p)?;
+    if on_edge {
+        for c in b.face(f) {
+            let mut faces = vec![];
+            b.for_each_outgoing(c, |_, h| faces.push(h as usize / 3));
+            for g in faces.into_iter().filter(|&g| g != f) {
+                d = d.min(distance_to(b, g, (1.0 / 3.0, 1.0 / 3.0), p)?.0);
+            }
+        }
+    }
+    Ok(d)
+}
+
+/// Gauss-Newton for the nearest point to `p` on face `f` of `b`, from `(u, v)`, kept
+/// inside the face: the smallest distance met, and whether the search ended at the
+/// face's edge.
 fn distance_to<B: Scalar>(
     b: &ControlMesh<'_, B>,
     f: usize,
     (mut u, mut v): (f64, f64),
     p: [f64; 3],
-) -> Result<f64> {
+) -> Result<(f64, bool)> {
     let f64p = |q: [B; 3]| q.map(|c| c.to_f64());
     let mut d = f64::INFINITY;
     for _ in 0..4 {
@@ -105,7 +128,8 @@ fn distance_to<B: Scalar>(
         }
         (u, v) = (nu, nv);
     }
-    Ok(d)
+    let edge = 1e-3;
+    Ok((d, u < edge || v < edge || u + v > 1.0 - edge))
 }
 
 /// Compares two solved meshes of the same topology: control points, and the limit
@@ -147,7 +171,7 @@ fn differences<A: Scalar, B: Scalar>(
             if worse(e, d.same_parameter) {
                 d.same_parameter = fix(e);
             }
-            let g = distance_to(b, f, (u, v), pa)?;
+            let g = distance_near(b, f, (u, v), pa)?;
             if worse(g, d.distance) {
                 d.distance = fix(g);
             }
@@ -165,10 +189,11 @@ fn run_in<T: Scalar + Display>(
     compare: Option<&Job>,
 ) -> Result<Outcome<Option<(Value, Differences)>>> {
     solve::run_with::<T, _>(job, name(precision), |mesh| {
-        if let Some((path, size)) = preview {
-            crate::preview::write_preview(mesh, path, size)?;
-        }
+        // The comparison first: if the other run fails, no picture is written.
         let Some(other_job) = compare else {
+            if let Some((path, size)) = preview {
+                crate::preview::write_preview(mesh, path, size)?;
+            }
             return Ok(None);
         };
         let other = opposite(precision);
@@ -176,8 +201,12 @@ fn run_in<T: Scalar + Display>(
             Precision::F64 => solve::run_with::<f64, _>(other_job, "f64", |m| differences(m, mesh)),
             Precision::F32 => solve::run_with::<f32, _>(other_job, "f32", |m| differences(m, mesh)),
         };
-        let second =
-            run(other).map_err(|e| anyhow!("compare: the {} run failed: {e:#}", name(other)))?;
+        // The context keeps the failure's class (and so the exit code).
+        let second = run(other)
+            .map_err(|e| e.context(format!("compare: the {} run failed", name(other))))?;
+        if let Some((path, size)) = preview {
+            crate::preview::write_preview(mesh, path, size)?;
+        }
         Ok(Some((second.summary, second.extra)))
     })
 }
@@ -339,7 +368,7 @@ fn comparison_text(c: &Value) -> String {
 
 /// Runs `job` in `precision` with the extras: summary, preview, plot, comparison.
 pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
-    check_outputs(ex)?;
+    check_outputs(ex).map_err(crate::exit::usage)?;
     let json_out = job.json;
     if ex.compare_only {
         // Only the comparison is reported: no per-step records or text.

@@ -1,6 +1,7 @@
 //! The `solve` and `example` commands: refine the control mesh to the asked level, run the
 //! core's flow, report in human text (stderr) or JSON Lines (stdout), write the surface.
 
+use crate::exit;
 use crate::obj::ObjMesh;
 use anyhow::{anyhow, Context, Result};
 use serde_json::json;
@@ -119,24 +120,28 @@ pub fn run_with<T: Scalar + Display, R>(
     let mut b = vec![0u8; l.bytes()];
     let mut s = vec![T::ZERO; l.scalars()];
     let mut base = ControlMesh::new(&mut p, &job.mesh.faces, &mut w, &mut b, &mut s, &tags)
-        .map_err(|e| anyhow!("{}: {e}", job.model))?;
+        .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
     with_level(&mut base, job.level, |mesh| {
         let mut ws = Box::new(StencilWorkspace::<T>::new());
-        let layout =
-            FlowLayout::new(mesh, &job.flow, &mut ws).map_err(|e| anyhow!("{}: {e}", job.model))?;
+        // What the mesh cannot give (no boundary, no interior, a row or neighbourhood
+        // beyond the supported size) is the input's problem.
+        let layout = FlowLayout::new(mesh, &job.flow, &mut ws)
+            .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
         let mut words = vec![0u32; layout.words];
         let mut scalars = vec![T::ZERO; layout.scalars];
         let core_bytes = layout.bytes::<T>()
             + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T>();
         let mut flow = Flow::new(mesh, job.flow, &mut words, &mut scalars, &mut ws)
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
         let setup_seconds = start.elapsed().as_secs_f64();
         let mut converged = false;
         let mut switched: Option<u32> = None;
         let mut last_change = T::ZERO;
         let mut progress = crate::progress::Progress::new(job.flow.max_steps, job.json, job.quiet);
         for _ in 0..job.flow.max_steps {
-            let r = flow.step().map_err(|e| anyhow!("{e}"))?;
+            let r = flow
+                .step()
+                .map_err(|e| exit::solver(anyhow!("{}: {e}", job.model)))?;
             last_change = r.max_normal_change;
             progress.step(&r);
             if flow.converged(&r) {
@@ -152,11 +157,13 @@ pub fn run_with<T: Scalar + Display, R>(
         }
         progress.finish();
         let solve_seconds = start.elapsed().as_secs_f64();
-        let m = flow.measures().map_err(|e| anyhow!("{e}"))?;
+        let m = flow
+            .measures()
+            .map_err(|e| exit::solver(anyhow!("{}: {e}", job.model)))?;
         let size_t = flow.boundary_size();
         let steps = flow.steps();
         let size = flow.boundary_size().to_f64();
-        let h_face = face_point_curvature(mesh, size_t)?;
+        let h_face = face_point_curvature(mesh, size_t).map_err(exit::solver)?;
         // The same input gives the same hash on every platform (checked in CI between
         // x86-64, 32-bit ARM and the Cortex-M4F).
         let hash = mesh.positions_hash();
@@ -192,13 +199,15 @@ pub fn run_with<T: Scalar + Display, R>(
             summary["boundary_distance"] = json!(bd);
             summary["area_exact"] = json!(ex.area);
         }
+        // What can still fail on the solution (a comparison run, a picture) comes before
+        // the output files, so a failed run leaves none.
+        let extra = finish(mesh)?;
         if let Some(out) = &job.output {
             crate::output::write_surface_file(mesh, job.tessellate, out)?;
         }
         if let Some(out) = &job.control_mesh {
             crate::output::write_control_file(mesh, out)?;
         }
-        let extra = finish(mesh)?;
         Ok(Outcome {
             summary,
             steps: std::mem::take(&mut progress.rows),

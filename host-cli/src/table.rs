@@ -40,7 +40,7 @@ pub fn run(
     let mut rows = vec![];
     for name in &list {
         for level in 0..=max_level {
-            let m = models::model(name, segments)?;
+            let m = models::model(name, segments).map_err(crate::exit::usage)?;
             let init = initial::build(&m.file, 40.0, name)?;
             let job = Job {
                 model: name.clone(),

@@ -496,12 +496,12 @@ fn obj_polygons_are_fan_triangulated() {
     assert_eq!(faces[1], [0, 4, 3]);
 }
 
-/// Runs a command that must fail: non-zero exit, nothing on stdout, one error line on
-/// stderr holding every `needle`, and none of `outputs` created.
-fn fails(args: &[&str], needles: &[&str], outputs: &[&Path]) {
+/// Runs a command that must fail with exit code `code` (2 usage, 3 input): nothing on
+/// stdout, one error line on stderr holding every `needle`, and none of `outputs` created.
+fn fails_with(code: i32, args: &[&str], needles: &[&str], outputs: &[&Path]) {
     let out = run(args);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} succeeded");
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
     assert!(out.stdout.is_empty(), "{args:?} printed on stdout");
     let lines: Vec<&str> = err.lines().collect();
     assert_eq!(lines.len(), 1, "{args:?}: not one line:\n{err}");
@@ -524,7 +524,8 @@ fn bad_input_files_get_one_clear_error() {
     let good = glb_bytes(&doc, &bin);
 
     let missing = d.join("missing.glb");
-    fails(
+    fails_with(
+        3,
         &["solve", s(&missing), "-o", o],
         &["missing.glb", "cannot read"],
         &[&out],
@@ -532,7 +533,8 @@ fn bad_input_files_get_one_clear_error() {
 
     let truncated = d.join("truncated.glb");
     std::fs::write(&truncated, &good[..good.len() - 20]).unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&truncated), "-o", o],
         &["truncated.glb", "not a valid glTF"],
         &[&out],
@@ -544,7 +546,8 @@ fn bad_input_files_get_one_clear_error() {
         "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [",
     )
     .unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&bad_json), "-o", o],
         &["bad.gltf", "not a valid glTF"],
         &[&out],
@@ -553,7 +556,8 @@ fn bad_input_files_get_one_clear_error() {
     let no_bin = d.join("nobin.gltf");
     write_gltf(&no_bin, &doc, &bin);
     std::fs::remove_file(no_bin.with_extension("bin")).unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&no_bin), "-o", o],
         &["nobin.gltf", "buffer 0", "nobin.bin"],
         &[&out],
@@ -562,7 +566,8 @@ fn bad_input_files_get_one_clear_error() {
     let short_bin = d.join("short.gltf");
     write_gltf(&short_bin, &doc, &bin);
     std::fs::write(short_bin.with_extension("bin"), &bin[..bin.len() / 2]).unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&short_bin), "-o", o],
         &["short.gltf", "buffer 0", "truncated"],
         &[&out],
@@ -573,7 +578,8 @@ fn bad_input_files_get_one_clear_error() {
     let (doc_nan, bin_nan) = gltf(&nan, Some(&idx), None, None);
     let nan_glb = d.join("nan.glb");
     write_glb(&nan_glb, &doc_nan, &bin_nan);
-    fails(
+    fails_with(
+        3,
         &["solve", s(&nan_glb), "-o", o],
         &["nan.glb", "vertex 4", "not finite"],
         &[&out],
@@ -581,7 +587,8 @@ fn bad_input_files_get_one_clear_error() {
 
     let nan_obj = d.join("nan.obj");
     std::fs::write(&nan_obj, "v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n").unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&nan_obj), "-o", o],
         &["nan.obj", "line 2", "not finite"],
         &[&out],
@@ -592,7 +599,8 @@ fn bad_input_files_get_one_clear_error() {
     let (doc_bi, bin_bi) = gltf(&p, Some(&bad_idx), None, None);
     let bi = d.join("index.glb");
     write_glb(&bi, &doc_bi, &bin_bi);
-    fails(
+    fails_with(
+        3,
         &["solve", s(&bi), "-o", o],
         &["index.glb", "triangle 1", "vertex 99"],
         &[&out],
@@ -606,7 +614,8 @@ fn bad_input_files_get_one_clear_error() {
     );
     let bad_extras = d.join("extras.glb");
     write_glb(&bad_extras, &doc_x, &bin_x);
-    fails(
+    fails_with(
+        3,
         &["solve", s(&bad_extras), "-o", o],
         &["extras.glb", "extras.soapfilm.corners"],
         &[&out],
@@ -618,7 +627,8 @@ fn bad_input_files_get_one_clear_error() {
     let (doc_d, bin_d) = gltf(&dup, Some(&idx), None, None);
     let dup_glb = d.join("dup.glb");
     write_glb(&dup_glb, &doc_d, &bin_d);
-    fails(
+    fails_with(
+        3,
         &["solve", s(&dup_glb), "-o", o],
         &["dup.glb", "triangle 0", "same point"],
         &[&out],
@@ -626,7 +636,8 @@ fn bad_input_files_get_one_clear_error() {
 
     let flat = d.join("collinear.obj");
     std::fs::write(&flat, "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&flat), "-o", o],
         &["collinear.obj", "line 4", "zero area"],
         &[&out],
@@ -638,7 +649,8 @@ fn bad_input_files_get_one_clear_error() {
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 1 2 4\nf 2 1 5\n",
     )
     .unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&nm), "-o", o],
         &["nonmanifold.obj", "non-manifold edge"],
         &[&out],
@@ -651,7 +663,8 @@ fn bad_input_files_get_one_clear_error() {
          f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n",
     )
     .unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&closed), "-o", o],
         &["closed.obj", "no boundary"],
         &[&out],
@@ -659,7 +672,8 @@ fn bad_input_files_get_one_clear_error() {
 
     let dart = d.join("dart.obj");
     std::fs::write(&dart, "v 0 0 0\nv 2 1 0\nv 0 2 0\nv 1 1 0\nf 1 2 3 4\n").unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&dart), "-o", o],
         &["dart.obj", "line 5", "not convex"],
         &[&out],
@@ -671,7 +685,8 @@ fn bad_input_files_get_one_clear_error() {
         format!("{}l 1 9\n", obj_text(&grid(2).0, &grid(2).1, "")),
     )
     .unwrap();
-    fails(
+    fails_with(
+        3,
         &["solve", s(&crease), "-o", o],
         &["crease.obj", "line", "not an edge"],
         &[&out],
@@ -681,7 +696,8 @@ fn bad_input_files_get_one_clear_error() {
     let mut doc_l = doc.clone();
     doc_l["meshes"][0]["primitives"][0]["mode"] = json!(1);
     write_glb(&empty, &doc_l, &bin);
-    fails(
+    fails_with(
+        3,
         &["solve", s(&empty), "-o", o],
         &["lines.glb", "no triangles"],
         &[&out],
@@ -697,13 +713,15 @@ fn outputs_never_overwrite_the_input() {
     let input = d.join("in.glb");
     write_glb(&input, &doc, &bin);
     let before = std::fs::read(&input).unwrap();
-    fails(
+    fails_with(
+        2,
         &["solve", s(&input), "-o", s(&input)],
         &["in.glb", "overwrite the input"],
         &[],
     );
     let dotted = format!("{}/./in.glb", d.display());
-    fails(
+    fails_with(
+        2,
         &["solve", s(&input), "--control-mesh", &dotted],
         &["overwrite the input"],
         &[],
@@ -716,13 +734,15 @@ fn outputs_never_overwrite_the_input() {
     std::fs::write(d.join("scene.bin"), &bin).unwrap();
     std::fs::write(&gin, serde_json::to_vec(&gdoc).unwrap()).unwrap();
     let out = d.join("scene.gltf");
-    fails(
+    fails_with(
+        2,
         &["solve", s(&gin), "-o", s(&out)],
         &["scene.bin", "overwrite the input"],
         &[&out],
     );
     assert_eq!(std::fs::read(d.join("scene.bin")).unwrap(), bin);
-    fails(
+    fails_with(
+        2,
         &[
             "solve",
             s(&input),
@@ -734,7 +754,8 @@ fn outputs_never_overwrite_the_input() {
         &["two outputs"],
         &[&d.join("a.obj")],
     );
-    fails(
+    fails_with(
+        2,
         &["solve", s(&input), "-o", s(&d.join("a.stl"))],
         &["a.stl", "unknown output format"],
         &[],

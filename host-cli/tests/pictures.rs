@@ -121,7 +121,7 @@ fn preview_of_a_solved_loop_is_written_and_bad_names_write_nothing() {
     ] {
         let bad = dir().join(name);
         let out = run(&["solve", input.to_str().unwrap(), opt, bad.to_str().unwrap()]);
-        assert_eq!(out.status.code(), Some(1));
+        assert_eq!(out.status.code(), Some(2));
         let err = text(&out.stderr);
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains(name), "{err}");
@@ -135,9 +135,9 @@ fn preview_of_a_solved_loop_is_written_and_bad_names_write_nothing() {
         "--plot",
         input.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     let out = run(&["solve", input.to_str().unwrap(), "--preview-size", "10"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("--preview-size"));
 }
 
@@ -190,8 +190,9 @@ fn table_plot_shows_every_model_run_with_the_papers_values() {
         assert!(s.contains(label), "no `{label}` in the table plot");
     }
     assert!(!s.contains("\ncatenoid\n"));
+    // A plot file of no known kind is a usage error (exit code 2).
     let out = run(&["table", "--models", "pavilion", "--plot", "t.txt"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
 }
 
 fn json_lines(out: &Output) -> Vec<serde_json::Value> {
@@ -356,7 +357,8 @@ fn on_curve_errors_name_the_file_loop_and_vertex() {
         "v 0 0 0\nv 1 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2 3 4 5 1\n",
     );
     let out = run(&["solve", input.to_str().unwrap(), "--points", "on-curve"]);
-    assert_eq!(out.status.code(), Some(1));
+    // An input error (exit code 3).
+    assert_eq!(out.status.code(), Some(3));
     let err = text(&out.stderr);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
@@ -369,6 +371,6 @@ fn on_curve_errors_name_the_file_loop_and_vertex() {
         "--points",
         "on-curve",
     ]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(3));
     assert!(text(&out.stderr).contains("on-curve"));
 }

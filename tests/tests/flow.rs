@@ -286,6 +286,34 @@ fn bad_inputs_are_errors() {
     ));
 }
 
+/// Rings of radius 1 at distance 2 span no catenoid (beyond about 1.33 the film breaks):
+/// the flow pinches the neck, and the measures report it instead of a "converged"
+/// surface with an enormous curvature. At distance 1 the same mesh is fine. (The CLI's
+/// exit-code tests cover a pinch that keeps a positive metric.)
+#[test]
+fn a_breaking_film_is_reported_as_pinched() {
+    for (h, pinches) in [(1.0, true), (0.5, false)] {
+        let data = band(32, 8, 1.0, h);
+        let mut store = Store::<f64>::new(&data);
+        let mut mesh = store.mesh(&TagOptions::default()).unwrap();
+        let result = run(&mut mesh, FlowOptions::default());
+        if pinches {
+            // Either the neck's curvature or its collapsed metric gives it away, depending
+            // on how far the neck got.
+            assert!(
+                matches!(
+                    result,
+                    Err(FlowError::Pinched { .. }) | Err(FlowError::Collapsed { .. })
+                ),
+                "h = {h}: {result:?}"
+            );
+        } else {
+            let (m, _, _) = result.unwrap();
+            assert!(m.max_abs_h * 2.0 < 10.0, "h = {h}: {}", m.max_abs_h);
+        }
+    }
+}
+
 #[test]
 fn anderson_acceleration_reaches_the_minimum_faster() {
     let n = 32;

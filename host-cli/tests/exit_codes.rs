@@ -1,0 +1,86 @@
+//! Exit codes from outside: 0 success, 2 usage, 3 input, 4 solver failure (see
+//! `host-cli/src/exit.rs` and the README); every failure is one `soapfilm: error:` line
+//! (clap's usage messages aside), nothing on stdout, and no output file.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("soapfilm-exit-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn file(name: &str, text: &str) -> PathBuf {
+    let p = dir().join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Two boundary loops of `n` control points, radius 1, at `z = +-h`.
+fn rings(h: f64, n: usize) -> String {
+    let mut s = String::new();
+    for z in [-h, h] {
+        for i in 0..n {
+            let a = 2.0 * PI * i as f64 / n as f64;
+            s += &format!("v {} {} {z}\n", a.cos(), a.sin());
+        }
+    }
+    for l in 0..2 {
+        let ids: Vec<String> = (0..=n).map(|i| (l * n + i % n + 1).to_string()).collect();
+        s += &format!("l {}\n", ids.join(" "));
+    }
+    s
+}
+
+/// Runs `soapfilm args`, with `-o OUT.obj` added; checks the code, that stdout is empty
+/// and stderr one error line on failure, and that no output was written on failure.
+fn check(args: &[&str], want: i32, what: &str) {
+    let out_path = dir().join(format!("out-{}.obj", what.replace(' ', "-")));
+    let _ = std::fs::remove_file(&out_path);
+    let out = Command::new(env!("CARGO_BIN_EXE_soapfilm"))
+        .args(args)
+        .arg("-q")
+        .arg("-o")
+        .arg(&out_path)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(want), "{what}: {stderr}");
+    if want != 0 {
+        assert!(out.stdout.is_empty(), "{what}: stdout not empty");
+        assert!(!out_path.exists(), "{what}: an output file was written");
+        if want != 2 || stderr.starts_with("soapfilm: error:") {
+            assert_eq!(stderr.lines().count(), 1, "{what}: {stderr}");
+            assert!(stderr.starts_with("soapfilm: error: "), "{what}: {stderr}");
+        }
+    } else {
+        assert!(out_path.exists(), "{what}: no output");
+    }
+}
+
+#[test]
+fn success_usage_input_and_solver_failures_have_their_codes() {
+    let near = file("near.obj", &rings(0.5, 24));
+    let far = file("far.obj", &rings(1.0, 32));
+    let closed = file(
+        "closed.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n",
+    );
+    let nan = file("nan.obj", "v 0 0 0\nv 1 0 nan\nv 0 1 0\nl 1 2 3 1\n");
+    let p = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let (near, far, closed, nan) = (p(&near), p(&far), p(&closed), p(&nan));
+    check(&["solve", &near], 0, "catenoid rings");
+    // Usage: the command line is wrong.
+    check(&["example", "no-such-model"], 2, "unknown model");
+    check(&["solve", &near, "--tol", "-1"], 2, "negative tol");
+    check(&["solve", &near, "--tau", "zero"], 2, "bad tau");
+    check(&["solve"], 2, "missing input");
+    // Input: the file or its mesh is wrong.
+    check(&["solve", "/no/such/file.obj"], 3, "missing file");
+    check(&["solve", &closed], 3, "no boundary");
+    check(&["solve", &nan], 3, "nan coordinate");
+    // Solver: a valid boundary whose film breaks (rings too far apart for a catenoid).
+    check(&["solve", &far], 4, "film breaks");
+}
