@@ -90,6 +90,12 @@ pub enum MeshError {
         /// Vertex number.
         vertex: u32,
     },
+    /// A corner angle was given for a vertex that is not a corner (the angle only
+    /// shapes corner sectors).
+    AngleNotAtCorner {
+        /// Vertex number.
+        vertex: u32,
+    },
 }
 
 impl core::fmt::Display for MeshError {
@@ -135,6 +141,10 @@ impl core::fmt::Display for MeshError {
             MeshError::BadCornerAngle { vertex } => {
                 write!(f, "corner angle at vertex {vertex} is not in (0, 2 pi)")
             }
+            MeshError::AngleNotAtCorner { vertex } => write!(
+                f,
+                "a corner angle is given for vertex {vertex}, which is not a corner (tag it as one)"
+            ),
         }
     }
 }
@@ -568,6 +578,11 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         // Sector gammas per face corner.
         for g in mesh.gammas.iter_mut() {
             *g = T::from_f64(REGULAR_GAMMA);
+        }
+        for &(c, _) in tags.corner_angles {
+            if mesh.tag(c) != VertexTag::Corner {
+                return Err(MeshError::AngleNotAtCorner { vertex: c });
+            }
         }
         for v in 0..nv as u32 {
             let tag = mesh.tag(v);

@@ -62,6 +62,9 @@ struct MeshArgs {
     /// Extra crease edges as `a-b` pairs of 0-based vertices, comma separated.
     #[arg(long, value_delimiter = ',')]
     crease: Vec<String>,
+    /// Corner sector angles as `vertex:degrees` pairs (see `solve --corner-angle`).
+    #[arg(long, value_delimiter = ',')]
+    corner_angle: Vec<String>,
     /// Interior vertex weight.
     #[arg(long, value_enum, default_value = "loop")]
     beta: BetaArg,
@@ -69,6 +72,11 @@ struct MeshArgs {
 
 #[derive(clap::Args)]
 struct FlowArgs {
+    /// Corner sector angles replacing the ones measured on the control mesh, as
+    /// `vertex:degrees` pairs (0-based vertices), comma separated: the angle the surface
+    /// makes at that corner (e.g. `0:90` for a square roof's corner).
+    #[arg(long, value_delimiter = ',')]
+    corner_angle: Vec<String>,
     /// Refine the initial control mesh this many times (extended Loop) before the flow.
     #[arg(long, default_value_t = 0)]
     level: u32,
@@ -263,6 +271,29 @@ enum Command {
     },
 }
 
+/// `vertex:degrees` pairs to `(vertex, radians)`.
+fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
+    list.iter()
+        .map(|s| {
+            let (v, d) = s
+                .split_once(':')
+                .with_context(|| format!("--corner-angle `{s}`: expected `vertex:degrees`"))?;
+            let v: u32 = v
+                .trim()
+                .parse()
+                .with_context(|| format!("--corner-angle `{s}`: bad vertex"))?;
+            let d: f64 = d
+                .trim()
+                .parse()
+                .with_context(|| format!("--corner-angle `{s}`: bad angle"))?;
+            if !(d > 0.0 && d < 360.0) {
+                bail!("--corner-angle `{s}`: the angle must be in (0, 360) degrees");
+            }
+            Ok((v, d.to_radians()))
+        })
+        .collect()
+}
+
 fn parse_creases(list: &[String]) -> Result<Vec<[u32; 2]>> {
     list.iter()
         .map(|s| {
@@ -309,10 +340,11 @@ fn with_mesh<T: Scalar + Display>(
 ) -> Result<()> {
     let data = obj::read(&args.mesh).map_err(exit::input)?;
     let creases = parse_creases(&args.crease).map_err(exit::usage)?;
+    let angles = parse_corner_angles(&args.corner_angle).map_err(exit::usage)?;
     let tags = TagOptions {
         creases: &creases,
         corners: &args.corner,
-        corner_angles: &[],
+        corner_angles: &angles,
         beta: match args.beta {
             BetaArg::Loop => Beta::Loop,
             BetaArg::Warren => Beta::Warren,
@@ -537,6 +569,7 @@ fn run(cli: Cli) -> Result<()> {
                 mesh: init.mesh,
                 creases: [read.creases, parse_creases(&crease).map_err(exit::usage)?].concat(),
                 corners,
+                corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
                 level: flow.level,
                 flow: flow_options(&flow).map_err(exit::usage)?,
                 tessellate: flow.tessellate,
@@ -562,6 +595,7 @@ fn run(cli: Cli) -> Result<()> {
                 mesh: init.mesh,
                 creases: vec![],
                 corners: init.corners,
+                corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
                 level: flow.level,
                 flow: flow_options(&flow).map_err(exit::usage)?,
                 tessellate: flow.tessellate,

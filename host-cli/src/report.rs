@@ -386,6 +386,7 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
         },
         creases: job.creases.clone(),
         corners: job.corners.clone(),
+        corner_angles: job.corner_angles.clone(),
         level: job.level,
         flow: job.flow,
         tessellate: job.tessellate,

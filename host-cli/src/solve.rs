@@ -35,6 +35,8 @@ pub struct Job {
     pub creases: Vec<[u32; 2]>,
     /// Extra corners.
     pub corners: Vec<u32>,
+    /// Corner sector angles (radians) replacing the measured ones, per vertex.
+    pub corner_angles: Vec<(u32, f64)>,
     /// Loop refinements before the flow (same limit surface, more unknowns).
     pub level: u32,
     /// Flow options.
@@ -107,6 +109,7 @@ pub fn run_with<T: Scalar + Display, R>(
     let tags = TagOptions {
         creases: &job.creases,
         corners: &job.corners,
+        corner_angles: &job.corner_angles,
         ..Default::default()
     };
     let l = MeshLayout::new(job.mesh.positions.len(), job.mesh.faces.len());

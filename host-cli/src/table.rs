@@ -47,6 +47,7 @@ pub fn run(
                 mesh: init.mesh,
                 creases: vec![],
                 corners: init.corners,
+                corner_angles: vec![],
                 level,
                 flow,
                 tessellate: 0,

@@ -374,3 +374,76 @@ fn degenerate_boundaries_are_errors() {
     );
     assert_fails(&["solve", three.to_str().unwrap()], "3 boundary loops");
 }
+
+/// `--corner-angle` shapes the surface at a corner (Biermann's corner rule uses the
+/// sector angle), and is refused at a vertex that is not a corner.
+#[test]
+fn corner_angle_shapes_the_corner_and_is_checked() {
+    let mut text = String::new();
+    for j in 0..4 {
+        for i in 0..4 {
+            let z = if (1..3).contains(&i) && (1..3).contains(&j) {
+                0.3
+            } else {
+                0.0
+            };
+            text += &format!("v {i} {j} {z}\n");
+        }
+    }
+    for j in 0..3 {
+        for i in 0..3 {
+            let a = j * 4 + i + 1;
+            text += &format!("f {a} {} {}\nf {a} {} {}\n", a + 1, a + 5, a + 5, a + 4);
+        }
+    }
+    let mesh = tmp("corner-grid.obj", &text);
+    let pts = tmp("corner-grid.pts", "0 0.2 0.1\n");
+    let eval = |extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            mesh.to_str().unwrap(),
+            "--points",
+            pts.to_str().unwrap(),
+            "--corner",
+            "0",
+        ];
+        args.extend_from_slice(extra);
+        let out = run(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        numbers(String::from_utf8(out.stdout).unwrap().trim())
+    };
+    let (right, sharp) = (
+        eval(&["--corner-angle", "0:90"]),
+        eval(&["--corner-angle", "0:45"]),
+    );
+    let moved = (0..3)
+        .map(|k| (right[3 + k] - sharp[3 + k]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        moved > 1e-3,
+        "the angle did not change the surface: {moved}"
+    );
+    let out = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+        "--corner-angle",
+        "5:90",
+    ]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a corner"));
+    let out = run(&[
+        "eval",
+        mesh.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+        "--corner-angle",
+        "0:400",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}
