@@ -29,12 +29,12 @@ for g in "${grids[@]}"; do
         echo "budget.sh: grid $g: ELF sizes (text $text data $data bss $bss) disagree with ram $ram flash $flash" >&2
         exit 1
     }
-    # The flow arena's parts in f32 bytes, from the core's counts (FlowLayout, printed
+    # The flow arena's parts in f32 bytes (a class entry: a local index and three weights), from the core's counts (FlowLayout, printed
     # by the firmware): stencil classes of the faces that are not one regular patch with
     # their maps, the matrix L (pattern and values; M is not stored for tau = infinity),
     # Anderson(3)'s 8 vectors of 3 n; the mesh is its three buffers, positions and faces.
     f() { echo "$log" | grep '^layout:' | grep -o "$1: [0-9]*" | awk '{ print $2 }' | head -n 1; }
-    irr=$((4 * (3 * $(f irregular_faces) + $(f map_entries) + $(f classes) + 2 + 2 * $(f class_points) + 7 * $(f class_entries))))
+    irr=$((4 * (3 * $(f irregular_faces) + $(f map_entries) + $(f classes) + 2 + 2 * $(f class_points) + 4 * $(f class_entries))))
     unk=$(f unknowns); nnz=$(f nonzeros)
     mat=$((4 * (unk + 1 + 2 * nnz))); anderson=$((4 * (8 * 3 * unk + 36)))
     faces=$((2 * g * g)); mesh=$((4 * (9 * faces + nv) + nv + 4 * faces + 4 * 3 * faces + 12 * nv + 12 * faces))

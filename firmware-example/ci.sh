@@ -2,7 +2,7 @@
 # The firmware's part of CI (called by .ci/run from the repository root; needs
 # qemu-system-arm, defmt-print and arm-linux-gnueabihf-size):
 # on-target tests on the Cortex-M4F, the job compiled in and a UART job compared bit for
-# bit with the host, a bad UART job rejected, and the grid-10 job in 256 KiB of RAM.
+# bit with the host, a bad UART job rejected, and the grid-13 job in 256 KiB of RAM.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The firmware keeps its own target directory (firmware-example/target).
@@ -44,11 +44,11 @@ if [ "$status" -ne 2 ] || ! echo "$log" | grep -q '^error: job line 2: `corners`
     echo "the bad job was not rejected as expected (status $status)"; exit 1
 fi
 
-echo "--- the largest job in 256 KiB of RAM: grid 10 (static storage plus the painted stack's peak)"
+echo "--- the largest job in 256 KiB of RAM: grid 13 (static storage plus the painted stack's peak)"
 # The firmware stops with a stack-overflow error if its stack reaches the static storage.
-job10=$(mktemp)
-printf 'grid 10\ncorners 0 0.25 0 0.25\nsag 0.05\nend\n' >"$job10" # = RoofJob::builtin(10)
-log=$(SOAPFILM_GRID=10 SOAPFILM_RAM_KIB=256 fw)
+job13=$(mktemp)
+printf 'grid 13\ncorners 0 0.25 0 0.25\nsag 0.05\nend\n' >"$job13" # = RoofJob::builtin(13)
+log=$(SOAPFILM_GRID=13 SOAPFILM_RAM_KIB=256 fw)
 echo "$log" | grep -E '^budget:'
-same "grid 10 in 256 KiB" "$log" "$(host "$job10")"
-rm -f "$job10"
+same "grid 13 in 256 KiB" "$log" "$(host "$job13")"
+rm -f "$job13"

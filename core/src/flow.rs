@@ -41,9 +41,15 @@ pub const ROW_CAPACITY: usize = 512;
 pub struct FlowOptions {
     /// Time step; `None` is the steady-state iteration (`tau = infinity`).
     pub tau: Option<f64>,
-    /// Stop when the largest control-point change is below `tol` times the boundary's
-    /// size (the diagonal of its bounding box).
+    /// Stop when the largest control-point change along the normals is below `tol` times
+    /// the boundary's size (the diagonal of its bounding box) for `settle` steps in a row.
     pub tol: f64,
+    /// Steps in a row that must meet `tol` (at least 1). With Anderson acceleration one
+    /// small step proves little: the accelerated iterates can take a tiny step and then
+    /// move on along the slow tangential directions, which still improve the shape
+    /// (measured: catenoid level 1, distance to the exact surface 2.4e-4 after one
+    /// quiet step, 1.0e-4 after two; three change nothing more).
+    pub settle: u32,
     /// Give up after this many steps (reported as not converged, not as an error).
     pub max_steps: u32,
     /// Conjugate gradients stop at a residual of `cg_tol` times the right-hand side.
@@ -68,6 +74,7 @@ impl Default for FlowOptions {
         FlowOptions {
             tau: None,
             tol: 1e-7,
+            settle: 2,
             max_steps: 200,
             cg_tol: 1e-12,
             cg_max_iter: 5000,
@@ -565,6 +572,8 @@ pub struct Flow<'m, 'a, 'b, T: Scalar> {
     last_area: Option<T>,
     boundary_size: T,
     steps: u32,
+    /// Consecutive steps whose normal change was below the tolerance.
+    settled: u32,
 }
 
 impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
@@ -816,6 +825,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             last_area: None,
             boundary_size,
             steps: 0,
+            settled: 0,
         })
     }
 
@@ -1163,6 +1173,11 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                 max_normal = nc;
             }
         }
+        if max_normal <= T::from_f64(self.opts.tol) * self.boundary_size {
+            self.settled += 1;
+        } else {
+            self.settled = 0;
+        }
         Ok(StepReport {
             step,
             max_change,
@@ -1291,10 +1306,12 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
     }
 
     /// Whether a step's change along the normals is below the tolerance (relative to the
-    /// boundary's size). Tangential motion of control points only reparametrizes the
+    /// boundary's size), and so were the changes of the [`FlowOptions::settle`] steps up
+    /// to the last one. Tangential motion of control points only reparametrizes the
     /// surface, so the shape is judged by the normal component; [`StepReport`] gives both.
     pub fn converged(&self, report: &StepReport<T>) -> bool {
         report.max_normal_change <= T::from_f64(self.opts.tol) * self.boundary_size
+            && self.settled >= self.opts.settle.max(1)
     }
 
     /// `y = A x` for the system matrix (`M + tau L` or `L`) on unknown columns.

@@ -29,6 +29,7 @@ pub const fn panel_mesh_layout(grid: usize) -> MeshLayout {
 pub const FLOW_OPTIONS: FlowOptions = FlowOptions {
     tau: None,
     tol: 1e-5,
+    settle: 2,
     max_steps: 60,
     cg_tol: 1e-6,
     cg_max_iter: 5000,

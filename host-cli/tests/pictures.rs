@@ -213,12 +213,18 @@ fn compare_reports_f32_against_f64() {
     assert_eq!(c["comparison"], "f32 vs f64");
     assert_eq!(c["f32_converged"], true);
     assert_eq!(c["f64"]["converged"], true);
-    for key in ["relative_difference", "relative_distance"] {
-        let d = c["limit_surface"][key].as_f64().unwrap();
-        assert!(d > 0.0 && d < 1e-4, "{key} {d}");
+    // The shapes agree to about the stop tolerance (1e-6 of the boundary's size, times
+    // the distance the slow iteration still had to go); control points and same-parameter
+    // points differ more, because the two runs stop at different tangential
+    // parametrizations of that shape (the flow judges only the normal change).
+    let d = c["limit_surface"]["relative_distance"].as_f64().unwrap();
+    assert!(d > 0.0 && d < 1e-5, "shape {d}");
+    for d in [
+        c["limit_surface"]["relative_difference"].as_f64().unwrap(),
+        c["control_points"]["relative_difference"].as_f64().unwrap(),
+    ] {
+        assert!(d > 0.0 && d < 1e-3, "parametrization {d}");
     }
-    let d = c["control_points"]["relative_difference"].as_f64().unwrap();
-    assert!(d > 0.0 && d < 1e-4, "control points {d}");
     // Seven points on every control face.
     let samples = c["limit_surface"]["samples"].as_u64().unwrap();
     assert!(samples > 0 && samples % 7 == 0);
