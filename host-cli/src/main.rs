@@ -203,8 +203,10 @@ enum Command {
         /// Highest level.
         #[arg(long, default_value_t = 3)]
         max_level: u32,
-        /// Boundary resolution of the analytic models.
-        #[arg(long, default_value_t = 16)]
+        /// Boundary resolution of the analytic models (64: at 16 their coarsest levels are
+        /// a few dozen control points, and interior max |H| then mostly measures the
+        /// boundary layer).
+        #[arg(long, default_value_t = 64)]
         segments: usize,
         /// Stop tolerance (relative normal change).
         #[arg(long, default_value_t = 1e-6)]
