@@ -281,6 +281,27 @@ pub const fn disk_size(n: usize) -> (usize, usize) {
     }
 }
 
+/// How far (in spacings along the rows) the next row of a regular band of triangles should
+/// be turned so that the limit surface has no boundary layer, for a surface whose second
+/// fundamental form is proportional to `dt^2 - dm^2` (`t` along the rows, `m` across:
+/// a minimal surface whose principal directions follow the rows, such as a catenoid).
+///
+/// `rise` is the row's height divided by the spacing along it, both in lengths on the
+/// surface. With the next row turned by `s` spacings the two lattice edges leaving a row
+/// vertex are `a = (s, rise)` and `b = (s - 1, rise)`, and the result,
+/// `s = (1 + sqrt(1 + 4 rise^2)) / 2`, makes them conjugate: `II(a, b) = 0`.
+///
+/// Why it matters: along a crease edge of regular crease vertices the extended Loop rules
+/// build the limit from phantom points that are parallelogram reflections, and the limit
+/// then satisfies `D_a D_b x = 0` on the boundary (`a`, `b` the two lattice directions
+/// leaving it; a quadratic `q` is reproduced there except for `q(a, b)`). A surface with
+/// `II(a, b) != 0` is therefore missed by `O(h^2)` in the first row of faces, whatever the
+/// level. The usual band (rows turned by half a spacing, `a` and `b` symmetric about the
+/// normal to the rows) is the worst case: `II(a, b) = -(1/4 + rise^2)`.
+pub fn conjugate_row_shift(rise: f64) -> f64 {
+    0.5 * (1.0 + libm::sqrt(1.0 + 4.0 * rise * rise))
+}
+
 /// `(vertices, faces)` of the mesh [`annulus`] builds for two loops of `n` points and
 /// `rings` interior rings: `(n (rings + 2), 2 n (rings + 1))` (zero for `n < 3`).
 pub const fn annulus_size(n: usize, rings: usize) -> (usize, usize) {
@@ -644,6 +665,17 @@ mod tests {
     use crate::scalar::normalize;
     use std::vec;
     use std::vec::Vec;
+
+    #[test]
+    fn conjugate_row_shift_makes_the_row_edges_conjugate() {
+        for rise in [0.0, 0.1, 0.5, 0.87, 1.0, 3.0] {
+            let s = conjugate_row_shift(rise);
+            // a = (s, rise), b = (s - 1, rise); II = dt^2 - dm^2.
+            let ii = s * (s - 1.0) - rise * rise;
+            assert!(ii.abs() < 1e-12, "rise {rise}: shift {s}, II(a, b) = {ii}");
+            assert!(s >= 1.0, "rise {rise}: shift {s}");
+        }
+    }
 
     fn circle(n: usize) -> Vec<Vec3<f64>> {
         ellipse(n, 1.0, 1.0)

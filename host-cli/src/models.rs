@@ -17,6 +17,7 @@
 use crate::obj::{ObjFile, ObjMesh};
 use crate::solve::Exact;
 use anyhow::{anyhow, bail, Result};
+use soapfilm_core::boundary::conjugate_row_shift;
 use std::f64::consts::PI;
 
 /// One of the paper's models.
@@ -124,16 +125,29 @@ use crate::points::{fit_closed, fit_open};
 
 /// A triangulated band between two rings of `n` control points, `rings` rings between
 /// them; every vertex regular (boundary vertices on 3 faces, interior valence 6).
+///
+/// Rows are spaced by the cosine rule (finer next to the boundary) and each row is turned
+/// against the one below by [`conjugate_row_shift`] of its rise over the spacing on the
+/// cylinder of radius `rho`, so that the lattice edges leaving every ring are conjugate
+/// directions of a minimal surface of revolution (principal directions along parallels
+/// and meridians, opposite curvatures): that removes the boundary layer of the crease
+/// rules. Measured at 64 segments, 11 interior rings, default stop: level 0 5.6e-6
+/// (half-spacing rows: 1.2e-4), level 1 9.7e-7 (5.0e-5).
 fn band(n: usize, rings: usize, rho: f64, h: f64) -> ObjMesh {
     let mut positions = vec![];
-    for j in 0..=rings + 1 {
-        // Rings spaced by the cosine rule: finer next to the boundary, where the scheme's
-        // vanishing cross-boundary second derivative makes the error largest.
+    let z_of = |j: usize| {
         let tt = j as f64 / (rings + 1) as f64;
-        let tt = 0.5 - 0.5 * (PI * tt).cos();
-        let z = -h + 2.0 * h * tt;
+        -h + 2.0 * h * (0.5 - 0.5 * (PI * tt).cos())
+    };
+    let spacing = 2.0 * PI * rho / n as f64;
+    let mut turn = 0.0;
+    for j in 0..=rings + 1 {
+        let z = z_of(j);
+        if j > 0 {
+            turn += conjugate_row_shift((z - z_of(j - 1)) / spacing);
+        }
         for i in 0..n {
-            let a = 2.0 * PI * (i as f64 + 0.5 * j as f64) / n as f64;
+            let a = 2.0 * PI * (i as f64 + turn) / n as f64;
             positions.push([rho * a.cos(), rho * a.sin(), z]);
         }
     }
@@ -172,9 +186,10 @@ fn catenoid(segments: usize) -> Result<(ObjFile, Exact)> {
         bail!("catenoid: --segments must be at least 6");
     }
     let rho = 3.0 / (2.0 + (2.0 * PI / segments as f64).cos());
-    // About one ring per two circumferential intervals of the unit height: measured best
-    // for the distance to the catenoid at a given number of control points.
-    let rings = ((segments as f64 / (4.0 * PI)).round() as usize).max(3) - 1;
+    // Rows about as tall as equilateral triangles on the unit circle's spacing (64
+    // segments: 12 rows); more rows lower the error further (level 0 at 64 segments:
+    // 8 rows 2.2e-5, 12 rows 5.6e-6, 16 rows 1.2e-6), fewer raise it.
+    let rings = ((segments as f64 / (PI * 3f64.sqrt())).round() as usize).max(3) - 1;
     let mesh = band(segments, rings, rho, 0.5);
     let a = catenoid_a();
     let exact = Exact {

@@ -12,11 +12,16 @@ use soapfilm_tests::*;
 /// A triangulated cylinder band: `n` points per ring, `rings` interior rings, every
 /// boundary vertex on 3 faces.
 fn band(n: usize, rings: usize, radius: f64, h: f64) -> MeshData {
+    band_turned(n, rings, radius, h, 0.5)
+}
+
+/// [`band`] with each ring turned by `turn` spacings against the one below.
+fn band_turned(n: usize, rings: usize, radius: f64, h: f64, turn: f64) -> MeshData {
     let mut positions = vec![];
     for j in 0..=rings + 1 {
         let z = -h + 2.0 * h * j as f64 / (rings + 1) as f64;
         for i in 0..n {
-            let a = 2.0 * std::f64::consts::PI * (i as f64 + 0.5 * j as f64) / n as f64;
+            let a = 2.0 * std::f64::consts::PI * (i as f64 + turn * j as f64) / n as f64;
             positions.push([radius * a.cos(), radius * a.sin(), z]);
         }
     }
@@ -312,6 +317,52 @@ fn a_breaking_film_is_reported_as_pinched() {
             assert!(m.max_abs_h * 2.0 < 10.0, "h = {h}: {}", m.max_abs_h);
         }
     }
+}
+
+/// Rings turned so that the lattice edges leaving every ring are conjugate directions of
+/// the catenoid (`boundary::conjugate_row_shift`) remove the boundary layer that the crease
+/// rules leave with the usual half-spacing turn: same mesh size, same flow, a fraction of
+/// the error, falling with the level.
+#[test]
+fn conjugate_rows_remove_the_boundary_layer() {
+    let n = 32;
+    let rings = 5;
+    let rho = 3.0 / (2.0 + (2.0 * std::f64::consts::PI / n as f64).cos());
+    let rise = (1.0 / (rings + 1) as f64) / (2.0 * std::f64::consts::PI * rho / n as f64);
+    let a = catenoid_a(1.0, 0.5);
+    let mut errors = vec![];
+    for turn in [0.5, soapfilm_core::boundary::conjugate_row_shift(rise)] {
+        let data = band_turned(n, rings, rho, 0.5, turn);
+        let mut store = Store::<f64>::new(&data);
+        let base = store.mesh(&TagOptions::default()).unwrap();
+        let mut row = vec![];
+        for level in 0..=1 {
+            row.push(with_refined(&base, Refinement::Loop, level, |m| {
+                let data = MeshData {
+                    positions: m
+                        .positions()
+                        .iter()
+                        .map(|x| x.map(|c| c.to_f64()))
+                        .collect(),
+                    faces: (0..m.face_count()).map(|f| m.face(f)).collect(),
+                };
+                let mut s = Store::<f64>::new(&data);
+                let mut mesh = s.mesh(&TagOptions::default()).unwrap();
+                run(&mut mesh, FlowOptions::default()).unwrap();
+                catenoid_error(&mesh, a)
+            }));
+        }
+        println!("turn {turn:.4}: errors at levels 0, 1: {row:?}");
+        errors.push(row);
+    }
+    let (half, conj) = (&errors[0], &errors[1]);
+    // Measured: 7.0e-4 -> 1.6e-4 at level 0, 3.1e-4 -> 5.4e-5 at level 1.
+    assert!(conj[0] < 0.3 * half[0], "level 0: {errors:?}");
+    assert!(conj[1] < 0.3 * half[1], "level 1: {errors:?}");
+    assert!(
+        conj[1] < 0.4 * conj[0],
+        "conjugate rows, level 0 to 1: {errors:?}"
+    );
 }
 
 #[test]
