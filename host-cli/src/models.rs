@@ -132,7 +132,7 @@ use crate::points::{fit_closed, fit_open};
 /// directions of a minimal surface of revolution (principal directions along parallels
 /// and meridians, opposite curvatures): that removes the boundary layer of the crease
 /// rules. Measured at 64 segments, 11 interior rings, default stop: level 0 5.6e-6
-/// (half-spacing rows: 1.2e-4), level 1 9.7e-7 (5.0e-5).
+/// (half-spacing rows: 4.6e-5), level 1 9.7e-7 (2.1e-5).
 fn band(n: usize, rings: usize, rho: f64, h: f64) -> ObjMesh {
     let mut positions = vec![];
     let z_of = |j: usize| {
