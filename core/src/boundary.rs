@@ -430,6 +430,7 @@ fn strip(
     inner: usize,
     b: usize,
     halving: bool,
+    inner_shift: usize,
 ) {
     let key_outer = |i: usize| -> u128 {
         if halving {
@@ -446,7 +447,7 @@ fn strip(
         }
     };
     let o = |i: usize| (outer + i % a) as u32;
-    let p = |j: usize| (inner + j % b) as u32;
+    let p = |j: usize| (inner + (j + inner_shift) % b) as u32;
     let (mut i, mut j) = (0, 0);
     while i < a || j < b {
         if j == b || (i < a && key_outer(i) <= key_inner(j)) {
@@ -581,7 +582,7 @@ pub fn disk<T: Scalar>(
         for j in 0..b {
             positions[nv + j] = place(r, phase + j as f64 / b as f64);
         }
-        strip(faces, &mut nf, base, a, nv, b, step == Step::Halve);
+        strip(faces, &mut nf, base, a, nv, b, step == Step::Halve, 0);
         base = nv;
         nv += b;
         s = s.advance();
@@ -594,13 +595,109 @@ pub fn disk<T: Scalar>(
     })
 }
 
+/// The point at fractional index `t` of a closed polygon (linear between its points).
+fn along<T: Scalar>(pts: &[Vec3<T>], t: f64) -> Vec3<T> {
+    let n = pts.len();
+    let fl = libm::floor(t);
+    let i = (fl as i64).rem_euclid(n as i64) as usize;
+    let j = if i + 1 == n { 0 } else { i + 1 };
+    let a = pts[i];
+    add(a, scale(T::from_f64(t - fl), sub(pts[j], a)))
+}
+
+/// Where ring `k` of `levels` rows sits between the two loops (0: the first, 1: the
+/// second): the cosine rule, rows finer next to the loops.
+fn ring_parameter(k: usize, levels: usize) -> f64 {
+    0.5 - 0.5 * libm::cos(core::f64::consts::PI * k as f64 / levels as f64)
+}
+
+/// How far the rows of an annulus turn (in point spacings): each row by
+/// [`conjugate_row_shift`] of its rise over its spacing (measured on the straight lines
+/// between corresponding points), so that the lattice edges leaving every ring are
+/// conjugate for a surface whose second fundamental form is `k (dt^2 - dm^2)` along and
+/// across the loops (a minimal surface of revolution; for other annuli an estimate). The
+/// rows between the first and the last share a correction that makes the turns add up to
+/// a whole number of points, because the second loop's points are fixed: the last strip
+/// joins them shifted by that number.
+struct RowTurns {
+    gap: f64,
+    spacing_first: f64,
+    spacing_second: f64,
+    levels: usize,
+    correction: f64,
+    total: usize,
+}
+
+impl RowTurns {
+    fn new<T: Scalar>(first: &[Vec3<T>], second: &[Vec3<T>], levels: usize) -> Self {
+        let n = first.len();
+        let f = |p: Vec3<T>| [p[0].to_f64(), p[1].to_f64(), p[2].to_f64()];
+        let dist = |a: [f64; 3], b: [f64; 3]| {
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            libm::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        };
+        let (mut gap, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for j in 0..n {
+            let k = if j + 1 == n { 0 } else { j + 1 };
+            gap += dist(f(first[j]), f(second[j]));
+            s1 += dist(f(first[j]), f(first[k]));
+            s2 += dist(f(second[j]), f(second[k]));
+        }
+        let mut turns = RowTurns {
+            gap: gap / n as f64,
+            spacing_first: s1 / n as f64,
+            spacing_second: s2 / n as f64,
+            levels,
+            correction: 0.0,
+            total: 0,
+        };
+        let ideal: f64 = (0..levels).map(|k| turns.row(k)).sum();
+        let total = libm::round(ideal);
+        turns.correction = if levels >= 3 {
+            (total - ideal) / (levels - 2) as f64
+        } else {
+            (total - ideal) / levels as f64
+        };
+        turns.total = total as usize;
+        turns
+    }
+
+    /// The conjugate turn of row `k` (between rings `k` and `k + 1`).
+    fn row(&self, k: usize) -> f64 {
+        let (t0, t1) = (
+            ring_parameter(k, self.levels),
+            ring_parameter(k + 1, self.levels),
+        );
+        let spacing =
+            self.spacing_first + (self.spacing_second - self.spacing_first) * 0.5 * (t0 + t1);
+        conjugate_row_shift(self.gap * (t1 - t0) / spacing)
+    }
+
+    /// The turn of row `k` with its share of the correction.
+    fn corrected(&self, k: usize) -> f64 {
+        let boundary_row = k == 0 || k + 1 == self.levels;
+        if boundary_row && self.levels >= 3 {
+            self.row(k)
+        } else {
+            self.row(k) + self.correction
+        }
+    }
+}
+
 /// Builds an annulus spanning two closed loops of the same number `n` of points into
 /// `positions` and `faces`, which must hold at least [`annulus_size`]`(n, rings)`
 /// elements.
 ///
 /// Vertices `0..n` are `outer_or_first`, the last `n` are `second`, both in the given
 /// order; between them `rings` rings of `n` points interpolate linearly between
-/// corresponding points (`rings = 0` joins the loops by one strip). Both loops run the
+/// corresponding points (`rings = 0` joins the loops by one strip), spaced by the cosine
+/// rule (finer next to the loops) and turned along the loops so that the lattice edges
+/// leaving every ring are conjugate directions of a minimal surface of revolution (see
+/// [`conjugate_row_shift`]; the last strip joins the second loop shifted by the whole
+/// number of points the turns add up to). That removes most of the boundary layer the
+/// crease rules leave: two coaxial rings of 64 points at distance 1 (a catenoid) come
+/// within 1.2e-5 of the exact surface at level 0 and 1.9e-6 at level 1, against 3.3e-5
+/// and 7.6e-5 with rows that are not turned. Both loops run the
 /// same way round: face normals follow `(first loop's direction) x (toward the second
 /// loop)`. For coaxial loops both counter-clockwise seen from `+z`, the first below (a
 /// catenoid), normals point away from the axis; for concentric loops in a plane, both
@@ -630,23 +727,31 @@ pub fn annulus<T: Scalar>(
     check_loop(outer_or_first, 0)?;
     check_loop(second, vertices - n)?;
     let levels = rings + 1;
+    let turns = RowTurns::new(outer_or_first, second, levels);
+    let total = turns.total;
+    let mut turn = 0.0;
     for k in 0..=levels {
+        if k > 0 {
+            turn += turns.corrected(k - 1);
+        }
         let row = &mut positions[k * n..(k + 1) * n];
         if k == 0 {
             row.copy_from_slice(outer_or_first);
         } else if k == levels {
             row.copy_from_slice(second);
         } else {
-            let t = T::from_f64(k as f64 / levels as f64);
+            let t = T::from_f64(ring_parameter(k, levels));
             for (j, p) in row.iter_mut().enumerate() {
-                let a = outer_or_first[j];
-                *p = add(a, scale(t, sub(second[j], a)));
+                let a = along(outer_or_first, j as f64 + turn);
+                let b = along(second, j as f64 + turn);
+                *p = add(a, scale(t, sub(b, a)));
             }
         }
     }
     let mut nf = 0;
     for k in 0..levels {
-        strip(faces, &mut nf, k * n, n, (k + 1) * n, n, false);
+        let shift = if k + 1 == levels { total % n } else { 0 };
+        strip(faces, &mut nf, k * n, n, (k + 1) * n, n, false, shift);
     }
     check_faces(&positions[..vertices], &faces[..nf], None)?;
     Ok(Built {
@@ -1214,6 +1319,55 @@ mod tests {
                 let lp = crate::evaluate(&mesh, f, 0.25, 0.25).unwrap();
                 let radial = [lp.position[0], lp.position[1], 0.0];
                 assert!(dot(lp.normal(), radial) > 0.0, "n = {n}, face {f}");
+            }
+        }
+    }
+
+    /// The rows of an annulus between coaxial circles are turned so that the two lattice
+    /// edges leaving every vertex of the first and the last loop are conjugate for
+    /// `II = dt^2 - dm^2` (along the circle, along the axis).
+    #[test]
+    fn annulus_rows_are_conjugate_at_both_loops() {
+        for (n, rings) in [(64, 11), (32, 5), (48, 2)] {
+            let (a, b) = catenoid_loops(n, 0.5);
+            let (nv, nf) = annulus_size(n, rings);
+            let mut pos = vec![[0.0; 3]; nv];
+            let mut faces = vec![[0u32; 3]; nf];
+            annulus(&a, &b, rings, &mut pos, &mut faces).unwrap();
+            // Faces [o(i), o(i + 1), p(i)] join loop vertex o(i) to the next ring's p(i).
+            let next_of = |o: u32, o1: u32| {
+                faces
+                    .iter()
+                    .find(|f| f[0] == o && f[1] == o1)
+                    .map(|f| f[2])
+                    .unwrap()
+            };
+            for (first, sign) in [(0usize, 1.0), (nv - n, -1.0)] {
+                for j in [0, n / 3] {
+                    let (o, o1) = ((first + j) as u32, (first + (j + 1) % n) as u32);
+                    // At the second loop the last strip's faces are [q(j), o(i), q(j + 1)],
+                    // q the second loop.
+                    let p = if sign > 0.0 {
+                        next_of(o, o1)
+                    } else {
+                        faces
+                            .iter()
+                            .find(|f| f[0] == o && f[2] == o1)
+                            .map(|f| f[1])
+                            .unwrap()
+                    };
+                    let x = pos[o as usize];
+                    let t = normalize(sub(pos[o1 as usize], x));
+                    let m = [0.0, 0.0, 1.0];
+                    let ea = sub(pos[p as usize], x);
+                    let eb = sub(pos[p as usize], pos[o1 as usize]);
+                    let ii = dot(ea, t) * dot(eb, t) - dot(ea, m) * dot(eb, m);
+                    let scale_ = norm(ea) * norm(eb);
+                    assert!(
+                        ii.abs() < 0.02 * scale_,
+                        "n {n}, rings {rings}, loop at {first}, vertex {j}: II(a, b) = {ii:.3e} of {scale_:.3e}"
+                    );
+                }
             }
         }
     }

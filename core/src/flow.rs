@@ -33,6 +33,19 @@ pub const INTERIOR_DISTANCE: f64 = 0.05;
 /// orders of magnitude below it.
 pub const PINCH_CURVATURE: f64 = 1e6;
 
+/// `|H|` times the boundary's size, at the points that count for
+/// [`Measures::max_abs_h_interior`], above which [`Flow::measures`] reports the surface as
+/// pinched: a neck thinner than about 1/200 of the boundary's size. Away from the fixed
+/// control points (no corners there) minimal surfaces stay near zero; the nine models
+/// stay below 2 at every level, a film that breaks into two disks joined by a thread
+/// reaches thousands.
+pub const PINCH_CURVATURE_INTERIOR: f64 = 100.0;
+
+/// How many times farther than the plain steady-state step an Anderson-accelerated step
+/// may move a coordinate (largest over coordinates of both); beyond it the plain step is
+/// taken and the history restarted.
+pub const ANDERSON_STEP_LIMIT: f64 = 1000.0;
+
 /// Most columns of one matrix row (control points whose basis overlaps one unknown's).
 pub const ROW_CAPACITY: usize = 512;
 
@@ -133,7 +146,8 @@ pub enum FlowError {
         face: u32,
     },
     /// The surface pinched: somewhere `|H|` times the boundary's size exceeds
-    /// [`PINCH_CURVATURE`]. The boundary spans no minimal surface of the mesh's topology
+    /// [`PINCH_CURVATURE`], or [`PINCH_CURVATURE_INTERIOR`] away from the fixed control
+    /// points. The boundary spans no minimal surface of the mesh's topology
     /// (two rings too far apart: the film breaks), or the mesh is far too coarse.
     Pinched {
         /// Face where `|H|` is largest.
@@ -170,7 +184,7 @@ impl core::fmt::Display for FlowError {
             FlowError::Eval(e) => write!(f, "{e}"),
             FlowError::Pinched { face } => write!(
                 f,
-                "the surface pinched at face {face} (|H| above {PINCH_CURVATURE:.0e} over the boundary's size): the boundary spans no minimal surface of this topology, or the mesh is far too coarse"
+                "the surface pinched at face {face} (|H| above {PINCH_CURVATURE:.0e} over the boundary's size, or above {PINCH_CURVATURE_INTERIOR} away from the fixed control points): the boundary spans no minimal surface of this topology, or the mesh is far too coarse"
             ),
             FlowError::ClassCollision { face } => write!(
                 f,
@@ -569,6 +583,7 @@ pub struct Flow<'m, 'a, 'b, T: Scalar> {
     nrm_weights: &'b mut [T],
     anderson: &'b mut [T],
     anderson_count: u32,
+    anderson_rejected: u32,
     last_area: Option<T>,
     boundary_size: T,
     steps: u32,
@@ -822,6 +837,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             nrm_weights,
             anderson,
             anderson_count: 0,
+            anderson_rejected: 0,
             last_area: None,
             boundary_size,
             steps: 0,
@@ -845,6 +861,11 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
     pub fn steps(&self) -> u32 {
         self.steps
     }
+    /// Anderson-accelerated steps replaced by the plain step so far (see
+    /// [`ANDERSON_STEP_LIMIT`]).
+    pub fn anderson_rejected(&self) -> u32 {
+        self.anderson_rejected
+    }
 
     /// Switches normal-only updates on or off for the following steps (for example to
     /// finish a run whose tangential part keeps sliding).
@@ -865,6 +886,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let min_d2 = min_d * min_d;
         let mut eval_err = None;
         let mut hmax_face = 0u32;
+        let mut hmax_in_face = 0u32;
         for face in 0..self.mesh.face_count() {
             for_each_point(self.mesh, face, self.opts.quadrature, |u, v, wq| {
                 if bad.is_some() || eval_err.is_some() {
@@ -904,6 +926,7 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
                     });
                     if far {
                         hmax_in = h.abs();
+                        hmax_in_face = face;
                     }
                 }
             });
@@ -921,6 +944,9 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         let bound = T::from_f64(PINCH_CURVATURE);
         if (hmax * self.boundary_size).partial_cmp(&bound) != Some(core::cmp::Ordering::Less) {
             return Err(FlowError::Pinched { face: hmax_face });
+        }
+        if hmax_in * self.boundary_size >= T::from_f64(PINCH_CURVATURE_INTERIOR) {
+            return Err(FlowError::Pinched { face: hmax_in_face });
         }
         Ok(Measures {
             area,
@@ -1295,13 +1321,34 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
             }
             bvec[c] = sum / a[c * m + c];
         }
-        // x_new = x + f - (dX + dF) gamma.
-        for r in 0..n3 {
-            let mut corr = T::ZERO;
+        // x_new = x + f - (dX + dF) gamma, unless it moves a coordinate much farther
+        // than the plain step moves any: then the history has led the extrapolation off
+        // (e.g. into a fold of a coarse mesh), and the plain step is kept and the
+        // history restarted.
+        let corr = |r: usize| {
+            let mut c = T::ZERO;
             for i in 0..mk {
-                corr += (dx[i * n3 + r] + df[i * n3 + r]) * bvec[i];
+                c += (dx[i * n3 + r] + df[i * n3 + r]) * bvec[i];
             }
-            self.rhs[r] = px[r] + pf[r] - corr;
+            c
+        };
+        let (mut plain, mut mixed) = (T::ZERO, T::ZERO);
+        for r in 0..n3 {
+            let (a, b) = (pf[r].abs(), (pf[r] - corr(r)).abs());
+            if a > plain {
+                plain = a;
+            }
+            if b > mixed {
+                mixed = b;
+            }
+        }
+        if mixed > T::from_f64(ANDERSON_STEP_LIMIT) * plain {
+            self.anderson_count = 0;
+            self.anderson_rejected += 1;
+            return;
+        }
+        for r in 0..n3 {
+            self.rhs[r] = px[r] + pf[r] - corr(r);
         }
     }
 

@@ -17,7 +17,7 @@
 use crate::obj::{ObjFile, ObjMesh};
 use crate::solve::Exact;
 use anyhow::{anyhow, bail, Result};
-use soapfilm_core::boundary::conjugate_row_shift;
+use soapfilm_core::boundary::{annulus, annulus_size};
 use std::f64::consts::PI;
 
 /// One of the paper's models.
@@ -123,45 +123,6 @@ use crate::points::{fit_closed, fit_open};
 // ---------------------------------------------------------------------------------------
 // Catenoid.
 
-/// A triangulated band between two rings of `n` control points, `rings` rings between
-/// them; every vertex regular (boundary vertices on 3 faces, interior valence 6).
-///
-/// Rows are spaced by the cosine rule (finer next to the boundary) and each row is turned
-/// against the one below by [`conjugate_row_shift`] of its rise over the spacing on the
-/// cylinder of radius `rho`, so that the lattice edges leaving every ring are conjugate
-/// directions of a minimal surface of revolution (principal directions along parallels
-/// and meridians, opposite curvatures): that removes the boundary layer of the crease
-/// rules. Measured at 64 segments, 11 interior rings, default stop: level 0 5.6e-6
-/// (half-spacing rows: 4.6e-5), level 1 9.7e-7 (2.1e-5).
-fn band(n: usize, rings: usize, rho: f64, h: f64) -> ObjMesh {
-    let mut positions = vec![];
-    let z_of = |j: usize| {
-        let tt = j as f64 / (rings + 1) as f64;
-        -h + 2.0 * h * (0.5 - 0.5 * (PI * tt).cos())
-    };
-    let spacing = 2.0 * PI * rho / n as f64;
-    let mut turn = 0.0;
-    for j in 0..=rings + 1 {
-        let z = z_of(j);
-        if j > 0 {
-            turn += conjugate_row_shift((z - z_of(j - 1)) / spacing);
-        }
-        for i in 0..n {
-            let a = 2.0 * PI * (i as f64 + turn) / n as f64;
-            positions.push([rho * a.cos(), rho * a.sin(), z]);
-        }
-    }
-    let id = |i: usize, j: usize| (j * n + i % n) as u32;
-    let mut faces = vec![];
-    for j in 0..=rings {
-        for i in 0..n {
-            faces.push([id(i, j), id(i + 1, j), id(i, j + 1)]);
-            faces.push([id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    ObjMesh { positions, faces }
-}
-
 /// The catenoid spanning rings of radius 1 at `z = +-0.5`: the larger root `a` of
 /// `a cosh(0.5 / a) = 1`.
 pub fn catenoid_a() -> f64 {
@@ -187,10 +148,24 @@ fn catenoid(segments: usize) -> Result<(ObjFile, Exact)> {
     }
     let rho = 3.0 / (2.0 + (2.0 * PI / segments as f64).cos());
     // Rows about as tall as equilateral triangles on the unit circle's spacing (64
-    // segments: 12 rows); more rows lower the error further (level 0 at 64 segments:
-    // 8 rows 2.2e-5, 12 rows 5.6e-6, 16 rows 1.2e-6), fewer raise it.
+    // segments: 12 rows); more rows lower the error further, fewer raise it.
     let rings = ((segments as f64 / (PI * 3f64.sqrt())).round() as usize).max(3) - 1;
-    let mesh = band(segments, rings, rho, 0.5);
+    let ring = |z: f64| -> Vec<[f64; 3]> {
+        (0..segments)
+            .map(|i| {
+                let t = 2.0 * PI * i as f64 / segments as f64;
+                [rho * t.cos(), rho * t.sin(), z]
+            })
+            .collect()
+    };
+    // The core's annulus: cosine-spaced rows turned so that the lattice edges leaving
+    // every ring are conjugate (`conjugate_row_shift`), as for any two loops.
+    let (nv, nf) = annulus_size(segments, rings);
+    let mut positions = vec![[0.0f64; 3]; nv];
+    let mut faces = vec![[0u32; 3]; nf];
+    annulus(&ring(-0.5), &ring(0.5), rings, &mut positions, &mut faces)
+        .map_err(|e| anyhow!("catenoid: {e}"))?;
+    let mesh = ObjMesh { positions, faces };
     let a = catenoid_a();
     let exact = Exact {
         distance: Box::new(move |p: [f64; 3]| {

@@ -210,6 +210,44 @@ fn bad_inputs_give_one_clear_error() {
     assert_fails(&["limit", s, "--corner", "9"], "not a vertex");
 }
 
+/// Coarse catenoids converge too (Anderson's extrapolation once led the 12-segment one
+/// into a fold, caught since by `ANDERSON_STEP_LIMIT` and by the interior pinch test).
+/// Measured distances: 2.3e-3, 8.5e-4, 1.3e-3, 3.0e-4, 5.1e-5.
+#[test]
+fn example_catenoid_converges_at_every_resolution() {
+    for (segments, bound) in [
+        ("8", 3e-3),
+        ("12", 2e-3),
+        ("16", 2e-3),
+        ("24", 5e-4),
+        ("32", 1e-4),
+    ] {
+        let o = run(&[
+            "example",
+            "catenoid",
+            "--segments",
+            segments,
+            "--json",
+            "-q",
+        ]);
+        assert!(
+            o.status.success(),
+            "{segments} segments: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let text = String::from_utf8(o.stdout).unwrap();
+        let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+        assert_eq!(last["converged"], true, "{segments} segments: {last}");
+        let d = last["max_distance"].as_f64().unwrap();
+        let h = last["max_abs_h"].as_f64().unwrap();
+        assert!(h < 1.0, "{segments} segments: max|H| {h}");
+        assert!(
+            d < bound,
+            "{segments} segments: distance {d}, bound {bound}"
+        );
+    }
+}
+
 #[test]
 fn example_catenoid_reports_and_writes_a_surface() {
     let dir = std::env::temp_dir().join(format!("soapfilm-cat-{}", std::process::id()));
