@@ -417,7 +417,9 @@ fn frame<T: Scalar>(pts: &[Vec3<T>]) -> Result<Frame<T>, BoundaryError> {
 
 /// Appends one strip joining an outer ring (`a` points from `outer`) to an inner ring
 /// (`b` points from `inner`) to `faces[*nf..]`. `halving`: the inner ring keeps the
-/// outer ring's phase; otherwise `a == b` and it is turned by half a spacing.
+/// outer ring's phase; otherwise `a == b` and it is turned by half a spacing. The inner
+/// ring's point `j` in the strip is its stored point `(j + inner_shift) % b` (the
+/// annulus's last strip, whose turns add up to `inner_shift` points).
 ///
 /// Triangles follow the angular order of edge midpoints: outer edge `i` at
 /// `(2 i + 1) / (2 a)`, inner edge `j` at `(2 j + 1) / (2 b)` (halving) or `(j + 1) / a`

@@ -165,6 +165,7 @@ pub fn run_with<T: Scalar + Display, R>(
             .map_err(|e| exit::solver(anyhow!("{}: {e}", job.model)))?;
         let size_t = flow.boundary_size();
         let steps = flow.steps();
+        let anderson_rejected = flow.anderson_rejected();
         let size = flow.boundary_size().to_f64();
         let h_face = face_point_curvature(mesh, size_t).map_err(exit::solver)?;
         // The same input gives the same hash on every platform (checked in CI between
@@ -182,6 +183,7 @@ pub fn run_with<T: Scalar + Display, R>(
             "converged": converged,
             "last_normal_change": last_change.to_f64(),
             "normal_only_from_step": switched,
+            "anderson_rejected": anderson_rejected,
             "boundary_size": size,
             "max_abs_h": h_face.0,
             "max_abs_h_interior": h_face.1,
