@@ -14,6 +14,20 @@ pub struct MeshData {
     pub faces: Vec<[u32; 3]>,
 }
 
+impl MeshData {
+    /// The positions (in f64) and faces of `mesh`, e.g. to store a refined mesh anew.
+    pub fn of<T: Scalar>(mesh: &ControlMesh<'_, T>) -> Self {
+        MeshData {
+            positions: mesh
+                .positions()
+                .iter()
+                .map(|x| x.map(|c| c.to_f64()))
+                .collect(),
+            faces: (0..mesh.face_count()).map(|f| mesh.face(f)).collect(),
+        }
+    }
+}
+
 /// Owned buffers for a [`ControlMesh`].
 pub struct Store<T: Scalar> {
     /// Positions (the mesh borrows them).

@@ -167,12 +167,7 @@ fn catenoid_error_shrinks_with_level() {
     let mut errors = vec![];
     for level in 0..=2 {
         let e = with_refined(&base, Refinement::Loop, level, |m| {
-            let mut p = m.positions().to_vec();
-            let faces: Vec<[u32; 3]> = (0..m.face_count()).map(|f| m.face(f)).collect();
-            let data = MeshData {
-                positions: p.drain(..).map(|x| x.map(|c| c.to_f64())).collect(),
-                faces,
-            };
+            let data = MeshData::of(m);
             let mut s = Store::<f64>::new(&data);
             let mut mesh = s.mesh(&TagOptions::default()).unwrap();
             let (m, _, steps) = run(
@@ -338,14 +333,7 @@ fn conjugate_rows_remove_the_boundary_layer() {
         let mut row = vec![];
         for level in 0..=1 {
             row.push(with_refined(&base, Refinement::Loop, level, |m| {
-                let data = MeshData {
-                    positions: m
-                        .positions()
-                        .iter()
-                        .map(|x| x.map(|c| c.to_f64()))
-                        .collect(),
-                    faces: (0..m.face_count()).map(|f| m.face(f)).collect(),
-                };
+                let data = MeshData::of(m);
                 let mut s = Store::<f64>::new(&data);
                 let mut mesh = s.mesh(&TagOptions::default()).unwrap();
                 run(&mut mesh, FlowOptions::default()).unwrap();
@@ -433,10 +421,7 @@ fn shared_stencil_tables_give_the_directly_evaluated_surface() {
         let base = open_fan(5, 5);
         let mut store = Store::<f64>::new(&base);
         let mesh = store.mesh(&TagOptions::default()).unwrap();
-        with_refined(&mesh, Refinement::Loop, 2, |m| MeshData {
-            positions: m.positions().to_vec(),
-            faces: (0..m.face_count()).map(|f| m.face(f)).collect(),
-        })
+        with_refined(&mesh, Refinement::Loop, 2, MeshData::of)
     };
     let opts = FlowOptions::default();
     // Least ratio of non-regular faces to classes: the panel's four boundary runs and
