@@ -427,16 +427,112 @@ fn enneper_rings(segments: usize) -> usize {
     ((segments + 3) / 6).max(2)
 }
 
+// The conformal map of the regular hexagon onto the unit disk (inverse Schwarz-Christoffel):
+// `f(w) = int_0^w (1 - t^6)^(-1/3) dt` maps the unit disk onto the hexagon with corners
+// `f(1) e^(i pi j / 3)`, `f(1) = Gamma(1/6) Gamma(2/3) / (6 Gamma(5/6))`.
+
+type Complex = (f64, f64);
+
+fn cmul(a: Complex, b: Complex) -> Complex {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+fn cdiv(a: Complex, b: Complex) -> Complex {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+/// `int_0^phi (2 sin 3 psi)^(-1/3) d psi`, `0 <= phi <= pi/3`: the distance along a side
+/// of the hexagon from its corner `f(1)` to `f(e^(i phi))` (`|f'| = |1 - w^6|^(-1/3)` on the
+/// circle). Substituting `psi = phi t^3` removes the corner's singularity; the far half
+/// comes from the side's symmetry.
+fn hex_side_arc(phi: f64) -> f64 {
+    if phi > PI / 6.0 {
+        return 2.0 * hex_side_arc(PI / 6.0) - hex_side_arc(PI / 3.0 - phi);
+    }
+    if phi <= 0.0 {
+        return 0.0;
+    }
+    let g = |t: f64| {
+        if t == 0.0 {
+            0.0
+        } else {
+            (2.0 * (3.0 * phi * t * t * t).sin()).powf(-1.0 / 3.0) * 3.0 * phi * t * t
+        }
+    };
+    const N: usize = 512;
+    let h = 1.0 / N as f64;
+    let mut sum = g(0.0) + g(1.0);
+    for i in 1..N {
+        sum += if i % 2 == 1 { 4.0 } else { 2.0 } * g(i as f64 * h);
+    }
+    sum * h / 3.0
+}
+
+/// `(f(w), f'(w))` by the series `f(w) = sum_k (1/3)_k / k! w^(6k+1) / (6k+1)` (inside the
+/// disk, where `|w|^6` keeps the tail small).
+fn hex_map(w: Complex) -> (Complex, Complex) {
+    let w6 = {
+        let w2 = cmul(w, w);
+        cmul(cmul(w2, w2), w2)
+    };
+    let (mut f, mut term, mut c) = ((0.0, 0.0), w, 1.0);
+    for k in 0..2000 {
+        let t = cmul(term, (c / (6 * k + 1) as f64, 0.0));
+        f = (f.0 + t.0, f.1 + t.1);
+        if t.0.abs() + t.1.abs() < 1e-18 {
+            break;
+        }
+        c *= (k as f64 + 1.0 / 3.0) / (k as f64 + 1.0);
+        term = cmul(term, w6);
+    }
+    let one = (1.0 - w6.0, -w6.1);
+    let (rho, arg) = ((one.0 * one.0 + one.1 * one.1).sqrt(), one.1.atan2(one.0));
+    let d = (
+        rho.powf(-1.0 / 3.0) * (-arg / 3.0).cos(),
+        rho.powf(-1.0 / 3.0) * (-arg / 3.0).sin(),
+    );
+    (f, d)
+}
+
+/// The point `w` of the unit disk that the hexagon's conformal map sends to `z` (corners
+/// of the hexagon at `e^(i pi j / 3)`): Newton on `f(w) = f(1) z`, from `w = z`.
+fn hex_to_disk(z: Complex) -> Complex {
+    let side = hex_side_arc(PI / 3.0);
+    let target = (side * z.0, side * z.1);
+    let mut w = z;
+    for _ in 0..100 {
+        let (f, d) = hex_map(w);
+        let step = cdiv((f.0 - target.0, f.1 - target.1), d);
+        let mut next = (w.0 - step.0, w.1 - step.1);
+        let r = (next.0 * next.0 + next.1 * next.1).sqrt();
+        if r > 0.999 {
+            next = (
+                0.5 * (w.0 + next.0 * 0.999 / r),
+                0.5 * (w.1 + next.1 * 0.999 / r),
+            );
+        }
+        w = next;
+        if step.0.abs() + step.1.abs() < 1e-15 {
+            break;
+        }
+    }
+    w
+}
+
 /// `enneper`: Enneper's surface over the parameter disk of radius 0.8. The control mesh
 /// is a hexagonal patch of the triangular lattice with `R = round(segments / 6)` rings
 /// (`6 R` boundary control points, `6 R^2` faces): every interior vertex has valence 6,
 /// every boundary vertex three faces except the hexagon's six corners, which have two
-/// (crease sectors, not corners: the boundary stays smooth). Lattice ring `m` goes to the
-/// circle of radius `0.8 m / R` of the parameter plane with its points at equal angles,
-/// and the interior vertices onto the surface; the boundary control points are fitted
-/// (closed B-spline) so that the limit boundary interpolates the image of the circle at
-/// the control vertices. (The core's disk builder would put extraordinary vertices of
-/// valence 5, 7 and 8 inside, where Loop surfaces cannot carry a saddle's curvature.)
+/// (crease sectors, not corners: the boundary stays smooth). The interior lattice goes to
+/// the parameter disk by the conformal map of the hexagon onto the disk, so the initial
+/// control net is a smooth parametrization of the surface (Enneper's map is conformal
+/// too), with no kinks along the hexagon's spokes; the boundary ring's points sit at
+/// equal angles (the subdivision's own parametrization at a two-face boundary vertex is
+/// linear along the boundary, where the conformal map would crowd them as `s^(3/2)`), and
+/// the boundary control points are fitted (closed B-spline) so that the limit boundary
+/// interpolates their images. (The core's disk builder would put extraordinary vertices
+/// of valence 5, 7 and 8 inside, where Loop surfaces cannot carry a saddle's curvature.)
 fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
     if segments < 8 {
         bail!("enneper: --segments must be at least 8");
@@ -452,10 +548,15 @@ fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
             let (sa, sb) = D[(j + 2) % 6];
             for k in 0..m {
                 let (a, b) = (m as i64 * da + k as i64 * sa, m as i64 * db + k as i64 * sb);
-                let th = PI / 3.0 * (j as f64 + k as f64 / m as f64);
-                let r = ENNEPER_R * m as f64 / rings as f64;
+                let w = if m == rings {
+                    let th = PI / 3.0 * (j as f64 + k as f64 / m as f64);
+                    (th.cos(), th.sin())
+                } else {
+                    let z = (a as f64 + 0.5 * b as f64, 0.75f64.sqrt() * b as f64);
+                    hex_to_disk((z.0 / rings as f64, z.1 / rings as f64))
+                };
                 index.insert((a, b), p.len() as u32);
-                p.push(enneper_point(r * th.cos(), r * th.sin()));
+                p.push(enneper_point(ENNEPER_R * w.0, ENNEPER_R * w.1));
             }
         }
     }
@@ -627,6 +728,36 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn hexagon_map_is_conformal_onto_the_disk() {
+        // Side length (= circumradius) against Gamma(1/6) Gamma(2/3) / (6 Gamma(5/6)).
+        assert!((hex_side_arc(PI / 3.0) - 1.112912674522306).abs() < 1e-9);
+        // Centre and corners' directions are kept; points inside stay inside.
+        let w = hex_to_disk((0.0, 0.0));
+        assert!(w.0.abs() + w.1.abs() < 1e-15);
+        let w = hex_to_disk((0.9, 0.0));
+        assert!(w.1.abs() < 1e-14 && w.0 > 0.9 && w.0 < 1.0, "{w:?}");
+        // Cauchy-Riemann by central differences, and the same stretch in both directions.
+        for &z in &[(0.3, 0.2), (-0.5, 0.4), (0.1, -0.7), (0.8, 0.05)] {
+            let h = 1e-5;
+            let d = |a: Complex, b: Complex| ((a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h));
+            let wx = d(hex_to_disk((z.0 + h, z.1)), hex_to_disk((z.0 - h, z.1)));
+            let wy = d(hex_to_disk((z.0, z.1 + h)), hex_to_disk((z.0, z.1 - h)));
+            assert!(
+                (wx.0 - wy.1).abs() < 1e-6 && (wx.1 + wy.0).abs() < 1e-6,
+                "{z:?}"
+            );
+            let (f, _) = hex_map(hex_to_disk(z));
+            let side = hex_side_arc(PI / 3.0);
+            assert!((f.0 - side * z.0).abs() + (f.1 - side * z.1).abs() < 1e-12);
+        }
+        // Near a side's midpoint the image approaches the circle at 30 degrees.
+        let mid = 0.75f64.sqrt() * 0.995;
+        let w = hex_to_disk((mid * (PI / 6.0).cos(), mid * (PI / 6.0).sin()));
+        assert!((w.1.atan2(w.0) - PI / 6.0).abs() < 1e-12);
+        assert!((w.0.hypot(w.1) - 1.0).abs() < 0.01, "{w:?}");
     }
 
     #[test]
