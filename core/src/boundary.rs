@@ -1436,6 +1436,27 @@ mod tests {
     }
 }
 
+/// How [`disk_sectors`] places the interior vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SectorInterior {
+    /// Ring `r` of the lattice at `r / K` of the way from the loop's centroid to the
+    /// boundary polygon (straight spokes). Measured better for loops with corners
+    /// (`soapfilm table`: pavilion, palace, umbrella, freeform-kinks).
+    Radial,
+    /// The discrete harmonic extension of the boundary (uniform weights on the lattice),
+    /// started from the radial map; falls back to it if the result folds. A smooth
+    /// parametrization with no kinks along the sector spokes, which the flow keeps at
+    /// every level because it barely moves control points along the surface: measured
+    /// better for smooth loops (freeform-saddle's interior `max|H|` at k = 1 and 2:
+    /// 7.1e-2 and 2.8e-2 against 8.7e-2 and 6.3e-2).
+    Harmonic,
+}
+
+/// Over-relaxation sweeps per lattice ring of [`disk_sectors`]'s harmonic extension of the
+/// boundary (with the optimal factor for the ring count the error falls about `e^-2` per
+/// `K` sweeps).
+pub const SECTOR_DISK_SWEEPS_PER_RING: usize = 40;
+
 /// `(vertices, faces)` of [`disk_sectors`] for `n` boundary points in `sectors` sectors
 /// (`n` must be a multiple of `sectors`; `K = n / sectors`): `n + sectors K (K - 1) / 2 + 1`
 /// vertices and `sectors K^2` faces.
@@ -1456,11 +1477,12 @@ pub const fn disk_sectors_size(n: usize, sectors: usize) -> (usize, usize) {
 /// extraordinary vertex of valence 7 or more, where a Loop surface's curvature is
 /// unbounded — every boundary vertex lies on 3 faces except the `sectors` piece corners
 /// (2 faces, vertices `0, K, 2K, ...`). Vertices `0..n` are the boundary points; the
-/// interior is interpolated toward the centroid. Errors as for [`disk`], and
+/// interior is placed as `interior` says. Errors as for [`disk`], and
 /// [`BoundaryError::CountMismatch`] when `n` is not a multiple of `sectors` with `K >= 2`.
 pub fn disk_sectors<T: Scalar>(
     boundary: &[Vec3<T>],
     sectors: usize,
+    interior: SectorInterior,
     positions: &mut [Vec3<T>],
     faces: &mut [[u32; 3]],
 ) -> Result<Built, BoundaryError> {
@@ -1502,16 +1524,72 @@ pub fn disk_sectors<T: Scalar>(
         let b = boundary[(i as usize + 1) % n];
         add(a, scale(t, sub(b, a)))
     };
-    positions[..n].copy_from_slice(boundary);
-    positions[centre] = c;
-    for r in 1..k {
-        let s = T::from_f64(r as f64 / k as f64);
-        for sec in 0..sectors {
-            for j in 0..r {
-                let b = at((sec * k) as f64 + j as f64 * k as f64 / r as f64);
-                positions[id(sec, r, j)] = add(c, scale(s, sub(b, c)));
+    let radial = |positions: &mut [Vec3<T>]| {
+        positions[..n].copy_from_slice(boundary);
+        positions[centre] = c;
+        for r in 1..k {
+            let s = T::from_f64(r as f64 / k as f64);
+            for sec in 0..sectors {
+                for j in 0..r {
+                    let b = at((sec * k) as f64 + j as f64 * k as f64 / r as f64);
+                    positions[id(sec, r, j)] = add(c, scale(s, sub(b, c)));
+                }
             }
         }
+    };
+    radial(positions);
+    // The lattice neighbours of interior vertex (sec, r, j), 1 <= r < K, j < r.
+    let neighbours = |sec: usize, r: usize, j: usize| -> [usize; 6] {
+        let before = (sec + sectors - 1) % sectors;
+        let (left, down_left, down) = if j > 0 {
+            (id(sec, r, j - 1), id(sec, r - 1, j - 1), id(sec, r - 1, j))
+        } else {
+            (
+                id(before, r, r - 1),
+                id(before, r + 1, r),
+                id(sec, r - 1, 0),
+            )
+        };
+        [
+            id(sec, r + 1, j),
+            id(sec, r + 1, j + 1),
+            id(sec, r, j + 1),
+            left,
+            down_left,
+            down,
+        ]
+    };
+    // Discrete harmonic extension of the boundary (uniform weights on the lattice):
+    // successive over-relaxation from the radial start, a fixed number of sweeps in a fixed
+    // order (same bits everywhere); a folded result (a strongly non-convex loop) falls back
+    // to the radial map.
+    let sweeps = match interior {
+        SectorInterior::Radial => 0,
+        SectorInterior::Harmonic => SECTOR_DISK_SWEEPS_PER_RING * (k + 1),
+    };
+    let omega = T::from_f64(2.0 / (1.0 + libm::sin(core::f64::consts::PI / (k as f64 + 1.0))));
+    let sixth = T::from_f64(1.0 / 6.0);
+    let centre_weight = T::from_f64(1.0 / sectors as f64);
+    for _ in 0..sweeps {
+        for r in 1..k {
+            for sec in 0..sectors {
+                for j in 0..r {
+                    let v = id(sec, r, j);
+                    let mut mean = [T::ZERO; 3];
+                    for w in neighbours(sec, r, j) {
+                        mean = add(mean, positions[w]);
+                    }
+                    let x = positions[v];
+                    positions[v] = add(x, scale(omega, sub(scale(sixth, mean), x)));
+                }
+            }
+        }
+        let mut mean = [T::ZERO; 3];
+        for sec in 0..sectors {
+            mean = add(mean, positions[id(sec, 1, 0)]);
+        }
+        let x = positions[centre];
+        positions[centre] = add(x, scale(omega, sub(scale(centre_weight, mean), x)));
     }
     let mut f = 0;
     for sec in 0..sectors {
@@ -1528,7 +1606,10 @@ pub fn disk_sectors<T: Scalar>(
             }
         }
     }
-    check_faces(&positions[..nv], &faces[..f], Some(fr.normal))?;
+    if check_faces(&positions[..nv], &faces[..f], Some(fr.normal)).is_err() {
+        radial(positions);
+        check_faces(&positions[..nv], &faces[..f], Some(fr.normal))?;
+    }
     Ok(Built {
         vertices: nv,
         faces: f,
@@ -1545,6 +1626,48 @@ mod sector_tests {
     use std::vec;
 
     #[test]
+    fn harmonic_sector_interior_is_the_mean_of_its_neighbours() {
+        for (n, s) in [(36usize, 6usize), (32, 4), (30, 5), (48, 6), (96, 6)] {
+            let pts: std::vec::Vec<[f64; 3]> = (0..n)
+                .map(|i| {
+                    let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
+                    [libm::cos(t), 0.8 * libm::sin(t), 0.35 * libm::cos(3.0 * t)]
+                })
+                .collect();
+            let (nv, nf) = disk_sectors_size(n, s);
+            let mut p = vec![[0.0f64; 3]; nv];
+            let mut f = vec![[0u32; 3]; nf];
+            disk_sectors(&pts, s, SectorInterior::Harmonic, &mut p, &mut f).unwrap();
+            let mut radial = vec![[0.0f64; 3]; nv];
+            disk_sectors(&pts, s, SectorInterior::Radial, &mut radial, &mut f).unwrap();
+            let l = MeshLayout::new(nv, nf);
+            let mut w = vec![0u32; l.words()];
+            let mut by = vec![0u8; l.bytes()];
+            let mut sc = vec![0.0f64; l.scalars()];
+            let mut q = p.clone();
+            let mesh =
+                ControlMesh::new(&mut q, &f, &mut w, &mut by, &mut sc, &TagOptions::default())
+                    .unwrap();
+            let (mut worst, mut worst_radial) = (0.0f64, 0.0f64);
+            for v in n..nv {
+                let (mut mean, mut mean_radial, mut k) = ([0.0; 3], [0.0; 3], 0.0);
+                mesh.for_each_outgoing(v as u32, |m, h| {
+                    let t = m.target(h) as usize;
+                    mean = add(mean, p[t]);
+                    mean_radial = add(mean_radial, radial[t]);
+                    k += 1.0;
+                });
+                worst = worst.max(norm(sub(scale(1.0 / k, mean), p[v])));
+                worst_radial = worst_radial.max(norm(sub(scale(1.0 / k, mean_radial), radial[v])));
+            }
+            // The sweeps converge; the radial map is far from harmonic (its spokes kink).
+            assert!(worst < 1e-9, "n {n}: residual {worst}");
+            assert!(worst_radial > 1e-3, "n {n}: radial residual {worst_radial}");
+            assert_eq!(p[..n], pts[..]);
+        }
+    }
+
+    #[test]
     fn sector_disks_are_regular_but_for_the_centre() {
         for (n, s) in [(36usize, 6usize), (32, 4), (30, 5), (12, 3), (48, 6)] {
             let pts: std::vec::Vec<[f64; 3]> = (0..n)
@@ -1556,7 +1679,7 @@ mod sector_tests {
             let (nv, nf) = disk_sectors_size(n, s);
             let mut p = vec![[0.0f64; 3]; nv];
             let mut f = vec![[0u32; 3]; nf];
-            let b = disk_sectors(&pts, s, &mut p, &mut f).unwrap();
+            let b = disk_sectors(&pts, s, SectorInterior::Harmonic, &mut p, &mut f).unwrap();
             assert_eq!((b.vertices, b.faces), (nv, nf));
             let l = MeshLayout::new(nv, nf);
             let mut w = vec![0u32; l.words()];
@@ -1582,7 +1705,7 @@ mod sector_tests {
         let mut p = [[0.0f64; 3]; 64];
         let mut f = [[0u32; 3]; 64];
         assert_eq!(
-            disk_sectors(&pts, 4, &mut p, &mut f),
+            disk_sectors(&pts, 4, SectorInterior::Radial, &mut p, &mut f),
             Err(BoundaryError::CountMismatch)
         );
     }

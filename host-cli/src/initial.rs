@@ -4,7 +4,7 @@
 use crate::obj::{ObjFile, ObjMesh};
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
-    annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size,
+    annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size, SectorInterior,
 };
 
 /// A control mesh ready for tagging.
@@ -66,7 +66,16 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
         k => bail!("{name}: {k} boundary loops; one (a disk) or two (an annulus) are supported"),
     }
     let sectored = if loops.len() == 1 {
-        sector_disk(&loops[0])
+        // A smooth loop gets the harmonic interior, one with corners the radial one (see
+        // `SectorInterior`).
+        let smooth = kinks(&loops[0], kink_deg).is_empty()
+            && !file.corners.iter().any(|c| file.loops[0].contains(c));
+        let interior = if smooth {
+            SectorInterior::Harmonic
+        } else {
+            SectorInterior::Radial
+        };
+        sector_disk(&loops[0], interior)
     } else {
         None
     };
@@ -136,7 +145,7 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
 
 /// A disk of 6, 5, 4 or 3 lattice sectors (no interior vertex of valence above 6) when
 /// the loop's size allows it and the interpolation does not fold.
-fn sector_disk(points: &[[f64; 3]]) -> Option<ObjMesh> {
+fn sector_disk(points: &[[f64; 3]], interior: SectorInterior) -> Option<ObjMesh> {
     let n = points.len();
     let sectors = [6, 5, 4, 3]
         .into_iter()
@@ -144,7 +153,7 @@ fn sector_disk(points: &[[f64; 3]]) -> Option<ObjMesh> {
     let (nv, nf) = disk_sectors_size(n, sectors);
     let mut p = vec![[0.0f64; 3]; nv];
     let mut f = vec![[0u32; 3]; nf];
-    let b = disk_sectors(points, sectors, &mut p, &mut f).ok()?;
+    let b = disk_sectors(points, sectors, interior, &mut p, &mut f).ok()?;
     p.truncate(b.vertices);
     f.truncate(b.faces);
     Some(ObjMesh {

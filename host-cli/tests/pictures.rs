@@ -205,7 +205,12 @@ fn json_lines(out: &Output) -> Vec<serde_json::Value> {
 #[test]
 fn compare_reports_f32_against_f64() {
     let input = tmp("loop24c.obj", &saddle_loop(24));
-    let out = run(&["compare", input.to_str().unwrap(), "--level", "1", "--json"]);
+    // Level 2 converges without a tangential slide (4 steps). On coarser levels the
+    // default full-update flow can slide along the surface for tens of steps, and f32 and
+    // f64 then stop at different points of the slide (this loop at level 1: 2.8e-5; at
+    // level 0: 1.4e-4); `--normal-only` has no slide, and agrees to f32 precision there
+    // (checked below).
+    let out = run(&["compare", input.to_str().unwrap(), "--level", "2", "--json"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let lines = json_lines(&out);
     assert_eq!(lines.len(), 1, "only the comparison: {lines:?}");
@@ -228,6 +233,20 @@ fn compare_reports_f32_against_f64() {
     // Seven points on every control face.
     let samples = c["limit_surface"]["samples"].as_u64().unwrap();
     assert!(samples > 0 && samples % 7 == 0);
+    for level in ["0", "1"] {
+        let out = run(&[
+            "compare",
+            input.to_str().unwrap(),
+            "--level",
+            level,
+            "--normal-only",
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let c = &json_lines(&out)[0];
+        let d = c["limit_surface"]["relative_distance"].as_f64().unwrap();
+        assert!(d > 0.0 && d < 1e-6, "normal-only level {level}: shape {d}");
+    }
     // Human text on stderr, nothing on stdout.
     let out = run(&["compare", input.to_str().unwrap()]);
     assert!(out.status.success());
