@@ -5,6 +5,7 @@ mod exit;
 mod gltf_out;
 mod initial;
 mod input;
+mod jsonl;
 mod models;
 mod obj;
 mod output;

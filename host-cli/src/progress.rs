@@ -80,12 +80,9 @@ impl Progress {
         };
         self.rows.push(row);
         if self.json {
-            println!(
-                "{}",
-                json!({"step": row.step, "max_change": row.max_change,
-                       "max_normal_change": row.max_normal_change,
-                       "area": row.area, "cg_iterations": row.cg_iterations})
-            );
+            crate::jsonl::line(json!({"step": row.step, "max_change": row.max_change,
+                   "max_normal_change": row.max_normal_change,
+                   "area": row.area, "cg_iterations": row.cg_iterations}));
         }
         if self.lines {
             eprintln!(

@@ -399,7 +399,7 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
     let main = run_precision(&job, precision, preview, other_job.as_ref())?;
     if !ex.compare_only {
         if json_out {
-            println!("{}", main.summary);
+            crate::jsonl::line(&main.summary);
         } else if !ex.quiet {
             eprintln!("{}", serde_json::to_string_pretty(&main.summary)?);
         }
@@ -427,7 +427,7 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
             Precision::F32 => comparison(&job, &main.summary, other_summary, d),
         };
         if json_out {
-            println!("{c}");
+            crate::jsonl::line(&c);
         } else if !ex.quiet {
             eprintln!("{}", comparison_text(&c));
         }

@@ -76,7 +76,7 @@ pub fn run(
                 "core_bytes": s["core_bytes"],
             });
             if json_out {
-                println!("{row}");
+                crate::jsonl::line(&row);
             }
             rows.push(row);
             let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);

@@ -485,3 +485,47 @@ fn corner_angle_shapes_the_corner_and_is_checked() {
     ]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn a_closed_stdout_stops_the_json_lines_but_not_the_job() {
+    use std::io::{BufRead, BufReader};
+    let dir = std::env::temp_dir().join(format!("soapfilm-pipe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("catenoid.obj");
+    let _ = std::fs::remove_file(&out);
+    let mut child = bin()
+        .args([
+            "example",
+            "catenoid",
+            "--segments",
+            "64",
+            "--level",
+            "1",
+            "--json",
+            "-q",
+            "-o",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read the first step's line, then hang up (as `| head -1` does).
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.starts_with("{\"area\""), "{first}");
+    let done = child.wait_with_output().unwrap();
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!(
+        done.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!(std::fs::metadata(&out).unwrap().len() > 0);
+}
