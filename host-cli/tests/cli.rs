@@ -249,6 +249,39 @@ fn example_catenoid_converges_at_every_resolution() {
 }
 
 #[test]
+fn example_enneper_converges_with_the_level() {
+    // Distance to Enneper's surface and interior max|H| fall with every level (32
+    // boundary control points; the distance's floor is the B-spline boundary's own error,
+    // 9.0e-5 here).
+    let mut last_d = f64::INFINITY;
+    let mut last_h = f64::INFINITY;
+    for level in ["0", "1", "2"] {
+        let o = run(&[
+            "example",
+            "enneper",
+            "--segments",
+            "32",
+            "--level",
+            level,
+            "--json",
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8(o.stdout).unwrap();
+        let s: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+        assert_eq!(s["converged"], true, "level {level}: {s}");
+        let d = s["max_distance"].as_f64().unwrap();
+        let h = s["max_abs_h_interior"].as_f64().unwrap();
+        assert!(
+            d < last_d && h < last_h,
+            "level {level}: distance {d}, max|H| {h}"
+        );
+        (last_d, last_h) = (d, h);
+    }
+    assert!(last_d < 1.2e-4, "level 2: distance {last_d}");
+}
+
+#[test]
 fn example_catenoid_reports_and_writes_a_surface() {
     let dir = std::env::temp_dir().join(format!("soapfilm-cat-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
