@@ -469,6 +469,22 @@ fn hex_side_arc(phi: f64) -> f64 {
     sum * h / 3.0
 }
 
+/// The angle `phi` in `[0, pi/3]` whose image lies a fraction `s` of the side (length
+/// `side`) from the corner `f(1)`: bisection on [`hex_side_arc`].
+#[cfg(test)]
+fn hex_side_angle(s: f64, side: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, PI / 3.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if hex_side_arc(mid) < s * side {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// `(f(w), f'(w))` by the series `f(w) = sum_k (1/3)_k / k! w^(6k+1) / (6k+1)` (inside the
 /// disk, where `|w|^6` keeps the tail small).
 fn hex_map(w: Complex) -> (Complex, Complex) {
@@ -520,6 +536,39 @@ fn hex_to_disk(z: Complex) -> Complex {
     w
 }
 
+/// Sine coefficients `b_k` (`k = 1..`) of `delta(phi) = uniform(phi) - phi` on the unit
+/// circle, where `uniform` turns the conformal map's boundary correspondence (points
+/// crowded toward the hexagon's corners as `s^(3/2)`) into equal angles for equal lattice
+/// steps. `delta` has period 60 degrees and is odd about the corners, so
+/// `delta = sum b_k sin(6 k phi)`.
+fn hex_angle_correction() -> Vec<f64> {
+    let side = hex_side_arc(PI / 3.0);
+    const SAMPLES: usize = 4000;
+    let mut b = vec![0.0; 200];
+    for i in 0..SAMPLES {
+        let phi = (i as f64 + 0.5) / SAMPLES as f64 * PI / 3.0;
+        let delta = hex_side_arc(phi) / side * PI / 3.0 - phi;
+        for (k, bk) in b.iter_mut().enumerate() {
+            let f = 6.0 * (k + 1) as f64;
+            *bk += 6.0 / PI * delta * (f * phi).sin() * (PI / 3.0 / SAMPLES as f64);
+        }
+    }
+    b
+}
+
+/// The harmonic extension of `delta` (see [`hex_angle_correction`]) at polar `(rho, phi)`:
+/// the angle by which an interior point is turned so that the rows next to the boundary
+/// line up with its equally spaced points, fading toward the centre as `rho^(6k)`.
+fn hex_angle_shift(b: &[f64], rho: f64, phi: f64) -> f64 {
+    b.iter()
+        .enumerate()
+        .map(|(k, bk)| {
+            let f = 6.0 * (k + 1) as f64;
+            bk * rho.powf(f) * (f * phi).sin()
+        })
+        .sum()
+}
+
 /// `enneper`: Enneper's surface over the parameter disk of radius 0.8. The control mesh
 /// is a hexagonal patch of the triangular lattice with `R = round(segments / 6)` rings
 /// (`6 R` boundary control points, `6 R^2` faces): every interior vertex has valence 6,
@@ -529,9 +578,10 @@ fn hex_to_disk(z: Complex) -> Complex {
 /// control net is a smooth parametrization of the surface (Enneper's map is conformal
 /// too), with no kinks along the hexagon's spokes; the boundary ring's points sit at
 /// equal angles (the subdivision's own parametrization at a two-face boundary vertex is
-/// linear along the boundary, where the conformal map would crowd them as `s^(3/2)`), and
-/// the boundary control points are fitted (closed B-spline) so that the limit boundary
-/// interpolates their images. (The core's disk builder would put extraordinary vertices
+/// linear along the boundary, where the conformal map would crowd them as `s^(3/2)`),
+/// and the interior is turned by the harmonic extension of that change of angle, so the
+/// rows next to the boundary line up with it. The boundary control points are fitted
+/// (closed B-spline) so that the limit boundary interpolates their images. (The core's disk builder would put extraordinary vertices
 /// of valence 5, 7 and 8 inside, where Loop surfaces cannot carry a saddle's curvature.)
 fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
     if segments < 8 {
@@ -543,6 +593,7 @@ fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
     const D: [(i64, i64); 6] = [(1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1)];
     let mut index = std::collections::HashMap::new();
     let mut p = vec![];
+    let correction = hex_angle_correction();
     for m in (1..=rings).rev() {
         for (j, &(da, db)) in D.iter().enumerate() {
             let (sa, sb) = D[(j + 2) % 6];
@@ -553,7 +604,10 @@ fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
                     (th.cos(), th.sin())
                 } else {
                     let z = (a as f64 + 0.5 * b as f64, 0.75f64.sqrt() * b as f64);
-                    hex_to_disk((z.0 / rings as f64, z.1 / rings as f64))
+                    let w = hex_to_disk((z.0 / rings as f64, z.1 / rings as f64));
+                    let (rho, phi) = (w.0.hypot(w.1), w.1.atan2(w.0));
+                    let phi = phi + hex_angle_shift(&correction, rho, phi);
+                    (rho * phi.cos(), rho * phi.sin())
                 };
                 index.insert((a, b), p.len() as u32);
                 p.push(enneper_point(ENNEPER_R * w.0, ENNEPER_R * w.1));
@@ -758,6 +812,22 @@ mod tests {
         let w = hex_to_disk((mid * (PI / 6.0).cos(), mid * (PI / 6.0).sin()));
         assert!((w.1.atan2(w.0) - PI / 6.0).abs() < 1e-12);
         assert!((w.0.hypot(w.1) - 1.0).abs() < 0.01, "{w:?}");
+    }
+
+    #[test]
+    fn angle_correction_reaches_equal_angles_at_the_circle() {
+        let b = hex_angle_correction();
+        let side = hex_side_arc(PI / 3.0);
+        for s in [0.1, 0.25, 0.4, 0.5, 0.7, 0.9] {
+            let phi = hex_side_angle(s, side);
+            let turned = phi + hex_angle_shift(&b, 1.0, phi);
+            assert!((turned - s * PI / 3.0).abs() < 2e-3, "s {s}: {turned}");
+        }
+        // No turn at the corners, the mid-sides and the centre.
+        for phi in [0.0, PI / 6.0, PI / 3.0] {
+            assert!(hex_angle_shift(&b, 1.0, phi).abs() < 1e-12);
+        }
+        assert_eq!(hex_angle_shift(&b, 0.0, 0.3), 0.0);
     }
 
     #[test]

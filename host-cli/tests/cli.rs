@@ -250,9 +250,9 @@ fn example_catenoid_converges_at_every_resolution() {
 
 #[test]
 fn example_enneper_converges_with_the_level() {
-    // Distance to Enneper's surface and interior max|H| fall with every level (32
-    // boundary control points; the distance's floor is the B-spline boundary's own error,
-    // 9.0e-5 here).
+    // Distance to Enneper's surface and interior max|H| fall with every level at 48
+    // boundary control points (8 lattice rings). At 32 (5 rings) levels 0 and 1 slide
+    // tangentially for 100 steps and max|H| stays flat from level 1 to 2 (9.1e-2, 9.2e-2).
     let mut last_d = f64::INFINITY;
     let mut last_h = f64::INFINITY;
     for level in ["0", "1", "2"] {
@@ -260,7 +260,7 @@ fn example_enneper_converges_with_the_level() {
             "example",
             "enneper",
             "--segments",
-            "32",
+            "48",
             "--level",
             level,
             "--json",
@@ -278,7 +278,7 @@ fn example_enneper_converges_with_the_level() {
         );
         (last_d, last_h) = (d, h);
     }
-    assert!(last_d < 1.2e-4, "level 2: distance {last_d}");
+    assert!(last_d < 6e-5, "level 2: distance {last_d}");
 }
 
 #[test]
