@@ -1,4 +1,4 @@
-//! JSON Lines on stdout: every machine-readable line goes through [`line`], which stops
+//! JSON Lines on stdout: every machine-readable line goes through [`line()`], which stops
 //! writing, quietly, once the reader has gone away (`soapfilm ... --json | head`).
 //! The job itself runs on and writes its files; only the rest of stdout is dropped.
 

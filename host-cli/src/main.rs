@@ -81,6 +81,11 @@ struct FlowArgs {
     /// Refine the initial control mesh this many times (extended Loop) before the flow.
     #[arg(long, default_value_t = 0)]
     level: u32,
+    /// With --level K: run the flow at levels 0, 1, .., K-1 first, each refined solution
+    /// the next level's start (instead of refining the initial mesh K times, the paper's
+    /// k); the summary's `coarse_steps` lists their steps.
+    #[arg(long)]
+    coarse_to_fine: bool,
     /// Scalar type of the computation.
     #[arg(long, value_enum, default_value = "f64")]
     precision: Precision,
@@ -221,6 +226,10 @@ enum Command {
         /// Anderson acceleration depth (0: off).
         #[arg(long, default_value_t = 3)]
         anderson: u8,
+        /// Each level's run starts from the previous level's solution, refined (see
+        /// `solve --coarse-to-fine`), instead of the refined initial mesh.
+        #[arg(long)]
+        coarse_to_fine: bool,
         /// JSON Lines on stdout.
         #[arg(long)]
         json: bool,
@@ -574,6 +583,7 @@ fn run(cli: Cli) -> Result<()> {
                 corners,
                 corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
                 level: flow.level,
+                coarse_to_fine: flow.coarse_to_fine,
                 flow: flow_options(&flow).map_err(exit::usage)?,
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
@@ -600,6 +610,7 @@ fn run(cli: Cli) -> Result<()> {
                 corners: init.corners,
                 corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
                 level: flow.level,
+                coarse_to_fine: flow.coarse_to_fine,
                 flow: flow_options(&flow).map_err(exit::usage)?,
                 tessellate: flow.tessellate,
                 output: flow.output.clone(),
@@ -625,6 +636,7 @@ fn run(cli: Cli) -> Result<()> {
             max_steps,
             normal_only,
             anderson,
+            coarse_to_fine,
             json,
             plot,
         } => {
@@ -638,8 +650,8 @@ fn run(cli: Cli) -> Result<()> {
                 anderson,
                 ..Default::default()
             };
-            let rows =
-                table::run(&models, max_level, segments, flow, json).map_err(exit::solver)?;
+            let rows = table::run(&models, max_level, segments, flow, coarse_to_fine, json)
+                .map_err(exit::solver)?;
             match &plot {
                 Some(p) => report::table_plot(p, &rows),
                 None => Ok(()),
@@ -664,7 +676,7 @@ fn run(cli: Cli) -> Result<()> {
                 tol: 1e-6,
                 ..Default::default()
             };
-            table::run(&models, max_level, segments, flow, json).map(|_| ())
+            table::run(&models, max_level, segments, flow, false, json).map(|_| ())
         }
         Command::Compare { .. } => unreachable!("`compare` was rewritten to `solve` above"),
         Command::Limit { mesh } => match mesh.precision {

@@ -388,6 +388,7 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
         corners: job.corners.clone(),
         corner_angles: job.corner_angles.clone(),
         level: job.level,
+        coarse_to_fine: job.coarse_to_fine,
         flow: job.flow,
         tessellate: job.tessellate,
         output: None,

@@ -39,6 +39,9 @@ pub struct Job {
     pub corner_angles: Vec<(u32, f64)>,
     /// Loop refinements before the flow (same limit surface, more unknowns).
     pub level: u32,
+    /// Run the flow at every coarser level first and refine its solution, instead of
+    /// refining the initial mesh `level` times (the paper's `k`).
+    pub coarse_to_fine: bool,
     /// Flow options.
     pub flow: FlowOptions,
     /// Samples per control-face edge in the output.
@@ -56,15 +59,18 @@ pub struct Job {
     pub exact: Option<Exact>,
 }
 
-/// Refines `mesh` `level` times (extended Loop, tags kept) and hands the result to `f`.
+/// Refines `mesh` `level` times (extended Loop, tags kept) and hands the result to `f`;
+/// `coarse` runs on each coarser mesh before it is refined.
 fn with_level<T: Scalar, R>(
     mesh: &mut ControlMesh<'_, T>,
     level: u32,
+    coarse: &mut dyn FnMut(&mut ControlMesh<'_, T>) -> Result<()>,
     f: impl FnOnce(&mut ControlMesh<'_, T>) -> Result<R>,
 ) -> Result<R> {
     if level == 0 {
         return f(mesh);
     }
+    coarse(mesh)?;
     let size = refined_size(mesh);
     let mut p = vec![[T::ZERO; 3]; size.vertices];
     let mut fc = vec![[0u32; 3]; size.faces];
@@ -81,7 +87,75 @@ fn with_level<T: Scalar, R>(
         &mut s,
     )
     .map_err(|e| anyhow!("refinement: {e}"))?;
-    with_level(&mut child, level - 1, f)
+    with_level(&mut child, level - 1, coarse, f)
+}
+
+/// How a run of steps ended.
+struct Settled<T> {
+    converged: bool,
+    /// The step after which the run went on along the normals only.
+    switched: Option<u32>,
+    last_change: T,
+}
+
+/// Steps `flow` until it converges or `job.flow.max_steps` are done, calling `each` on
+/// every step's report. Tangential sliding can keep a full update from settling: after
+/// half the steps, the run finishes along the normals only.
+fn run_steps<T: Scalar>(
+    flow: &mut Flow<'_, '_, '_, T>,
+    job: &Job,
+    mut each: impl FnMut(&soapfilm_core::flow::StepReport<T>),
+) -> Result<Settled<T>> {
+    let mut settled = Settled {
+        converged: false,
+        switched: None,
+        last_change: T::ZERO,
+    };
+    for _ in 0..job.flow.max_steps {
+        let r = flow
+            .step()
+            .map_err(|e| exit::solver(anyhow!("{}: {e}", job.model)))?;
+        settled.last_change = r.max_normal_change;
+        each(&r);
+        if flow.converged(&r) {
+            settled.converged = true;
+            break;
+        }
+        if r.step == job.flow.max_steps / 2 && !job.flow.normal_only {
+            flow.set_normal_only(true);
+            settled.switched = Some(r.step);
+        }
+    }
+    Ok(settled)
+}
+
+/// The flow's storage for `mesh`, sized by the core.
+fn flow_storage<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    job: &Job,
+    ws: &mut StencilWorkspace<T>,
+) -> Result<(Vec<u32>, Vec<T>, usize)> {
+    // What the mesh cannot give (no boundary, no interior, a row or neighbourhood beyond
+    // the supported size) is the input's problem.
+    let layout = FlowLayout::new(mesh, &job.flow, ws)
+        .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
+    let core_bytes = layout.bytes::<T>()
+        + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T>();
+    Ok((
+        vec![0u32; layout.words],
+        vec![T::ZERO; layout.scalars],
+        core_bytes,
+    ))
+}
+
+/// Runs the flow on a coarser level of a coarse-to-fine job, quietly; returns its steps.
+fn settle_coarse<T: Scalar>(mesh: &mut ControlMesh<'_, T>, job: &Job) -> Result<u32> {
+    let mut ws = Box::new(StencilWorkspace::<T>::new());
+    let (mut words, mut scalars, _) = flow_storage(mesh, job, &mut ws)?;
+    let mut flow = Flow::new(mesh, job.flow, &mut words, &mut scalars, &mut ws)
+        .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
+    run_steps(&mut flow, job, |_| {})?;
+    Ok(flow.steps())
 }
 
 /// Runs a job in precision `T`; returns the summary object (also printed).
@@ -124,40 +198,26 @@ pub fn run_with<T: Scalar + Display, R>(
     let mut s = vec![T::ZERO; l.scalars()];
     let mut base = ControlMesh::new(&mut p, &job.mesh.faces, &mut w, &mut b, &mut s, &tags)
         .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
-    with_level(&mut base, job.level, |mesh| {
+    let coarse_steps = std::cell::RefCell::new(vec![]);
+    let mut coarse = |mesh: &mut ControlMesh<'_, T>| -> Result<()> {
+        if job.coarse_to_fine {
+            let steps = settle_coarse(mesh, job)?;
+            coarse_steps.borrow_mut().push(steps);
+        }
+        Ok(())
+    };
+    with_level(&mut base, job.level, &mut coarse, |mesh| {
         let mut ws = Box::new(StencilWorkspace::<T>::new());
-        // What the mesh cannot give (no boundary, no interior, a row or neighbourhood
-        // beyond the supported size) is the input's problem.
-        let layout = FlowLayout::new(mesh, &job.flow, &mut ws)
-            .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
-        let mut words = vec![0u32; layout.words];
-        let mut scalars = vec![T::ZERO; layout.scalars];
-        let core_bytes = layout.bytes::<T>()
-            + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T>();
+        let (mut words, mut scalars, core_bytes) = flow_storage(mesh, job, &mut ws)?;
         let mut flow = Flow::new(mesh, job.flow, &mut words, &mut scalars, &mut ws)
             .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
         let setup_seconds = start.elapsed().as_secs_f64();
-        let mut converged = false;
-        let mut switched: Option<u32> = None;
-        let mut last_change = T::ZERO;
         let mut progress = crate::progress::Progress::new(job.flow.max_steps, job.json, job.quiet);
-        for _ in 0..job.flow.max_steps {
-            let r = flow
-                .step()
-                .map_err(|e| exit::solver(anyhow!("{}: {e}", job.model)))?;
-            last_change = r.max_normal_change;
-            progress.step(&r);
-            if flow.converged(&r) {
-                converged = true;
-                break;
-            }
-            // Tangential sliding can keep a full update from settling: after half the
-            // steps, finish along the normals only.
-            if r.step == job.flow.max_steps / 2 && !job.flow.normal_only {
-                flow.set_normal_only(true);
-                switched = Some(r.step);
-            }
-        }
+        let Settled {
+            converged,
+            switched,
+            last_change,
+        } = run_steps(&mut flow, job, |r| progress.step(r))?;
         progress.finish();
         let solve_seconds = start.elapsed().as_secs_f64();
         let m = flow
@@ -180,6 +240,8 @@ pub fn run_with<T: Scalar + Display, R>(
             "control_vertices": mesh.vertex_count(),
             "faces": mesh.face_count(),
             "steps": steps,
+            "coarse_to_fine": job.coarse_to_fine,
+            "coarse_steps": *coarse_steps.borrow(),
             "converged": converged,
             "last_normal_change": last_change.to_f64(),
             "normal_only_from_step": switched,

@@ -15,6 +15,7 @@ pub fn run(
     max_level: u32,
     segments: usize,
     flow: FlowOptions,
+    coarse_to_fine: bool,
     json_out: bool,
 ) -> Result<Vec<serde_json::Value>> {
     let list: Vec<String> = if names.is_empty() {
@@ -49,6 +50,7 @@ pub fn run(
                 corners: init.corners,
                 corner_angles: vec![],
                 level,
+                coarse_to_fine,
                 flow,
                 tessellate: 0,
                 output: None,

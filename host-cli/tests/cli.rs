@@ -562,3 +562,31 @@ fn a_closed_stdout_stops_the_json_lines_but_not_the_job() {
     );
     assert!(std::fs::metadata(&out).unwrap().len() > 0);
 }
+
+#[test]
+fn coarse_to_fine_runs_every_level_and_reports_its_steps() {
+    let o = run(&[
+        "example",
+        "catenoid",
+        "--segments",
+        "32",
+        "--level",
+        "2",
+        "--coarse-to-fine",
+        "--json",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let s: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(s["coarse_to_fine"], true);
+    let coarse = s["coarse_steps"].as_array().unwrap();
+    assert_eq!(coarse.len(), 2, "{s}");
+    assert!(coarse.iter().all(|n| n.as_u64().unwrap() > 0));
+    assert_eq!(s["converged"], true);
+    assert_eq!(s["control_vertices"], 3200);
+    // Started from the refined level-1 solution, the last level needs few steps.
+    assert!(s["steps"].as_u64().unwrap() <= 4, "{s}");
+    let d = s["max_distance"].as_f64().unwrap();
+    assert!(d < 1e-5, "distance {d}");
+}
