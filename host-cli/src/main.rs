@@ -376,18 +376,29 @@ fn with_mesh<T: Scalar + Display>(
 }
 
 fn run_limit<T: Scalar + Display>(mesh: &ControlMesh<'_, T>) -> Result<()> {
-    let out = std::io::stdout();
-    let mut w = BufWriter::new(out.lock());
+    let mut lines = Vec::with_capacity(mesh.vertex_count());
     for v in 0..mesh.vertex_count() as u32 {
         let (p, n) = vertex_limit(mesh, v).map_err(|e| anyhow::anyhow!("vertex {v}: {e}"))?;
-        writeln!(
-            w,
+        lines.push(format!(
             "{v} {} {} {} {} {} {}",
             p[0], p[1], p[2], n[0], n[1], n[2]
-        )?;
+        ));
     }
-    w.flush()?;
-    Ok(())
+    print_lines(&lines)
+}
+
+/// Writes `lines` to stdout; a reader that hangs up early (`| head`) ends the output
+/// quietly, as for the flow commands' JSON Lines.
+fn print_lines(lines: &[String]) -> Result<()> {
+    let mut w = BufWriter::new(std::io::stdout().lock());
+    let written = lines
+        .iter()
+        .try_for_each(|l| writeln!(w, "{l}"))
+        .and_then(|()| w.flush());
+    match written {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
+    }
 }
 
 fn run_eval<T: Scalar + Display + std::str::FromStr>(
@@ -450,13 +461,7 @@ fn run_eval<T: Scalar + Display + std::str::FromStr>(
         }
         lines.push(s);
     }
-    let out = std::io::stdout();
-    let mut w = BufWriter::new(out.lock());
-    for l in lines {
-        writeln!(w, "{l}")?;
-    }
-    w.flush()?;
-    Ok(())
+    print_lines(&lines)
 }
 
 impl FlowArgs {
