@@ -569,6 +569,23 @@ fn hex_angle_shift(b: &[f64], rho: f64, phi: f64) -> f64 {
         .sum()
 }
 
+/// How close the first lattice row comes to the boundary, as a fraction of the ungraded
+/// distance (see [`enneper_graded_radius`]).
+const ENNEPER_FIRST_ROW: f64 = 0.3;
+
+/// Grades the rows toward the boundary: distance `t = 1 - rho` from the unit circle
+/// becomes `t (c + (1 - c) t)`, `c = ENNEPER_FIRST_ROW` (the centre stays, the spacing
+/// grows to `2 - c` times there). The crease boundary layer (`II(e2, e3) = 0` on the
+/// boundary for the lattice directions leaving it) is as wide as the first rows, so
+/// thinner rows confine it. Interior `max|H|` at 64 segments, k = 0..3, for `c` = 1,
+/// 0.5, 0.3, 0.25: 0.104, 0.065, 0.0116, 7.9e-4; 0.080, 0.030, 2.5e-3, 3.6e-4; 0.055,
+/// 0.0136, 1.8e-3, 4.5e-4; 0.068, 7.6e-3, 1.9e-3, 4.7e-4; the distance to the surface
+/// falls 2-4x at k = 1..3.
+fn enneper_graded_radius(rho: f64) -> f64 {
+    let t = 1.0 - rho;
+    1.0 - t * (ENNEPER_FIRST_ROW + (1.0 - ENNEPER_FIRST_ROW) * t)
+}
+
 /// `enneper`: Enneper's surface over the parameter disk of radius 0.8. The control mesh
 /// is a hexagonal patch of the triangular lattice with `R = round(segments / 6)` rings
 /// (`6 R` boundary control points, `6 R^2` faces): every interior vertex has valence 6,
@@ -580,7 +597,8 @@ fn hex_angle_shift(b: &[f64], rho: f64, phi: f64) -> f64 {
 /// equal angles (the subdivision's own parametrization at a two-face boundary vertex is
 /// linear along the boundary, where the conformal map would crowd them as `s^(3/2)`),
 /// and the interior is turned by the harmonic extension of that change of angle, so the
-/// rows next to the boundary line up with it. The boundary control points are fitted
+/// rows next to the boundary line up with it, and graded toward the boundary
+/// ([`enneper_graded_radius`]). The boundary control points are fitted
 /// (closed B-spline) so that the limit boundary interpolates their images. (The core's disk builder would put extraordinary vertices
 /// of valence 5, 7 and 8 inside, where Loop surfaces cannot carry a saddle's curvature.)
 fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
@@ -607,6 +625,7 @@ fn enneper(segments: usize) -> Result<(ObjFile, Exact)> {
                     let w = hex_to_disk((z.0 / rings as f64, z.1 / rings as f64));
                     let (rho, phi) = (w.0.hypot(w.1), w.1.atan2(w.0));
                     let phi = phi + hex_angle_shift(&correction, rho, phi);
+                    let rho = enneper_graded_radius(rho);
                     (rho * phi.cos(), rho * phi.sin())
                 };
                 index.insert((a, b), p.len() as u32);

@@ -251,8 +251,8 @@ fn example_catenoid_converges_at_every_resolution() {
 #[test]
 fn example_enneper_converges_with_the_level() {
     // Distance to Enneper's surface and interior max|H| fall with every level at 48
-    // boundary control points (8 lattice rings). At 32 (5 rings) levels 0 and 1 slide
-    // tangentially for 100 steps and max|H| stays flat from level 1 to 2 (9.1e-2, 9.2e-2).
+    // boundary control points (8 lattice rings). At 32 (5 rings) level 0 is poor (max|H|
+    // 1.6: the graded first row is too thin for so few rings).
     let mut last_d = f64::INFINITY;
     let mut last_h = f64::INFINITY;
     for level in ["0", "1", "2"] {
@@ -278,7 +278,7 @@ fn example_enneper_converges_with_the_level() {
         );
         (last_d, last_h) = (d, h);
     }
-    assert!(last_d < 6e-5, "level 2: distance {last_d}");
+    assert!(last_d < 3e-5, "level 2: distance {last_d}");
 }
 
 #[test]
