@@ -1516,14 +1516,6 @@ pub fn disk_sectors<T: Scalar>(
             ring_base(r) + sec * r + j
         }
     };
-    let at = |x: f64| -> Vec3<T> {
-        // The boundary polygon at fractional index x (linear between points).
-        let i = libm::floor(x);
-        let t = T::from_f64(x - i);
-        let a = boundary[(i as usize) % n];
-        let b = boundary[(i as usize + 1) % n];
-        add(a, scale(t, sub(b, a)))
-    };
     let radial = |positions: &mut [Vec3<T>]| {
         positions[..n].copy_from_slice(boundary);
         positions[centre] = c;
@@ -1531,7 +1523,7 @@ pub fn disk_sectors<T: Scalar>(
             let s = T::from_f64(r as f64 / k as f64);
             for sec in 0..sectors {
                 for j in 0..r {
-                    let b = at((sec * k) as f64 + j as f64 * k as f64 / r as f64);
+                    let b = along(boundary, (sec * k) as f64 + j as f64 * k as f64 / r as f64);
                     positions[id(sec, r, j)] = add(c, scale(s, sub(b, c)));
                 }
             }
@@ -1624,42 +1616,60 @@ mod sector_tests {
     use crate::mesh::{ControlMesh, MeshLayout, TagOptions};
     use crate::rules::VertexTag;
     use std::vec;
+    use std::vec::Vec;
+
+    /// `n` points on `(cos t, b sin t, c cos 3t)`.
+    fn wavy_loop(n: usize, b: f64, c: f64) -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
+                [libm::cos(t), b * libm::sin(t), c * libm::cos(3.0 * t)]
+            })
+            .collect()
+    }
+
+    /// Tags the mesh `(p, f)` with the default options and hands it to `run`.
+    fn tagged<R>(
+        p: &mut [[f64; 3]],
+        f: &[[u32; 3]],
+        run: impl FnOnce(&ControlMesh<'_, f64>) -> R,
+    ) -> R {
+        let l = MeshLayout::new(p.len(), f.len());
+        let mut w = vec![0u32; l.words()];
+        let mut by = vec![0u8; l.bytes()];
+        let mut sc = vec![0.0f64; l.scalars()];
+        let mesh =
+            ControlMesh::new(p, f, &mut w, &mut by, &mut sc, &TagOptions::default()).unwrap();
+        run(&mesh)
+    }
 
     #[test]
     fn harmonic_sector_interior_is_the_mean_of_its_neighbours() {
         for (n, s) in [(36usize, 6usize), (32, 4), (30, 5), (48, 6), (96, 6)] {
-            let pts: std::vec::Vec<[f64; 3]> = (0..n)
-                .map(|i| {
-                    let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
-                    [libm::cos(t), 0.8 * libm::sin(t), 0.35 * libm::cos(3.0 * t)]
-                })
-                .collect();
+            let pts = wavy_loop(n, 0.8, 0.35);
             let (nv, nf) = disk_sectors_size(n, s);
             let mut p = vec![[0.0f64; 3]; nv];
             let mut f = vec![[0u32; 3]; nf];
             disk_sectors(&pts, s, SectorInterior::Harmonic, &mut p, &mut f).unwrap();
             let mut radial = vec![[0.0f64; 3]; nv];
             disk_sectors(&pts, s, SectorInterior::Radial, &mut radial, &mut f).unwrap();
-            let l = MeshLayout::new(nv, nf);
-            let mut w = vec![0u32; l.words()];
-            let mut by = vec![0u8; l.bytes()];
-            let mut sc = vec![0.0f64; l.scalars()];
             let mut q = p.clone();
-            let mesh =
-                ControlMesh::new(&mut q, &f, &mut w, &mut by, &mut sc, &TagOptions::default())
-                    .unwrap();
-            let (mut worst, mut worst_radial) = (0.0f64, 0.0f64);
-            for v in n..nv {
-                let (mut mean, mut mean_radial, mut k) = ([0.0; 3], [0.0; 3], 0.0);
-                mesh.for_each_outgoing(v as u32, |m, h| {
-                    let t = m.target(h) as usize;
-                    mean = add(mean, p[t]);
-                    mean_radial = add(mean_radial, radial[t]);
-                    k += 1.0;
-                });
-                worst = worst.max(norm(sub(scale(1.0 / k, mean), p[v])));
-                worst_radial = worst_radial.max(norm(sub(scale(1.0 / k, mean_radial), radial[v])));
-            }
+            let (worst, worst_radial) = tagged(&mut q, &f, |mesh| {
+                let (mut worst, mut worst_radial) = (0.0f64, 0.0f64);
+                for v in n..nv {
+                    let (mut mean, mut mean_radial, mut k) = ([0.0; 3], [0.0; 3], 0.0);
+                    mesh.for_each_outgoing(v as u32, |m, h| {
+                        let t = m.target(h) as usize;
+                        mean = add(mean, p[t]);
+                        mean_radial = add(mean_radial, radial[t]);
+                        k += 1.0;
+                    });
+                    worst = worst.max(norm(sub(scale(1.0 / k, mean), p[v])));
+                    worst_radial =
+                        worst_radial.max(norm(sub(scale(1.0 / k, mean_radial), radial[v])));
+                }
+                (worst, worst_radial)
+            });
             // The sweeps converge; the radial map is far from harmonic (its spokes kink).
             assert!(worst < 1e-9, "n {n}: residual {worst}");
             assert!(worst_radial > 1e-3, "n {n}: radial residual {worst_radial}");
@@ -1670,36 +1680,26 @@ mod sector_tests {
     #[test]
     fn sector_disks_are_regular_but_for_the_centre() {
         for (n, s) in [(36usize, 6usize), (32, 4), (30, 5), (12, 3), (48, 6)] {
-            let pts: std::vec::Vec<[f64; 3]> = (0..n)
-                .map(|i| {
-                    let t = 2.0 * core::f64::consts::PI * i as f64 / n as f64;
-                    [libm::cos(t), libm::sin(t), 0.3 * libm::cos(3.0 * t)]
-                })
-                .collect();
+            let pts = wavy_loop(n, 1.0, 0.3);
             let (nv, nf) = disk_sectors_size(n, s);
             let mut p = vec![[0.0f64; 3]; nv];
             let mut f = vec![[0u32; 3]; nf];
             let b = disk_sectors(&pts, s, SectorInterior::Harmonic, &mut p, &mut f).unwrap();
             assert_eq!((b.vertices, b.faces), (nv, nf));
-            let l = MeshLayout::new(nv, nf);
-            let mut w = vec![0u32; l.words()];
-            let mut by = vec![0u8; l.bytes()];
-            let mut sc = vec![0.0f64; l.scalars()];
-            let mesh =
-                ControlMesh::new(&mut p, &f, &mut w, &mut by, &mut sc, &TagOptions::default())
-                    .unwrap();
-            for v in 0..nv as u32 {
-                let faces = mesh.for_each_outgoing(v, |_, _| {});
-                if (v as usize) < n {
-                    let expect = if v as usize % (n / s) == 0 { 2 } else { 3 };
-                    assert_eq!(faces, expect, "n {n}: boundary vertex {v}");
-                    assert_eq!(mesh.tag(v), VertexTag::Crease);
-                } else if v as usize == nv - 1 {
-                    assert_eq!(faces, s);
-                } else {
-                    assert_eq!(faces, 6, "n {n}: interior vertex {v}");
+            tagged(&mut p, &f, |mesh| {
+                for v in 0..nv as u32 {
+                    let faces = mesh.for_each_outgoing(v, |_, _| {});
+                    if (v as usize) < n {
+                        let expect = if v as usize % (n / s) == 0 { 2 } else { 3 };
+                        assert_eq!(faces, expect, "n {n}: boundary vertex {v}");
+                        assert_eq!(mesh.tag(v), VertexTag::Crease);
+                    } else if v as usize == nv - 1 {
+                        assert_eq!(faces, s);
+                    } else {
+                        assert_eq!(faces, 6, "n {n}: interior vertex {v}");
+                    }
                 }
-            }
+            });
         }
         let pts = [[0.0f64; 3]; 10];
         let mut p = [[0.0f64; 3]; 64];

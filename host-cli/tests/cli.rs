@@ -26,6 +26,18 @@ fn run(args: &[&str]) -> Output {
     bin().args(args).output().unwrap()
 }
 
+/// The summary (last JSON line) of a run that must have succeeded; `what` names it in
+/// failure messages.
+fn summary(o: Output, what: &str) -> serde_json::Value {
+    assert!(
+        o.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = String::from_utf8(o.stdout).unwrap();
+    serde_json::from_str(text.lines().last().unwrap()).unwrap()
+}
+
 fn numbers(line: &str) -> Vec<f64> {
     line.split_whitespace()
         .map(|t| t.parse().unwrap())
@@ -230,13 +242,7 @@ fn example_catenoid_converges_at_every_resolution() {
             "--json",
             "-q",
         ]);
-        assert!(
-            o.status.success(),
-            "{segments} segments: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let text = String::from_utf8(o.stdout).unwrap();
-        let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+        let last = summary(o, &format!("{segments} segments"));
         assert_eq!(last["converged"], true, "{segments} segments: {last}");
         let d = last["max_distance"].as_f64().unwrap();
         let h = last["max_abs_h"].as_f64().unwrap();
@@ -266,9 +272,7 @@ fn example_enneper_converges_with_the_level() {
             "--json",
             "-q",
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let text = String::from_utf8(o.stdout).unwrap();
-        let s: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+        let s = summary(o, &format!("level {level}"));
         assert_eq!(s["converged"], true, "level {level}: {s}");
         let d = s["max_distance"].as_f64().unwrap();
         let h = s["max_abs_h_interior"].as_f64().unwrap();
@@ -414,13 +418,7 @@ fn solve_flattens_a_planar_boundary() {
 fn solve_spans_boundary_files() {
     for name in ["pavilion.obj", "freeform-annulus.obj"] {
         let o = run(&["solve", data(name).to_str().unwrap(), "--json"]);
-        assert!(
-            o.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let text = String::from_utf8(o.stdout).unwrap();
-        let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+        let last = summary(o, name);
         assert_eq!(last["converged"], true, "{name}: {last}");
     }
 }
@@ -576,9 +574,7 @@ fn coarse_to_fine_runs_every_level_and_reports_its_steps() {
         "--json",
         "-q",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = String::from_utf8(o.stdout).unwrap();
-    let s: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    let s = summary(o, "coarse-to-fine");
     assert_eq!(s["coarse_to_fine"], true);
     let coarse = s["coarse_steps"].as_array().unwrap();
     assert_eq!(coarse.len(), 2, "{s}");
