@@ -143,39 +143,23 @@ impl<T: Scalar> Region<T> {
     /// The sector of face 0's corner `slot`: its vertices `p_0 .. p_k` counter-clockwise,
     /// `k`, and the index of the face's next corner in it.
     pub(crate) fn sector(&self, slot: usize) -> ([u8; MAX_VALENCE + 1], usize, usize) {
-        let x = self.faces[0][slot];
-        let y = self.faces[0][(slot + 1) % 3];
-        let (ring, len, faces) = self.ring(x);
-        // The fan as a list of `faces + 1` spokes (a closed fan repeats its first spoke).
-        let mut e = [0u8; MAX_VALENCE + 2];
-        e[..len].copy_from_slice(&ring[..len]);
-        let mut ne = len;
-        if faces == len && len > 0 {
-            e[len] = ring[0];
-            ne += 1;
-        }
-        let face_at = e[..ne.saturating_sub(1)]
-            .iter()
-            .position(|&p| p == y)
-            .unwrap_or(0);
-        let mut s = face_at;
-        while s > 0 && !self.is_crease(x, e[s]) {
-            s -= 1;
-        }
-        let mut t = face_at + 1;
-        while t + 1 < ne && !self.is_crease(x, e[t]) {
-            t += 1;
-        }
-        let t = t.min(ne.saturating_sub(1)).max(s);
-        let k = (t - s).min(MAX_VALENCE);
-        let mut out = [0u8; MAX_VALENCE + 1];
-        out[..=k].copy_from_slice(&e[s..=s + k]);
-        (out, k, face_at - s)
+        self.sector_at(self.faces[0][slot], self.faces[0][(slot + 1) % 3])
     }
 
     /// The box-spline stencil of face 0 if the patch is regular, with the rotation `r`
     /// (lattice vertices 4, 5, 8 are face corners `r, r + 1, r + 2`).
     fn regular_stencil(&self) -> Option<(usize, [Src; 12])> {
+        let (r, st) = self.regular_stencil_of_tags()?;
+        // A concave corner's spokes follow the flatness rule, not the box spline's.
+        let concave = |v: u8| self.concave[v as usize];
+        let touches_concave = st.iter().any(|s| match *s {
+            Src::Real(a) => concave(a),
+            Src::Phantom(a, b, m) => concave(a) || concave(b) || concave(m),
+        });
+        (!touches_concave).then_some((r, st))
+    }
+
+    fn regular_stencil_of_tags(&self) -> Option<(usize, [Src; 12])> {
         use Src::{Phantom, Real};
         let smooth = [0, 1, 2].map(|k| self.is_smooth_regular(self.faces[0][k]));
         let crease = [0, 1, 2].map(|k| !smooth[k] && self.is_crease_regular(k));

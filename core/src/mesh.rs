@@ -1,7 +1,9 @@
 //! The tagged control mesh (topology and tags): triangles, half-edge adjacency, crease
 //! edges, vertex tags and per-sector gammas, all in storage the caller provides.
 
-use crate::rules::{gamma_of_theta, sector_theta, Beta, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
+use crate::rules::{
+    gamma_of_theta, is_concave_sector, sector_theta, Beta, VertexTag, MAX_VALENCE, REGULAR_GAMMA,
+};
 use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
 
 /// Marks "no half-edge" (a mesh-boundary edge has no twin).
@@ -202,6 +204,11 @@ pub struct TagOptions<'t> {
     pub corner_angles: &'t [(u32, f64)],
     /// The interior weight.
     pub beta: Beta,
+    /// Biermann's flatness modification at concave corners (corner sectors wider than
+    /// [`crate::rules::CONCAVE_MIN_ANGLE`]): gives their limit a tangent plane, at the
+    /// price of signed basis functions there. Off by default; see the README's
+    /// "Concave corners" for what it does to the flow.
+    pub concave_flatness: bool,
 }
 
 /// A validated, tagged triangle control mesh over caller-provided storage.
@@ -218,6 +225,7 @@ pub struct ControlMesh<'a, T: Scalar> {
     face_class: &'a mut [u8],
     gammas: &'a mut [T],
     beta: Beta,
+    concave_flatness: bool,
 }
 
 fn tag_to_u8(t: VertexTag) -> u8 {
@@ -271,6 +279,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         tags: &TagOptions<'_>,
     ) -> Result<Self, MeshError> {
         let mut mesh = Self::build_topology(positions, faces, words, bytes, scalars, tags.beta)?;
+        mesh.concave_flatness = tags.concave_flatness;
         mesh.tag_automatically(tags)?;
         Ok(mesh)
     }
@@ -414,6 +423,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             flags,
             gammas,
             beta,
+            concave_flatness: false,
         };
         for v in 0..nv {
             if mesh.vertex_edge[v] == NONE {
@@ -470,6 +480,10 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             let p = m.target(h);
             // The gamma of p's sector holding this edge is at p's corner of face h / 3.
             if m.tag(p).is_tagged() && m.gammas[next(h) as usize] != T::from_f64(REGULAR_GAMMA) {
+                ok = false;
+            }
+            // A concave corner's spokes get the flatness modification at every level.
+            if ok && m.tag(p) == VertexTag::Corner && m.is_concave_corner(p) {
                 ok = false;
             }
         });
@@ -611,6 +625,13 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
     /// The interior weight this mesh was built with.
     pub fn beta(&self) -> Beta {
         self.beta
+    }
+    /// Whether concave corners get the flatness modification.
+    pub fn concave_flatness(&self) -> bool {
+        self.concave_flatness
+    }
+    pub(crate) fn set_concave_flatness(&mut self, on: bool) {
+        self.concave_flatness = on;
     }
     /// Control point positions.
     pub fn positions(&self) -> &[Vec3<T>] {
@@ -758,6 +779,94 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         }
     }
 
+    /// The sector of `origin(h)` holding the non-crease half-edge `h`, if that vertex is a
+    /// corner and the sector is concave ([`is_concave_sector`]): the sector's spokes
+    /// `p_0 .. p_k` counter-clockwise (its two crease spokes at the ends), `k`, and the
+    /// index `i` of `target(h)` among them.
+    pub(crate) fn concave_sector(&self, h: u32) -> Option<ConcaveSector> {
+        let v = self.origin(h);
+        if !self.concave_flatness || self.tag(v) != VertexTag::Corner || self.is_crease(h) {
+            return None;
+        }
+        const CAP: usize = MAX_VALENCE + 2;
+        let mut spokes = [NONE; CAP];
+        let mut crease = [false; CAP];
+        let mut j = usize::MAX;
+        let mut n = 0;
+        let mut last = NONE;
+        self.for_each_outgoing(v, |m, g| {
+            if n < CAP {
+                if g == h {
+                    j = n;
+                }
+                spokes[n] = m.target(g);
+                crease[n] = m.is_crease(g);
+                n += 1;
+            }
+            last = g;
+        });
+        let open = self.is_boundary_vertex(v);
+        if open && n < CAP {
+            spokes[n] = self.origin(prev(last));
+            crease[n] = true;
+            n += 1;
+        }
+        if j == usize::MAX || n < 3 {
+            return None;
+        }
+        let (s, k) = if open {
+            let mut s = j;
+            while s > 0 && !crease[s] {
+                s -= 1;
+            }
+            let mut t = j;
+            while t + 1 < n && !crease[t] {
+                t += 1;
+            }
+            (s, t - s)
+        } else {
+            // A closed fan: walk both ways modulo n to the bounding creases.
+            let mut s = j;
+            let mut steps = 0;
+            while !crease[s] && steps < n {
+                s = (s + n - 1) % n;
+                steps += 1;
+            }
+            if !crease[s] {
+                return None;
+            }
+            let mut k = 1;
+            while !crease[(s + k) % n] && k < n {
+                k += 1;
+            }
+            (s, k)
+        };
+        if !is_concave_sector(k, self.corner_gamma(h).to_f64()) {
+            return None;
+        }
+        let mut p = [NONE; CAP];
+        for (m, q) in p.iter_mut().enumerate().take(k + 1) {
+            *q = spokes[(s + m) % n];
+        }
+        let i = (j + n - s) % n;
+        Some(ConcaveSector { spokes: p, k, i })
+    }
+
+    /// Whether vertex `v` is a corner with a concave sector that gets the flatness
+    /// modification (always false without [`TagOptions::concave_flatness`]).
+    pub(crate) fn is_concave_corner(&self, v: u32) -> bool {
+        if !self.concave_flatness || self.tag(v) != VertexTag::Corner {
+            return false;
+        }
+        let mut found = false;
+        self.for_each_outgoing(v, |m, h| {
+            if !found && m.concave_sector(h).is_some() {
+                found = true;
+            }
+        });
+        found
+    }
+
     /// The angle of face corner `h` on the control mesh (radians).
     fn corner_angle(&self, h: u32) -> f64 {
         let p = |i: u32| {
@@ -769,6 +878,18 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         let e2 = sub(p(self.origin(prev(h))), o);
         libm::atan2(norm(cross(e1, e2)), dot(e1, e2))
     }
+}
+
+/// A concave corner sector seen from one of its interior spokes (see
+/// [`ControlMesh::concave_sector`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ConcaveSector {
+    /// `p_0 .. p_k`; entries past `k` are [`NONE`].
+    pub spokes: [u32; MAX_VALENCE + 2],
+    /// Faces in the sector.
+    pub k: usize,
+    /// Index of the spoke asked about.
+    pub i: usize,
 }
 
 /// The next half-edge in the same face.

@@ -1,8 +1,11 @@
 //! One level of refinement of a whole tagged mesh, 1-to-4 triangles: extended Loop (same
 //! limit surface, four times the faces) or linear midpoint refinement; tags carry over.
 
-use crate::mesh::{next, prev, ControlMesh, MeshError, MeshLayout, NONE};
-use crate::rules::{interior_edge_weights, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
+use crate::mesh::{next, prev, ConcaveSector, ControlMesh, MeshError, MeshLayout, NONE};
+use crate::rules::{
+    concave_flat_weights, interior_edge_weights, VertexTag, CONCAVE_FLATNESS, MAX_VALENCE,
+    REGULAR_GAMMA,
+};
 use crate::scalar::{add, scale, Scalar, Vec3};
 
 /// Which rules make the new points.
@@ -158,10 +161,18 @@ pub fn refine<'b, T: Scalar>(
                 parent.corner_gamma(next(h)),
             );
             let e8 = T::from_f64(0.125);
-            add(
+            let plain = add(
                 add(scale(wa, pa), scale(wb, pb)),
                 scale(e8, add(pos[c as usize], pos[d as usize])),
-            )
+            );
+            // Biermann's flatness modification on the spokes of a concave corner (an edge
+            // joining two concave corners keeps the plain rule; from the next level on its
+            // halves have one concave end each).
+            match (parent.concave_sector(h), parent.concave_sector(t)) {
+                (Some(cs), None) => flatten(plain, a, &cs, parent.corner_gamma(h), pos),
+                (None, Some(cs)) => flatten(plain, b, &cs, parent.corner_gamma(t), pos),
+                _ => plain,
+            }
         };
         positions[nv + edge_of[h as usize] as usize] = p;
     }
@@ -177,6 +188,7 @@ pub fn refine<'b, T: Scalar>(
     }
     let mut child =
         ControlMesh::build_topology(positions, faces, words, bytes, scalars, parent.beta())?;
+    child.set_concave_flatness(parent.concave_flatness());
     // Tags: child half-edges along parent edges inherit creases; vertex points keep
     // their tag and their corner's gamma; points on crease edges are regular creases.
     child.set_tags(
@@ -221,4 +233,25 @@ pub fn refine<'b, T: Scalar>(
     }
     child.classify_faces();
     Ok(child)
+}
+
+/// The flatness-modified spoke point `(1 - s) plain + s P` of concave corner `corner`
+/// (see [`concave_flat_weights`]).
+fn flatten<T: Scalar>(
+    plain: Vec3<T>,
+    corner: u32,
+    cs: &ConcaveSector,
+    gamma: T,
+    pos: &[Vec3<T>],
+) -> Vec3<T> {
+    let (wc, w0, wk) = concave_flat_weights(cs.k, cs.i, gamma.to_f64());
+    let tangent = add(
+        add(
+            scale(T::from_f64(wc), pos[corner as usize]),
+            scale(T::from_f64(w0), pos[cs.spokes[0] as usize]),
+        ),
+        scale(T::from_f64(wk), pos[cs.spokes[cs.k] as usize]),
+    );
+    let s = T::from_f64(CONCAVE_FLATNESS);
+    add(scale(T::ONE - s, plain), scale(s, tangent))
 }

@@ -2,7 +2,10 @@
 //! one of the four children: the engine behind exact evaluation and stencil tables.
 
 use crate::mesh::ControlMesh;
-use crate::rules::{interior_edge_weights, Beta, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
+use crate::rules::{
+    concave_flat_weights, interior_edge_weights, is_concave_sector, Beta, VertexTag,
+    CONCAVE_FLATNESS, MAX_VALENCE, REGULAR_GAMMA,
+};
 use crate::scalar::Scalar;
 
 /// Most vertices a region can hold: the union of three closed one-rings.
@@ -24,6 +27,9 @@ pub struct Region<T: Scalar> {
     /// Sector gamma at each face corner.
     pub(crate) gamma: [[T; 3]; REGION_FACES],
     pub(crate) tag: [VertexTag; REGION_VERTICES],
+    /// The vertex is a corner with a concave sector: its spokes get Biermann's flatness
+    /// modification, and the region holds its whole fan.
+    pub(crate) concave: [bool; REGION_VERTICES],
     /// Global control vertex of each local vertex (level 0 only).
     pub(crate) origin: [u32; REGION_VERTICES],
     /// Global face of each local face (level 0 only).
@@ -43,6 +49,21 @@ pub struct Rules<T: Scalar> {
 /// Errors of region construction: only a configuration beyond the fixed capacities.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RegionOverflow;
+
+/// How the edge point on an interior spoke of a concave corner is flattened: `(1 - s)`
+/// times the plain rule plus `s` times the tangent-plane part (see
+/// [`crate::rules::concave_flat_weights`]).
+#[derive(Clone, Copy)]
+pub(crate) struct FlatSpoke {
+    /// `s`.
+    pub flatness: f64,
+    /// Weights `(corner, p_0, p_k)` of the tangent-plane part.
+    pub weights: (f64, f64, f64),
+    /// The sector's first crease spoke.
+    pub p0: u8,
+    /// Its last crease spoke.
+    pub pk: u8,
+}
 
 /// A vertex of the refined mesh: a vertex point (`a == b`) or an edge point.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -70,6 +91,7 @@ impl<T: Scalar> Region<T> {
             crease: [0; REGION_FACES],
             gamma: [[T::ZERO; 3]; REGION_FACES],
             tag: [VertexTag::Smooth; REGION_VERTICES],
+            concave: [false; REGION_VERTICES],
             origin: [0; REGION_VERTICES],
             face_origin: [u32::MAX; REGION_FACES],
             beta,
@@ -97,6 +119,23 @@ impl<T: Scalar> Region<T> {
                 return Err(RegionOverflow);
             }
         }
+        // The flatness rule of a concave corner's spoke needs the corner's whole sector.
+        let around_corners = r.nv;
+        for i in 0..around_corners {
+            if !r.concave[i] {
+                continue;
+            }
+            let mut overflow = false;
+            mesh.for_each_outgoing(r.origin[i], |m, h| {
+                let f = h / 3;
+                if !r.has_global_face(m, f) && r.push_face(m, 3 * f).is_err() {
+                    overflow = true;
+                }
+            });
+            if overflow {
+                return Err(RegionOverflow);
+            }
+        }
         Ok(r)
     }
 
@@ -113,6 +152,7 @@ impl<T: Scalar> Region<T> {
         }
         self.origin[self.nv] = g;
         self.tag[self.nv] = mesh.tag(g);
+        self.concave[self.nv] = mesh.is_concave_corner(g);
         self.nv += 1;
         Ok((self.nv - 1) as u8)
     }
@@ -279,9 +319,62 @@ impl<T: Scalar> Region<T> {
 
     /// Whether the edge rule of `{a, b}` is Loop's `3/8, 3/8, 1/8, 1/8`.
     pub(crate) fn edge_is_standard(&self, a: u8, b: u8) -> bool {
+        if self.flat_spoke(a, b).is_some() || self.flat_spoke(b, a).is_some() {
+            return false;
+        }
         let (wa, wb, c, d) = self.edge_rule(a, b);
         let s = T::from_f64(0.375);
         c.is_some() && d.is_some() && wa == s && wb == s
+    }
+
+    /// If `x` is a concave corner and `{x, y}` an interior spoke of a concave sector of
+    /// it: how the spoke's edge point is flattened.
+    pub(crate) fn flat_spoke(&self, x: u8, y: u8) -> Option<FlatSpoke> {
+        if !self.concave[x as usize] || self.is_crease(x, y) {
+            return None;
+        }
+        let (p, k, i) = self.sector_at(x, y);
+        let gamma = self.gamma_at(x, y).to_f64();
+        if i == 0 || i >= k || !is_concave_sector(k, gamma) {
+            return None;
+        }
+        Some(FlatSpoke {
+            flatness: CONCAVE_FLATNESS,
+            weights: concave_flat_weights(k, i, gamma),
+            p0: p[0],
+            pk: p[k],
+        })
+    }
+
+    /// The sector of `x` holding spoke `y`: its spokes `p_0 .. p_k` counter-clockwise,
+    /// `k`, and the index of `y` (of the face `(x, y, next)` when `y` is a crease spoke).
+    pub(crate) fn sector_at(&self, x: u8, y: u8) -> ([u8; MAX_VALENCE + 1], usize, usize) {
+        let (ring, len, faces) = self.ring(x);
+        // The fan as a list of `faces + 1` spokes (a closed fan repeats its first spoke).
+        let mut e = [0u8; MAX_VALENCE + 2];
+        e[..len].copy_from_slice(&ring[..len]);
+        let mut ne = len;
+        if faces == len && len > 0 {
+            e[len] = ring[0];
+            ne += 1;
+        }
+        let face_at = e[..ne.saturating_sub(1)]
+            .iter()
+            .position(|&p| p == y)
+            .unwrap_or(0);
+        let mut s = face_at;
+        while s > 0 && !self.is_crease(x, e[s]) {
+            s -= 1;
+        }
+        let mut t = face_at + 1;
+        while t + 1 < ne && !self.is_crease(x, e[t]) {
+            t += 1;
+        }
+        let t = t.min(ne.saturating_sub(1)).max(s);
+        let k = (t - s).min(MAX_VALENCE);
+        let mut out = [0u8; MAX_VALENCE + 1];
+        out[..=k].copy_from_slice(&e[s..=s + k]);
+        (out, k, face_at - s)
     }
 
     /// Refines toward child `child` of face 0 (0, 1, 2: the corner children at local
@@ -305,6 +398,8 @@ impl<T: Scalar> Region<T> {
         let cbits = (0..3).fold(0u8, |acc, i| acc | (((cbits >> rot(i)) & 1) << i));
         let gam = [gam[rot(0)], gam[rot(1)], gam[rot(2)]];
         push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+        let mut pushed = [0u8; REGION_FACES];
+        pushed[0] = 1 << child;
         for fi in 0..self.nf {
             for ci in 0..4 {
                 if fi == 0 && ci == child {
@@ -313,6 +408,24 @@ impl<T: Scalar> Region<T> {
                 let (vs, cbits, gam) = child_face(self, fi, ci);
                 if vs.iter().any(|v| target.contains(v)) {
                     push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+                    pushed[fi] |= 1 << ci;
+                }
+            }
+        }
+        // A concave corner that made it into the child brings its whole fan (its corner
+        // children), so that its spokes' flatness rule can be formed at the next level.
+        for z in 0..self.nv {
+            if !self.concave[z] || !ids[..out.nv].contains(&vp(z as u8)) {
+                continue;
+            }
+            for fi in 0..self.nf {
+                for ci in 0..3 {
+                    if self.faces[fi][ci] as usize != z || pushed[fi] & (1 << ci) != 0 {
+                        continue;
+                    }
+                    let (vs, cbits, gam) = child_face(self, fi, ci);
+                    push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+                    pushed[fi] |= 1 << ci;
                 }
             }
         }
@@ -332,7 +445,9 @@ impl<T: Scalar> Region<T> {
     fn rule_for(&self, cv: ChildVertex, rules: &mut Rules<T>, i: usize) {
         let push = |rules: &mut Rules<T>, j: u8, w: T| {
             let n = rules.len[i] as usize;
-            if n < MAX_RULE {
+            if let Some(m) = (0..n).find(|&m| rules.idx[i][m] == j) {
+                rules.w[i][m] += w;
+            } else if n < MAX_RULE {
                 rules.idx[i][n] = j;
                 rules.w[i][n] = w;
                 rules.len[i] += 1;
@@ -367,11 +482,30 @@ impl<T: Scalar> Region<T> {
             }
         } else {
             let (wa, wb, c, d) = self.edge_rule(cv.a, cv.b);
-            push(rules, cv.a, wa);
-            push(rules, cv.b, wb);
+            // Biermann's flatness modification on the spokes of a concave corner; an edge
+            // joining two concave corners keeps the plain rule (as in `refine`).
+            let flat = match (self.flat_spoke(cv.a, cv.b), self.flat_spoke(cv.b, cv.a)) {
+                (Some(f), None) => Some((cv.a, f)),
+                (None, Some(f)) => Some((cv.b, f)),
+                _ => None,
+            };
+            let keep = match flat {
+                Some((_, f)) => T::ONE - T::from_f64(f.flatness),
+                None => T::ONE,
+            };
+            let sc = |w: T| if flat.is_some() { keep * w } else { w };
+            push(rules, cv.a, sc(wa));
+            push(rules, cv.b, sc(wb));
             if let (Some(c), Some(d)) = (c, d) {
-                push(rules, c, T::from_f64(0.125));
-                push(rules, d, T::from_f64(0.125));
+                push(rules, c, sc(T::from_f64(0.125)));
+                push(rules, d, sc(T::from_f64(0.125)));
+            }
+            if let Some((x, f)) = flat {
+                let s = T::from_f64(f.flatness);
+                let (wc, w0, wk) = f.weights;
+                push(rules, x, s * T::from_f64(wc));
+                push(rules, f.p0, s * T::from_f64(w0));
+                push(rules, f.pk, s * T::from_f64(wk));
             }
         }
     }
@@ -445,6 +579,7 @@ fn out_vertex<T: Scalar>(
     } else {
         VertexTag::Smooth
     };
+    out.concave[out.nv] = cv.a == cv.b && parent.concave[cv.a as usize];
     out.origin[out.nv] = u32::MAX;
     out.nv += 1;
     Ok((out.nv - 1) as u8)

@@ -111,3 +111,53 @@ pub fn interior_edge_weights<T: Scalar>(
         ),
     }
 }
+
+/// Biermann's flatness weight `s` at concave corners: after each refinement the interior
+/// points of a concave corner's one-ring move the fraction `s` of the way to their
+/// tangent-plane part (the value of the authors' code).
+pub const CONCAVE_FLATNESS: f64 = 0.5;
+
+/// Sectors of a corner wider than this (radians) are concave and get the flatness
+/// modification: `pi` plus 10 degrees, so that `1 / sin(alpha)` in the tangent-plane
+/// projection stays below 6 and a corner on a nearly straight boundary keeps the plain
+/// rules (its extra eigenvalue exceeds `1/2` by less than `0.01`).
+pub const CONCAVE_MIN_ANGLE: f64 = core::f64::consts::PI * (1.0 + 1.0 / 18.0);
+
+/// The sector angle parameter `theta` recovered from a sector's `gamma`
+/// (`gamma = 1/2 - cos(theta) / 4`, so `theta = acos(2 - 4 gamma)`).
+pub fn theta_of_gamma(gamma: f64) -> f64 {
+    libm::acos((2.0 - 4.0 * gamma).clamp(-1.0, 1.0))
+}
+
+/// Whether the sector of `k` faces with gamma `gamma` at a corner vertex is concave:
+/// `alpha = k theta` above [`CONCAVE_MIN_ANGLE`], with at least one interior spoke.
+///
+/// Biermann's rules alone give such a sector an eigenvalue above the tangent pair's `1/2`
+/// (`1/2 + (cos(pi/k) - cos(alpha/k)) / 4`, on the interior spokes with the corner and
+/// both crease spokes at rest), so its limit has no tangent plane; the flatness
+/// modification ([`concave_flat_weights`]) damps that eigenvalue by `1 - s`.
+pub fn is_concave_sector(k: usize, gamma: f64) -> bool {
+    k >= 2 && k as f64 * theta_of_gamma(gamma) > CONCAVE_MIN_ANGLE
+}
+
+/// The tangent-plane part of spoke `i` (`0 < i < k`) of a concave corner sector, as
+/// weights `(corner, p_0, p_k)` of the corner and the two crease spokes of the *parent*
+/// level: `c + A (p_0 - c) / 2 + B (p_k - c) / 2` with `A = sin(alpha - i theta) /
+/// sin(alpha)`, `B = sin(i theta) / sin(alpha)`.
+///
+/// After one refinement the corner stays, the crease spokes become `(c + p_0) / 2` and
+/// `(c + p_k) / 2`, and the sector's tangent eigenvectors are `cos(i theta)` and
+/// `sin(i theta)` on the spokes (eigenvalue `1/2`); the other eigenvectors vanish at the
+/// corner and the crease spokes. So this is the projection of the new one-ring onto the
+/// tangent modes, evaluated at spoke `i`, and the modified edge point is
+/// `(1 - s) e_i + s P_i` with `s` = [`CONCAVE_FLATNESS`]. The corner and the crease
+/// spokes do not move: the boundary stays the cubic B-spline of its control polygon.
+pub fn concave_flat_weights(k: usize, i: usize, gamma: f64) -> (f64, f64, f64) {
+    let theta = theta_of_gamma(gamma);
+    let alpha = k as f64 * theta;
+    let phi = i as f64 * theta;
+    let sa = libm::sin(alpha);
+    let a = libm::sin(alpha - phi) / sa;
+    let b = libm::sin(phi) / sa;
+    (1.0 - 0.5 * (a + b), 0.5 * a, 0.5 * b)
+}

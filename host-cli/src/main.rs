@@ -66,6 +66,9 @@ struct MeshArgs {
     /// Corner sector angles as `vertex:degrees` pairs (see `solve --corner-angle`).
     #[arg(long, value_delimiter = ',')]
     corner_angle: Vec<String>,
+    /// Biermann's flatness modification at concave corners (see `solve --concave-flatness`).
+    #[arg(long)]
+    concave_flatness: bool,
     /// Interior vertex weight.
     #[arg(long, value_enum, default_value = "loop")]
     beta: BetaArg,
@@ -78,6 +81,12 @@ struct FlowArgs {
     /// makes at that corner (e.g. `0:90` for a square roof's corner).
     #[arg(long, value_delimiter = ',')]
     corner_angle: Vec<String>,
+    /// Biermann's flatness modification at corners whose sector is wider than 190 degrees
+    /// (concave): their limit gets a tangent plane (the plain rules leave it without one),
+    /// at the price of signed basis functions there. Off by default: on the umbrella it
+    /// helps from level 2 on and breaks levels 0 and 1 (see the README).
+    #[arg(long)]
+    concave_flatness: bool,
     /// Refine the initial control mesh this many times (extended Loop) before the flow.
     #[arg(long, default_value_t = 0)]
     level: u32,
@@ -357,6 +366,7 @@ fn with_mesh<T: Scalar + Display>(
         creases: &creases,
         corners: &args.corner,
         corner_angles: &angles,
+        concave_flatness: args.concave_flatness,
         beta: match args.beta {
             BetaArg::Loop => Beta::Loop,
             BetaArg::Warren => Beta::Warren,
@@ -587,6 +597,7 @@ fn run(cli: Cli) -> Result<()> {
                 creases: [read.creases, parse_creases(&crease).map_err(exit::usage)?].concat(),
                 corners,
                 corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
+                concave_flatness: flow.concave_flatness,
                 level: flow.level,
                 coarse_to_fine: flow.coarse_to_fine,
                 flow: flow_options(&flow).map_err(exit::usage)?,
@@ -614,6 +625,7 @@ fn run(cli: Cli) -> Result<()> {
                 creases: vec![],
                 corners: init.corners,
                 corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
+                concave_flatness: flow.concave_flatness,
                 level: flow.level,
                 coarse_to_fine: flow.coarse_to_fine,
                 flow: flow_options(&flow).map_err(exit::usage)?,

@@ -387,6 +387,7 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
         creases: job.creases.clone(),
         corners: job.corners.clone(),
         corner_angles: job.corner_angles.clone(),
+        concave_flatness: job.concave_flatness,
         level: job.level,
         coarse_to_fine: job.coarse_to_fine,
         flow: job.flow,

@@ -37,6 +37,8 @@ pub struct Job {
     pub corners: Vec<u32>,
     /// Corner sector angles (radians) replacing the measured ones, per vertex.
     pub corner_angles: Vec<(u32, f64)>,
+    /// Biermann's flatness modification at concave corners.
+    pub concave_flatness: bool,
     /// Loop refinements before the flow (same limit surface, more unknowns).
     pub level: u32,
     /// Run the flow at every coarser level first and refine its solution, instead of
@@ -184,6 +186,7 @@ pub fn run_with<T: Scalar + Display, R>(
         creases: &job.creases,
         corners: &job.corners,
         corner_angles: &job.corner_angles,
+        concave_flatness: job.concave_flatness,
         ..Default::default()
     };
     let l = MeshLayout::new(job.mesh.positions.len(), job.mesh.faces.len());
@@ -241,6 +244,7 @@ pub fn run_with<T: Scalar + Display, R>(
             "faces": mesh.face_count(),
             "steps": steps,
             "coarse_to_fine": job.coarse_to_fine,
+            "concave_flatness": job.concave_flatness,
             "coarse_steps": *coarse_steps.borrow(),
             "converged": converged,
             "last_normal_change": last_change.to_f64(),

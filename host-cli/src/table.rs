@@ -49,6 +49,7 @@ pub fn run(
                 creases: vec![],
                 corners: init.corners,
                 corner_angles: vec![],
+                concave_flatness: false,
                 level,
                 coarse_to_fine,
                 flow,

@@ -235,6 +235,38 @@ pub fn grid(m: usize, n: usize, height: impl Fn(f64, f64) -> f64) -> MeshData {
     MeshData { positions, faces }
 }
 
+/// An L-shaped grid: the `2m x 2m` squares over `[0, 2m]^2` without the quarter
+/// `[m, 2m]^2`, split like [`grid`] and lifted by `z = height(x, y)`. Returns the mesh and
+/// its re-entrant vertex `(m, m)`: four faces spanning 270 degrees, which becomes a
+/// concave corner when tagged as one.
+pub fn l_shape(m: usize, height: impl Fn(f64, f64) -> f64) -> (MeshData, u32) {
+    let n = 2 * m;
+    let inside = |i: usize, j: usize| !(i > m && j > m);
+    let mut id = vec![u32::MAX; (n + 1) * (n + 1)];
+    let mut positions = vec![];
+    for j in 0..=n {
+        for i in 0..=n {
+            if inside(i, j) {
+                id[j * (n + 1) + i] = positions.len() as u32;
+                let (x, y) = (i as f64, j as f64);
+                positions.push([x, y, height(x, y)]);
+            }
+        }
+    }
+    let v = |i: usize, j: usize| id[j * (n + 1) + i];
+    let mut faces = vec![];
+    for j in 0..n {
+        for i in 0..n {
+            if i >= m && j >= m {
+                continue;
+            }
+            faces.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
+            faces.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
+        }
+    }
+    (MeshData { positions, faces }, v(m, m))
+}
+
 /// An open fan: a centre of valence `n` and a boundary ring of `n` vertices, each on two
 /// faces, lifted a little off the plane.
 pub fn open_fan(n: usize, k_faces: usize) -> MeshData {

@@ -5,7 +5,7 @@
 use soapfilm_core::mesh::TagOptions;
 use soapfilm_core::refine::Refinement;
 use soapfilm_core::tables::{point_stencil, FacePoint, StencilWorkspace};
-use soapfilm_core::{evaluate, ControlMesh, VertexTag};
+use soapfilm_core::{evaluate, vertex_limit, ControlMesh, VertexTag};
 use soapfilm_tests::*;
 
 /// A named mesh with its extra creases and corners.
@@ -14,6 +14,7 @@ type Sample = (&'static str, MeshData, Vec<[u32; 2]>, Vec<u32>);
 fn sample_meshes() -> Vec<Sample> {
     let g = grid(4, 4, |x, y| 0.2 * (x - 2.0) * (y - 1.5));
     let crease: Vec<[u32; 2]> = (10..14).map(|i| [i, i + 1]).collect();
+    let (l, l_corner) = l_shape(2, |x, y| 0.1 * x * y - 0.03 * x * x + 0.02 * y * y);
     vec![
         (
             "tetrahedron",
@@ -41,6 +42,7 @@ fn sample_meshes() -> Vec<Sample> {
         ("fan k=6", open_fan(7, 6), vec![], vec![]),
         ("closed fan 5", open_fan(5, 5), vec![], vec![]),
         ("grid crease corner", g, crease, vec![12]),
+        ("L concave corner", l, vec![], vec![l_corner]),
     ]
 }
 
@@ -81,11 +83,15 @@ fn partition_of_unity_linear_precision_non_negativity() {
         let tags = TagOptions {
             creases: &creases,
             corners: &corners,
+            // Only the L's concave corner is affected.
+            concave_flatness: true,
             ..Default::default()
         };
         let mut store = Store::<f64>::new(&data);
         let mesh = store.mesh(&tags).unwrap();
         let mut worst = [0.0f64; 3];
+        let corners_concave = name.contains("concave");
+        let mut most_negative = 0.0f64;
         for (f, u, v) in sample_points(mesh.face_count(), 7) {
             let (n, singular) = point_stencil(
                 &mesh,
@@ -108,11 +114,18 @@ fn partition_of_unity_linear_precision_non_negativity() {
                         lin[k][d] += wts[i][k] * mesh.positions()[verts[i] as usize][d];
                     }
                 }
-                assert!(
-                    wts[i][0] >= -1e-14,
-                    "{name}: negative basis value {} at {f} {u} {v}",
-                    wts[i][0]
-                );
+                // The flatness modification projects a concave corner's spokes onto its
+                // tangent plane, which extrapolates from the two boundary tangents: its
+                // weights are signed, so non-negativity holds everywhere else.
+                if corners_concave {
+                    most_negative = most_negative.min(wts[i][0]);
+                } else {
+                    assert!(
+                        wts[i][0] >= -1e-14,
+                        "{name}: negative basis value {} at {f} {u} {v}",
+                        wts[i][0]
+                    );
+                }
             }
             worst[0] = worst[0].max((sum[0] - 1.0).abs());
             let kmax = if singular { 3 } else { 6 };
@@ -128,7 +141,8 @@ fn partition_of_unity_linear_precision_non_negativity() {
             }
         }
         println!(
-            "{name}: unity {:.1e}, derivative sums {:.1e}, table vs direct {:.1e}",
+            "{name}: unity {:.1e}, derivative sums {:.1e}, table vs direct {:.1e}, \
+             most negative value {most_negative:.1e}",
             worst[0], worst[1], worst[2]
         );
         assert!(worst[0] < 1e-13, "{name}: sum of basis {}", worst[0]);
@@ -263,6 +277,8 @@ fn boundary_is_the_cubic_bspline_of_its_polygon() {
         let tags = TagOptions {
             creases: &creases,
             corners: &corners,
+            // Only the L's concave corner is affected.
+            concave_flatness: true,
             ..Default::default()
         };
         let data = perturb(data, 0.05, 11);
@@ -321,6 +337,8 @@ fn derivatives_agree_with_finite_differences() {
         let tags = TagOptions {
             creases: &creases,
             corners: &corners,
+            // Only the L's concave corner is affected.
+            concave_flatness: true,
             ..Default::default()
         };
         let mut store = Store::<f64>::new(&data);
@@ -391,6 +409,8 @@ fn c1_across_every_shared_edge() {
         let tags = TagOptions {
             creases: &creases,
             corners: &corners,
+            // Only the L's concave corner is affected.
+            concave_flatness: true,
             ..Default::default()
         };
         let mut store = Store::<f64>::new(&data);
@@ -491,6 +511,8 @@ fn f32_agrees_with_f64() {
         let tags = TagOptions {
             creases: &creases,
             corners: &corners,
+            // Only the L's concave corner is affected.
+            concave_flatness: true,
             ..Default::default()
         };
         let mut s64 = Store::<f64>::new(&data);
@@ -524,5 +546,57 @@ fn f32_agrees_with_f64() {
         println!("{name}: f32 vs f64 {worst:.1e}");
         // About 16 f32 ulps at unit scale: f32 precision, not a loose bound.
         assert!(worst < 2e-6, "{name}: f32 differs from f64 by {worst}");
+    }
+}
+
+/// Angle between the limit normal at `2^-level` from the corner, on each face of its
+/// sector, and the corner's normal (the plane of its two boundary tangents); the worst
+/// over the faces, per level.
+fn corner_normal_defects(data: &MeshData, tags: &TagOptions<'_>, corner: u32) -> Vec<f64> {
+    let mut store = Store::<f64>::new(data);
+    let mesh = store.mesh(tags).unwrap();
+    let (_, n0) = vertex_limit(&mesh, corner).unwrap();
+    let mut out = vec![];
+    for level in [3, 6, 9, 12, 15, 18] {
+        let t = 2f64.powi(-level);
+        let mut worst: f64 = 0.0;
+        for f in 0..mesh.face_count() {
+            let Some(slot) = mesh.face(f).iter().position(|&v| v == corner) else {
+                continue;
+            };
+            let (u, v) = match slot {
+                0 => (t, t),
+                1 => (1.0 - 2.0 * t, t),
+                _ => (t, 1.0 - 2.0 * t),
+            };
+            let n = evaluate(&mesh, f, u, v).unwrap().normal();
+            let c = n[0] * n0[0] + n[1] * n0[1] + n[2] * n0[2];
+            worst = worst.max(c.clamp(-1.0, 1.0).acos());
+        }
+        out.push(worst);
+    }
+    out
+}
+
+#[test]
+fn concave_corners_have_a_tangent_plane() {
+    // Biermann's rules alone leave the interior spokes of a sector wider than pi with an
+    // eigenvalue above the tangent pair's 1/2, so the normals next to the corner do not
+    // tend to the plane of the two boundary tangents; the flatness modification does.
+    let (data, corner) = l_shape(2, |x, y| 0.1 * x * y - 0.03 * x * x + 0.02 * y * y);
+    for degrees in [270.0, 300.0, 330.0] {
+        let angles = [(corner, f64::to_radians(degrees))];
+        let tags = TagOptions {
+            corners: &[corner],
+            corner_angles: &angles,
+            concave_flatness: true,
+            ..Default::default()
+        };
+        let d = corner_normal_defects(&data, &tags, corner);
+        println!("{degrees} degrees: normal defects at 2^-3 .. 2^-18: {d:?}");
+        for w in d.windows(2) {
+            assert!(w[1] < w[0], "{degrees} degrees: defects do not fall: {d:?}");
+        }
+        assert!(d[5] < 1e-3, "{degrees} degrees: no tangent plane: {d:?}");
     }
 }

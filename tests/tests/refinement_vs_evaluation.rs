@@ -140,3 +140,24 @@ fn interior_creases_and_user_corners() {
     };
     assert_dyadic("grid with interior crease and corner", data, tags, 3);
 }
+
+#[test]
+fn concave_corner_with_the_flatness_modification() {
+    // The re-entrant corner of an L: 4 faces over 270 degrees, tagged as a corner.
+    let (data, corner) = l_shape(2, |x, y| 0.1 * x * y - 0.03 * x * x + 0.02 * y * y);
+    let tags = TagOptions {
+        corners: &[corner],
+        concave_flatness: true,
+        ..Default::default()
+    };
+    assert_dyadic("L-shape concave corner", data.clone(), tags, 3);
+    // The same with a 300-degree sector forced on a corner of 4 faces.
+    let angles = [(corner, 300f64.to_radians())];
+    let tags = TagOptions {
+        corners: &[corner],
+        corner_angles: &angles,
+        concave_flatness: true,
+        ..Default::default()
+    };
+    assert_dyadic("L-shape 300-degree corner", data, tags, 3);
+}
