@@ -586,3 +586,55 @@ fn coarse_to_fine_runs_every_level_and_reports_its_steps() {
     let d = s["max_distance"].as_f64().unwrap();
     assert!(d < 1e-5, "distance {d}");
 }
+
+/// An L-shaped saddle `z = 0.3 x y` over `[-1, 1]^2` without its `x, y > 0` quarter, 4 x 4
+/// squares per quarter, its re-entrant vertex tagged as a corner (270 degrees).
+fn l_saddle_obj() -> String {
+    let (m, n) = (4usize, 8usize);
+    let mut ids = std::collections::HashMap::new();
+    let mut text = String::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            if !(i > m && j > m) {
+                ids.insert((i, j), ids.len() + 1);
+                let (x, y) = (i as f64 / m as f64 - 1.0, j as f64 / m as f64 - 1.0);
+                text += &format!("v {x} {y} {}\n", 0.3 * x * y);
+            }
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            if i >= m && j >= m {
+                continue;
+            }
+            let v = |a: usize, b: usize| ids[&(a, b)];
+            text += &format!("f {} {} {}\n", v(i, j), v(i + 1, j), v(i + 1, j + 1));
+            text += &format!("f {} {} {}\n", v(i, j), v(i + 1, j + 1), v(i, j + 1));
+        }
+    }
+    text + &format!("# corners: {}\n", ids[&(m, m)])
+}
+
+#[test]
+fn concave_flatness_is_opt_in_and_reported() {
+    let input = tmp("l-saddle.obj", &l_saddle_obj());
+    let input = input.to_str().unwrap();
+    let run_with = |extra: &[&str]| {
+        let mut args = vec!["solve", input, "--level", "1", "--json", "-q"];
+        args.extend_from_slice(extra);
+        summary(run(&args), "L-shaped saddle")
+    };
+    let plain = run_with(&[]);
+    let flat = run_with(&["--concave-flatness"]);
+    assert_eq!(plain["concave_flatness"], false);
+    assert_eq!(flat["concave_flatness"], true);
+    assert_eq!(plain["converged"], true);
+    assert_eq!(flat["converged"], true);
+    // The modification changes the basis next to the corner, so the solution moves.
+    assert_ne!(plain["positions_hash"], flat["positions_hash"]);
+    let (hp, hf) = (
+        plain["max_abs_h_interior"].as_f64().unwrap(),
+        flat["max_abs_h_interior"].as_f64().unwrap(),
+    );
+    assert!(hp < 0.1 && hf < 0.1, "interior max|H| {hp} / {hf}");
+}
