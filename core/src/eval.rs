@@ -22,8 +22,10 @@ pub enum EvalError {
         /// The vertex asked for.
         vertex: u32,
     },
-    /// A neighbourhood exceeded the fixed region capacity (cannot happen for meshes that
-    /// passed validation; reported instead of a panic).
+    /// A neighbourhood exceeded the fixed region capacity. It cannot happen for meshes
+    /// that passed validation, unless [`crate::TagOptions::concave_flatness`] adds the
+    /// whole fans of concave corners to regions whose corners have high valences; it is
+    /// reported instead of a panic.
     RegionOverflow,
     /// A caller-provided buffer is too small.
     Capacity {
