@@ -36,8 +36,20 @@ def turn_deg(pts, i):
     return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
-def write(name, description, loops, corners=()):
-    """Writes data/NAME.obj: loops of points, corners as (loop, index) pairs."""
+def tangent_angle_deg(pts, i):
+    """Angle (degrees) at point i between the polygon's edges to its two neighbours: the
+    angle between the limit curve's two tangents where it interpolates corner i."""
+    n = len(pts)
+    a = [pts[i - 1][k] - pts[i][k] for k in range(3)]
+    b = [pts[(i + 1) % n][k] - pts[i][k] for k in range(3)]
+    c = sum(x * y for x, y in zip(a, b)) / (math.hypot(*a) * math.hypot(*b))
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def write(name, description, loops, corners=(), tangent_angles=False):
+    """Writes data/NAME.obj: loops of points, corners as (loop, index) pairs; with
+    `tangent_angles`, a `# corner-angles:` line gives each corner the angle between its
+    two boundary tangents as its sector angle."""
     lines = ["# soapfilm boundary: " + name + " (written by data/make_models.py)"]
     lines += ["# " + d for d in description]
     lines.append("# `l` records: closed loops of cubic B-spline control points.")
@@ -53,6 +65,13 @@ def write(name, description, loops, corners=()):
         lines.append("l " + " ".join(idx + [idx[0]]))
     if corners:
         lines.append("# corners: " + " ".join(str(base[l] + i + 1) for l, i in corners))
+    if tangent_angles:
+        lines.append(
+            "# corner-angles: "
+            + " ".join(
+                "%d:%.1f" % (base[l] + i + 1, tangent_angle_deg(loops[l], i)) for l, i in corners
+            )
+        )
     with open(os.path.join(HERE, name + ".obj"), "w") as f:
         f.write("\n".join(lines) + "\n")
     for li, pts in enumerate(loops):
@@ -122,9 +141,14 @@ def umbrella():
         [
             "Umbrella (Fig 4.3(b)): 8 corners (rib tips) on the unit circle at z = 0;",
             "between them arcs bulging up to z = 0.25 and out to radius 1.12, 6 intervals each.",
+            "The film meets each tip in the convex angle between the two hem arcs' tangents,",
+            "which `# corner-angles:` gives as the tips' sector angle (the initial control",
+            "mesh would measure 174 to 199 degrees, putting some identical tips on the",
+            "concave side).",
         ],
         [pts],
         corners,
+        tangent_angles=True,
     )
 
 

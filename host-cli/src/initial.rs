@@ -13,6 +13,8 @@ pub struct Initial {
     pub mesh: ObjMesh,
     /// Corner vertices (mesh numbering).
     pub corners: Vec<u32>,
+    /// Corner sector angles from the file (mesh numbering, radians).
+    pub corner_angles: Vec<(u32, f64)>,
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -51,6 +53,7 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
                 faces: file.faces.clone(),
             },
             corners: file.corners.clone(),
+            corner_angles: file.corner_angles.clone(),
         });
     }
     let loops: Vec<Vec<[f64; 3]>> = file
@@ -128,7 +131,13 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
             vec![0usize, second],
         )
     };
+    let mut corner_angles = vec![];
     for (li, l) in file.loops.iter().enumerate() {
+        for &(v, a) in &file.corner_angles {
+            if let Some(k) = l.iter().position(|&x| x == v) {
+                corner_angles.push(((firsts[li] + k) as u32, a));
+            }
+        }
         for &c in &file.corners {
             if let Some(k) = l.iter().position(|&x| x == c) {
                 corners.push((firsts[li] + k) as u32);
@@ -140,7 +149,11 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
     }
     corners.sort_unstable();
     corners.dedup();
-    Ok(Initial { mesh, corners })
+    Ok(Initial {
+        mesh,
+        corners,
+        corner_angles,
+    })
 }
 
 /// A disk of 6, 5, 4 or 3 lattice sectors (no interior vertex of valence above 6) when

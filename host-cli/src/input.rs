@@ -162,6 +162,8 @@ struct ObjScan {
     chains: Vec<(usize, Vec<usize>)>,
     /// Per `# corners:` entry: its line and file vertex index.
     corners: Vec<(usize, usize)>,
+    /// Per `# corner-angles:` entry: its line, file vertex index and angle (radians).
+    corner_angles: Vec<(usize, usize, f64)>,
     /// The text for tobj.
     clean: String,
 }
@@ -172,6 +174,7 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
         faces: vec![],
         chains: vec![],
         corners: vec![],
+        corner_angles: vec![],
         clean: String::with_capacity(text.len()),
     };
     for (i, raw) in text.lines().enumerate() {
@@ -184,6 +187,11 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
                 for tok in list.split_whitespace() {
                     s.corners
                         .push((line, resolve_index(tok, s.positions.len(), line)?));
+                }
+            }
+            if let Some(list) = rest.trim().strip_prefix("corner-angles:") {
+                for (v, a) in crate::obj::parse_corner_angle_list(list, s.positions.len(), line)? {
+                    s.corner_angles.push((line, v, a));
                 }
             }
             s.clean.push('\n');
@@ -378,6 +386,10 @@ fn read_obj(path: &Path) -> Result<Input> {
     for &(line, i) in &scan.corners {
         corners.push(mesh_vertex(line, i)?);
     }
+    let mut corner_angles = vec![];
+    for &(line, i, a) in &scan.corner_angles {
+        corner_angles.push((mesh_vertex(line, i)?, a));
+    }
     let dropped = scan.positions.len() - w.positions.len();
     Ok(Input {
         file: ObjFile {
@@ -385,6 +397,7 @@ fn read_obj(path: &Path) -> Result<Input> {
             faces: w.faces,
             loops: vec![],
             corners,
+            corner_angles,
         },
         creases,
         sources,
@@ -746,6 +759,7 @@ fn read_gltf(path: &Path) -> Result<Input> {
             faces: w.faces,
             loops: vec![],
             corners,
+            corner_angles: vec![],
         },
         creases,
         sources,

@@ -293,6 +293,17 @@ enum Command {
 }
 
 /// `vertex:degrees` pairs to `(vertex, radians)`.
+/// The file's corner angles, with the command line's replacing them vertex by vertex.
+fn merge_corner_angles(file: &[(u32, f64)], cli: Vec<(u32, f64)>) -> Vec<(u32, f64)> {
+    let mut out: Vec<(u32, f64)> = file
+        .iter()
+        .copied()
+        .filter(|(v, _)| !cli.iter().any(|(c, _)| c == v))
+        .collect();
+    out.extend(cli);
+    out
+}
+
 fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
     list.iter()
         .map(|s| {
@@ -596,7 +607,10 @@ fn run(cli: Cli) -> Result<()> {
                 mesh: init.mesh,
                 creases: [read.creases, parse_creases(&crease).map_err(exit::usage)?].concat(),
                 corners,
-                corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
+                corner_angles: merge_corner_angles(
+                    &init.corner_angles,
+                    parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
+                ),
                 concave_flatness: flow.concave_flatness,
                 level: flow.level,
                 coarse_to_fine: flow.coarse_to_fine,
@@ -624,7 +638,10 @@ fn run(cli: Cli) -> Result<()> {
                 mesh: init.mesh,
                 creases: vec![],
                 corners: init.corners,
-                corner_angles: parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
+                corner_angles: merge_corner_angles(
+                    &init.corner_angles,
+                    parse_corner_angles(&flow.corner_angle).map_err(exit::usage)?,
+                ),
                 concave_flatness: flow.concave_flatness,
                 level: flow.level,
                 coarse_to_fine: flow.coarse_to_fine,

@@ -98,6 +98,7 @@ fn mesh_file(mesh: ObjMesh, corners: Vec<u32>) -> ObjFile {
         faces: mesh.faces,
         loops: vec![],
         corners,
+        corner_angles: vec![],
     }
 }
 
@@ -719,6 +720,17 @@ mod tests {
                 _ => 0,
             };
             assert_eq!(corners.len(), want, "{name}: corners {corners:?}");
+            // Only the umbrella's file gives its corners' angles: the 91.4 degrees between
+            // the two hem arcs' tangents at each rib tip.
+            let angles = &m.file.corner_angles;
+            if name == "umbrella" {
+                assert_eq!(angles.len(), 8);
+                for &(_, a) in angles {
+                    assert!((a.to_degrees() - 91.4).abs() < 1e-9, "{name}: angle {a}");
+                }
+            } else {
+                assert!(angles.is_empty(), "{name}: corner angles {angles:?}");
+            }
             if m.file.faces.is_empty() {
                 let n = m.file.loops[0].len();
                 assert!((16..=48).contains(&n), "{name}: {n} points per loop");

@@ -22,6 +22,33 @@ pub struct ObjFile {
     pub loops: Vec<Vec<u32>>,
     /// Vertices named by `# corners: i j ...` lines (1-based in the file, 0-based here).
     pub corners: Vec<u32>,
+    /// Corner sector angles from `# corner-angles: i:deg ...` lines: vertex (0-based here)
+    /// and angle in radians.
+    pub corner_angles: Vec<(u32, f64)>,
+}
+
+/// Parses the entries of a `# corner-angles:` line: `vertex:degrees` pairs, the vertex
+/// 1-based (as in `f` and `l`), the angle in `(0, 360)`.
+pub(crate) fn parse_corner_angle_list(
+    list: &str,
+    nv: usize,
+    line: usize,
+) -> Result<Vec<(usize, f64)>> {
+    let mut out = vec![];
+    for tok in list.split_whitespace() {
+        let (v, deg) = tok.split_once(':').with_context(|| {
+            format!("line {line}: corner angle `{tok}` is not `vertex:degrees`")
+        })?;
+        let i = parse_index(v, nv, line)? as usize;
+        let d: f64 = deg
+            .parse()
+            .with_context(|| format!("line {line}: corner angle `{deg}` is not a number"))?;
+        if !(d > 0.0 && d < 360.0) {
+            bail!("line {line}: corner angle {deg} is not between 0 and 360 degrees");
+        }
+        out.push((i, d.to_radians()));
+    }
+    Ok(out)
 }
 
 fn parse_index(tok: &str, nv: usize, line: usize) -> Result<u32> {
@@ -44,19 +71,26 @@ fn parse_index(tok: &str, nv: usize, line: usize) -> Result<u32> {
 
 /// Parses OBJ text. Faces must be triangles; `l` records are closed boundary loops of
 /// B-spline control points (the last index may repeat the first); a comment line
-/// `# corners: 3 7` marks vertices (1-based, as in `f` and `l`) as corners. `vt`, `vn`,
+/// `# corners: 3 7` marks vertices (1-based, as in `f` and `l`) as corners, and
+/// `# corner-angles: 3:90 7:120` gives corners their sector angles in degrees. `vt`, `vn`,
 /// `o`, `g`, `s`, `usemtl`, `mtllib` and other comments are ignored.
 pub fn parse_any(text: &str) -> Result<ObjFile> {
     let mut positions = vec![];
     let mut faces = vec![];
     let mut loops = vec![];
     let mut corners = vec![];
+    let mut corner_angles = vec![];
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         if let Some(rest) = raw.trim().strip_prefix('#') {
             if let Some(list) = rest.trim().strip_prefix("corners:") {
                 for tok in list.split_whitespace() {
                     corners.push(parse_index(tok, positions.len(), line)?);
+                }
+            }
+            if let Some(list) = rest.trim().strip_prefix("corner-angles:") {
+                for (v, a) in parse_corner_angle_list(list, positions.len(), line)? {
+                    corner_angles.push((v as u32, a));
                 }
             }
             continue;
@@ -119,6 +153,7 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
         faces,
         loops,
         corners,
+        corner_angles,
     })
 }
 

@@ -80,6 +80,7 @@ pub fn fit_file(file: &ObjFile, kink_deg: f64, name: &str) -> Result<ObjFile> {
         faces: vec![],
         loops: vec![],
         corners: vec![],
+        corner_angles: vec![],
     };
     for (li, l) in file.loops.iter().enumerate() {
         let curve: Vec<[f64; 3]> = l.iter().map(|&i| file.positions[i as usize]).collect();
@@ -104,6 +105,11 @@ pub fn fit_file(file: &ObjFile, kink_deg: f64, name: &str) -> Result<ObjFile> {
         out.loops
             .push((0..l.len() as u32).map(|k| base + k).collect());
         out.corners.extend(corners.iter().map(|&k| base + k));
+        for &(v, a) in &file.corner_angles {
+            if let Some(k) = l.iter().position(|&x| x == v) {
+                out.corner_angles.push((base + k as u32, a));
+            }
+        }
     }
     Ok(out)
 }

@@ -48,7 +48,7 @@ pub fn run(
                 mesh: init.mesh,
                 creases: vec![],
                 corners: init.corners,
-                corner_angles: vec![],
+                corner_angles: init.corner_angles,
                 concave_flatness: false,
                 level,
                 coarse_to_fine,

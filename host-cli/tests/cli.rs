@@ -638,3 +638,78 @@ fn concave_flatness_is_opt_in_and_reported() {
     );
     assert!(hp < 0.1 && hf < 0.1, "interior max|H| {hp} / {hf}");
 }
+
+/// A square boundary loop of 16 control points, corners at its four vertices (1-based 1,
+/// 5, 9, 13), the middle of each side raised; `extra` is appended (tag lines).
+fn square_loop(extra: &str) -> String {
+    let mut text = String::new();
+    let side = |t: f64| 0.3 * (std::f64::consts::PI * t).sin();
+    for (k, (x0, y0, dx, dy)) in [
+        (-1.0, -1.0, 1.0, 0.0),
+        (1.0, -1.0, 0.0, 1.0),
+        (1.0, 1.0, -1.0, 0.0),
+        (-1.0, 1.0, 0.0, -1.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        for j in 0..4 {
+            let t = j as f64 / 4.0;
+            let z = side(t) * if k % 2 == 0 { 1.0 } else { -1.0 };
+            text += &format!("v {} {} {z}\n", x0 + 2.0 * t * dx, y0 + 2.0 * t * dy);
+        }
+    }
+    text += "l 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 1\n# corners: 1 5 9 13\n";
+    text + extra
+}
+
+#[test]
+fn corner_angles_in_a_file_are_the_command_line_ones() {
+    let solve = |file: &str, extra: &[&str]| {
+        let p = tmp(
+            file,
+            &square_loop(if file.contains("tagged") {
+                "# corner-angles: 1:60 9:60\n"
+            } else {
+                ""
+            }),
+        );
+        let mut args = vec!["solve", p.to_str().unwrap(), "--json", "-q"];
+        args.extend_from_slice(extra);
+        summary(run(&args), file)["positions_hash"].clone()
+    };
+    let plain = solve("square-plain.obj", &[]);
+    let tagged = solve("square-tagged.obj", &[]);
+    let by_flag = solve("square-plain.obj", &["--corner-angle", "0:60,8:60"]);
+    assert_ne!(
+        plain, tagged,
+        "the file's angles did not change the surface"
+    );
+    assert_eq!(tagged, by_flag, "file and command line disagree");
+    // The command line replaces the file's angle vertex by vertex.
+    let overridden = solve("square-tagged.obj", &["--corner-angle", "0:60,8:75"]);
+    let by_flags = solve("square-plain.obj", &["--corner-angle", "0:60,8:75"]);
+    assert_eq!(overridden, by_flags);
+    for (tag, needle) in [
+        (
+            "# corner-angles: 1:400\n",
+            "line 19: corner angle 400 is not between 0 and 360",
+        ),
+        (
+            "# corner-angles: 1-90\n",
+            "line 19: corner angle `1-90` is not `vertex:degrees`",
+        ),
+        (
+            "# corner-angles: 1:wide\n",
+            "line 19: corner angle `wide` is not a number",
+        ),
+        (
+            "# corner-angles: 99:90\n",
+            "line 19: vertex index 99 out of range",
+        ),
+        ("# corner-angles: 2:90\n", "not a corner"),
+    ] {
+        let p = tmp("square-bad.obj", &square_loop(tag));
+        assert_fails(&["solve", p.to_str().unwrap(), "-q"], needle);
+    }
+}
