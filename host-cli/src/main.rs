@@ -83,8 +83,9 @@ struct FlowArgs {
     corner_angle: Vec<String>,
     /// Biermann's flatness modification at corners whose sector is wider than 190 degrees
     /// (concave): their limit gets a tangent plane (the plain rules leave it without one),
-    /// at the price of signed basis functions there. Off by default: on the umbrella it
-    /// helps from level 2 on and breaks levels 0 and 1 (see the README).
+    /// at the price of signed basis functions there. Off by default: on the umbrella with
+    /// the angles measured on its control mesh it helped from level 2 on and broke levels
+    /// 0 and 1 (see the README).
     #[arg(long)]
     concave_flatness: bool,
     /// Refine the initial control mesh this many times (extended Loop) before the flow.
