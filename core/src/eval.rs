@@ -4,7 +4,7 @@
 use crate::boxspline;
 use crate::mesh::ControlMesh;
 use crate::region::{Region, RegionOverflow, REGION_VERTICES};
-use crate::rules::{VertexTag, MAX_VALENCE, REGULAR_GAMMA};
+use crate::rules::{theta_of_gamma, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
 use crate::scalar::{add, cross, normalize, scale, Scalar, Vec3};
 
 /// Why a limit evaluation failed.
@@ -310,7 +310,7 @@ impl<T: Scalar> Region<T> {
                 }
                 // Tangent basis (L_a, L_c) of the sector and the angle of each ring vertex.
                 let g = self.gamma[0][slot].to_f64();
-                let theta_geom = libm::acos((2.0 - 4.0 * g).clamp(-1.0, 1.0));
+                let theta_geom = theta_of_gamma(g);
                 let mut la = [0.0f64; REGION_VERTICES];
                 let mut lc = [0.0f64; REGION_VERTICES];
                 let theta;

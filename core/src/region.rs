@@ -107,36 +107,31 @@ impl<T: Scalar> Region<T> {
         }
         r.push_face(mesh, 3 * face as u32)?;
         for &c in &corners {
-            let mut overflow = false;
-            mesh.for_each_outgoing(c, |m, h| {
-                let f = h / 3;
-                if f as usize != face && !r.has_global_face(m, f) && r.push_face(m, 3 * f).is_err()
-                {
-                    overflow = true;
-                }
-            });
-            if overflow {
-                return Err(RegionOverflow);
-            }
+            r.push_fan(mesh, c)?;
         }
         // The flatness rule of a concave corner's spoke needs the corner's whole sector.
         let around_corners = r.nv;
         for i in 0..around_corners {
-            if !r.concave[i] {
-                continue;
-            }
-            let mut overflow = false;
-            mesh.for_each_outgoing(r.origin[i], |m, h| {
-                let f = h / 3;
-                if !r.has_global_face(m, f) && r.push_face(m, 3 * f).is_err() {
-                    overflow = true;
-                }
-            });
-            if overflow {
-                return Err(RegionOverflow);
+            if r.concave[i] {
+                r.push_fan(mesh, r.origin[i])?;
             }
         }
         Ok(r)
+    }
+
+    /// Adds every face around global vertex `v` that the region does not hold yet.
+    fn push_fan(&mut self, mesh: &ControlMesh<'_, T>, v: u32) -> Result<(), RegionOverflow> {
+        let mut overflow = false;
+        mesh.for_each_outgoing(v, |m, h| {
+            let f = h / 3;
+            if !self.has_global_face(m, f) && self.push_face(m, 3 * f).is_err() {
+                overflow = true;
+            }
+        });
+        if overflow {
+            return Err(RegionOverflow);
+        }
+        Ok(())
     }
 
     fn has_global_face(&self, _mesh: &ControlMesh<'_, T>, f: u32) -> bool {
