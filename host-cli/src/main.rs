@@ -52,7 +52,9 @@ enum BetaArg {
 
 #[derive(clap::Args)]
 struct MeshArgs {
-    /// Triangle control mesh (OBJ).
+    /// Control mesh, read as `solve` reads it: OBJ or glTF (`.gltf`, `.glb`), polygons
+    /// fan-triangulated in file order, equal vertices welded; the file's crease chains,
+    /// `# corners:` and `# corner-angles:` apply.
     mesh: PathBuf,
     /// Scalar type of the computation.
     #[arg(long, value_enum, default_value = "f64")]
@@ -284,7 +286,8 @@ enum Command {
     Eval {
         #[command(flatten)]
         mesh: MeshArgs,
-        /// File of `face u v` lines (0-based faces in file order).
+        /// File of `face u v` lines (0-based triangles in file order, a polygon's fan
+        /// triangles in turn).
         #[arg(long)]
         points: PathBuf,
         /// Also print the second derivatives d2/du2, d2/dudv, d2/dv2 (9 more numbers).
@@ -371,12 +374,45 @@ fn with_mesh<T: Scalar + Display>(
     args: &MeshArgs,
     f: impl FnOnce(&ControlMesh<'_, T>) -> Result<()>,
 ) -> Result<()> {
-    let data = obj::read(&args.mesh).map_err(exit::input)?;
-    let creases = parse_creases(&args.crease).map_err(exit::usage)?;
-    let angles = parse_corner_angles(&args.corner_angle).map_err(exit::usage)?;
+    // The reader `solve` uses: OBJ or glTF, welded, with the file's crease chains,
+    // corners and corner angles (the command line adds creases and corners and replaces
+    // angles vertex by vertex, as for `solve`).
+    let name = args.mesh.display().to_string();
+    let read = input::read_input(&args.mesh).map_err(exit::input)?;
+    if read.file.faces.is_empty() {
+        let loops = if read.file.loops.is_empty() {
+            ""
+        } else {
+            ", only boundary loops"
+        };
+        return Err(exit::input(anyhow::anyhow!(
+            "{name}: no faces{loops}: `limit` and `eval` need a control mesh"
+        )));
+    }
+    if read.dropped_vertices > 0 {
+        eprintln!(
+            "{name}: {} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's",
+            read.dropped_vertices
+        );
+    }
+    let creases = [
+        read.creases,
+        parse_creases(&args.crease).map_err(exit::usage)?,
+    ]
+    .concat();
+    let angles = merge_corner_angles(
+        &read.file.corner_angles,
+        parse_corner_angles(&args.corner_angle).map_err(exit::usage)?,
+    );
+    let mut corners = read.file.corners.clone();
+    corners.extend(&args.corner);
+    let data = obj::ObjMesh {
+        positions: read.file.positions,
+        faces: read.file.faces,
+    };
     let tags = TagOptions {
         creases: &creases,
-        corners: &args.corner,
+        corners: &corners,
         corner_angles: &angles,
         concave_flatness: args.concave_flatness,
         beta: match args.beta {
@@ -393,7 +429,7 @@ fn with_mesh<T: Scalar + Display>(
         &mut s.scalars,
         &tags,
     )
-    .map_err(|e| exit::input(anyhow::anyhow!("{}: {e}", args.mesh.display())))?;
+    .map_err(|e| exit::input(anyhow::anyhow!("{name}: {e}")))?;
     f(&mesh)
 }
 

@@ -2,7 +2,6 @@
 //! (so vertex and face numbers match the file), with line-numbered errors.
 
 use anyhow::{bail, Context, Result};
-use std::path::Path;
 
 /// A mesh as read from a file.
 pub struct ObjMesh {
@@ -155,23 +154,4 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
         corners,
         corner_angles,
     })
-}
-
-/// Parses OBJ text that must hold a triangle mesh.
-pub fn parse(text: &str) -> Result<ObjMesh> {
-    let f = parse_any(text)?;
-    if f.faces.is_empty() {
-        bail!("no faces");
-    }
-    Ok(ObjMesh {
-        positions: f.positions,
-        faces: f.faces,
-    })
-}
-
-/// Reads and parses an OBJ file.
-pub fn read(path: &Path) -> Result<ObjMesh> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    parse(&text).with_context(|| format!("{}", path.display()))
 }

@@ -430,7 +430,7 @@ mod tests {
 
     fn with_saddle(f: impl FnOnce(&ControlMesh<'_, f64>)) {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/saddle.obj");
-        let m = crate::obj::read(&path).unwrap();
+        let m = crate::input::read_input(&path).unwrap().file;
         let l = MeshLayout::new(m.positions.len(), m.faces.len());
         let mut p = m.positions.clone();
         let mut w = vec![0u32; l.words()];

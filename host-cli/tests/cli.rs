@@ -159,6 +159,119 @@ fn creases_and_corners_change_the_surface() {
     assert_ne!(plain.stdout, creased.stdout);
 }
 
+/// `limit` and `eval` read a control mesh as `solve` does: a file's crease chains, corners
+/// and corner angles are the command line's, polygons are fan-triangulated in file order,
+/// and glTF control meshes read too.
+#[test]
+fn limit_and_eval_read_a_files_tags_as_solve_does() {
+    let limit = |args: &[&str]| {
+        let out = run(&[&["limit"], args].concat());
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let eval = |mesh: &std::path::Path, extra: &[&str]| {
+        let pts = tmp("tags.txt", "0 0.3 0.3\n1 0.2 0.5\n");
+        let args = [
+            &[
+                "eval",
+                mesh.to_str().unwrap(),
+                "--points",
+                pts.to_str().unwrap(),
+            ],
+            extra,
+        ]
+        .concat();
+        let out = run(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let plain = tmp("plain.obj", SQUARE);
+    // A corner in the file is `--corner`, and the limit interpolates it.
+    let cornered = tmp("cornered.obj", &format!("{SQUARE}# corners: 3\n"));
+    let tagged = limit(&[cornered.to_str().unwrap()]);
+    assert_eq!(tagged, limit(&[plain.to_str().unwrap(), "--corner", "2"]));
+    assert_ne!(tagged, limit(&[plain.to_str().unwrap()]));
+    assert_eq!(
+        &numbers(tagged.lines().nth(2).unwrap())[..4],
+        &[2.0, 1.0, 1.0, 0.5]
+    );
+    // A corner angle in the file is `--corner-angle`; the command line replaces it.
+    let angled = tmp(
+        "angled.obj",
+        &format!("{SQUARE}# corners: 3\n# corner-angles: 3:60\n"),
+    );
+    assert_eq!(
+        eval(&angled, &[]),
+        eval(&cornered, &["--corner-angle", "2:60"])
+    );
+    assert_eq!(
+        eval(&angled, &["--corner-angle", "2:120"]),
+        eval(&cornered, &["--corner-angle", "2:120"])
+    );
+    assert_ne!(eval(&angled, &[]), eval(&cornered, &[]));
+    // A crease chain in the file is `--crease`.
+    let creased = tmp("creased.obj", &format!("{SQUARE}l 1 3\n"));
+    assert_eq!(eval(&creased, &[]), eval(&plain, &["--crease", "0-2"]));
+    // A quad is its fan's two triangles.
+    let quad = tmp(
+        "quad.obj",
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n",
+    );
+    let fan = tmp(
+        "fan.obj",
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n",
+    );
+    assert_eq!(eval(&quad, &[]), eval(&fan, &[]));
+    // A solved control mesh written as OBJ and as glTF reads back with its corners.
+    let dir = plain.parent().unwrap();
+    let (o, g) = (dir.join("pavilion.obj"), dir.join("pavilion.glb"));
+    for out in [&o, &g] {
+        let r = run(&[
+            "solve",
+            data("pavilion.obj").to_str().unwrap(),
+            "--max-steps",
+            "2",
+            "-q",
+            "--control-mesh",
+            out.to_str().unwrap(),
+        ]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let (lo, lg) = (limit(&[o.to_str().unwrap()]), limit(&[g.to_str().unwrap()]));
+    assert_eq!(lo.lines().count(), lg.lines().count());
+    let mut worst: f64 = 0.0;
+    for (a, b) in lo.lines().zip(lg.lines()) {
+        for (x, y) in numbers(a).iter().zip(numbers(b)) {
+            worst = worst.max((x - y).abs());
+        }
+    }
+    assert!(
+        worst < 1e-6,
+        "OBJ and glTF control meshes differ by {worst}"
+    );
+    // The pavilion's first corner (file vertex 1) is its own limit.
+    let first = numbers(lo.lines().next().unwrap());
+    let v1: Vec<f64> = std::fs::read_to_string(&o)
+        .unwrap()
+        .lines()
+        .find(|l| l.starts_with("v "))
+        .map(numbers_after_tag)
+        .unwrap();
+    assert_eq!(&first[1..4], &v1[..]);
+}
+
+fn numbers_after_tag(line: &str) -> Vec<f64> {
+    numbers(line.split_once(' ').unwrap().1)
+}
+
 fn assert_fails(args: &[&str], needle: &str) {
     let out = run(args);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -177,9 +290,9 @@ fn bad_inputs_give_one_clear_error() {
     let p = ok_pts.to_str().unwrap();
     let cases: Vec<(&str, &str, &str)> = vec![
         (
-            "quad.obj",
-            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n",
-            "only triangles",
+            "dart.obj",
+            "v 1 0 0\nv 0.2 0.2 0\nv 0 1 0\nv 0 0 0\nf 1 2 3 4\n",
+            "not convex",
         ),
         (
             "nan.obj",
@@ -206,6 +319,10 @@ fn bad_inputs_give_one_clear_error() {
         assert_fails(&["limit", m.to_str().unwrap()], needle);
     }
     assert_fails(&["limit", "/nonexistent/mesh.obj"], "cannot read");
+    assert_fails(
+        &["limit", data("umbrella.obj").to_str().unwrap()],
+        "only boundary loops",
+    );
     let sq = tmp("sq.obj", SQUARE);
     let s = sq.to_str().unwrap();
     for (pts, needle) in [
