@@ -2,7 +2,8 @@
 //! edges, vertex tags and per-sector gammas, all in storage the caller provides.
 
 use crate::rules::{
-    gamma_of_theta, is_concave_sector, sector_theta, Beta, VertexTag, MAX_VALENCE, REGULAR_GAMMA,
+    gamma_of_theta, is_concave_sector, sector_theta, theta_of_gamma, Beta, VertexTag, MAX_VALENCE,
+    REGULAR_GAMMA,
 };
 use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
 
@@ -87,7 +88,7 @@ pub enum MeshError {
         /// The index given.
         vertex: u32,
     },
-    /// A corner angle given by the caller is not in `(0, 2 pi)`.
+    /// A corner angle given by the caller is not in `(0, 4 pi)`.
     BadCornerAngle {
         /// Vertex number.
         vertex: u32,
@@ -141,7 +142,7 @@ impl core::fmt::Display for MeshError {
             MeshError::NotAnEdge { a, b } => write!(f, "crease {a}-{b} is not an edge of the mesh"),
             MeshError::NotAVertex { vertex } => write!(f, "corner {vertex} is not a vertex of the mesh"),
             MeshError::BadCornerAngle { vertex } => {
-                write!(f, "corner angle at vertex {vertex} is not in (0, 2 pi)")
+                write!(f, "corner angle at vertex {vertex} is not in (0, 4 pi)")
             }
             MeshError::AngleNotAtCorner { vertex } => write!(
                 f,
@@ -199,8 +200,11 @@ pub struct TagOptions<'t> {
     pub creases: &'t [[u32; 2]],
     /// Extra corner vertices.
     pub corners: &'t [u32],
-    /// Corner sector angles (radians, in `(0, 2 pi)`) replacing the angle measured on
-    /// the control mesh, per vertex. The angle applies to every sector of that corner.
+    /// Corner sector angles (radians, in `(0, 4 pi)`) replacing the angle measured on
+    /// the control mesh, per vertex. The angle applies to every sector of that corner. A
+    /// boundary corner's sector spans less than `2 pi`; a corner inside the mesh with no
+    /// crease through it has one sector of about `2 pi` (more on a saddle), which is why
+    /// the range goes past it.
     pub corner_angles: &'t [(u32, f64)],
     /// The interior weight.
     pub beta: Beta,
@@ -557,7 +561,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             if c as usize >= nv {
                 return Err(MeshError::NotAVertex { vertex: c });
             }
-            if !(ang > 0.0 && ang < 2.0 * core::f64::consts::PI) {
+            if !(ang > 0.0 && ang < 4.0 * core::f64::consts::PI) {
                 return Err(MeshError::BadCornerAngle { vertex: c });
             }
         }
@@ -739,8 +743,42 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         found
     }
 
-    fn assign_sector_gammas(&mut self, v: u32, tag: VertexTag, override_angle: Option<f64>) {
-        // Start the walk at a crease edge so that sectors are contiguous runs.
+    /// The sector angle `alpha = k theta` that corner `v`'s rules were built with (from
+    /// its sectors' gammas: the angle measured on the control mesh when it was tagged, or
+    /// the one given in [`TagOptions::corner_angles`]; refinement keeps it), if every
+    /// sector of `v` has the same one; `None` for a vertex that is not a corner, or a
+    /// corner whose sectors differ (one with interior creases through it).
+    ///
+    /// Written next to a control mesh, it lets the mesh be tagged again with the rules it
+    /// was solved with: the angle measured on moved control points would be another.
+    pub fn corner_sector_angle(&self, v: u32) -> Option<f64> {
+        if v as usize >= self.vertex_count() || self.tag(v) != VertexTag::Corner {
+            return None;
+        }
+        let (ring, n, start) = self.sector_ring(v);
+        let mut angle: Option<f64> = None;
+        let mut i = 0;
+        while i < n {
+            let h = ring[(start + i) % n];
+            let mut k = 1;
+            while i + k < n && !self.is_crease(ring[(start + i + k) % n]) {
+                k += 1;
+            }
+            let alpha = k as f64 * theta_of_gamma(self.corner_gamma(h).to_f64());
+            match angle {
+                None => angle = Some(alpha),
+                Some(a) if (a - alpha).abs() <= 1e-9 * a => {}
+                Some(_) => return None,
+            }
+            i += k;
+        }
+        angle
+    }
+
+    /// The outgoing half-edges of `v` (the first `n` of the array) and the position of a
+    /// crease among them (0 if none): a walk from there meets the sectors as contiguous
+    /// runs, each up to the next crease half-edge.
+    fn sector_ring(&self, v: u32) -> ([u32; 4 * MAX_VALENCE], usize, usize) {
         let mut ring = [NONE; 4 * MAX_VALENCE];
         let mut n = 0;
         self.for_each_outgoing(v, |_, h| {
@@ -750,6 +788,11 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             }
         });
         let start = (0..n).find(|&i| self.is_crease(ring[i])).unwrap_or(0);
+        (ring, n, start)
+    }
+
+    fn assign_sector_gammas(&mut self, v: u32, tag: VertexTag, override_angle: Option<f64>) {
+        let (ring, n, start) = self.sector_ring(v);
         let mut i = 0;
         while i < n {
             // A sector: faces from ring[start+i] until the next crease half-edge.

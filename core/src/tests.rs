@@ -182,7 +182,7 @@ fn validation_names_the_problem() {
         Err(MeshError::NotAVertex { vertex: 7 })
     );
     // Corner angles: only at corners (vertex 1 has one face: a corner; vertex 0 two: a
-    // crease), and only in (0, 2 pi).
+    // crease), and only in (0, 4 pi).
     let angle = |v: u32, a: f64| {
         let list = [(v, a)];
         let tags = TagOptions {
@@ -196,7 +196,8 @@ fn validation_names_the_problem() {
         angle(0, 1.0),
         Err(MeshError::AngleNotAtCorner { vertex: 0 })
     );
-    assert_eq!(angle(1, 7.0), Err(MeshError::BadCornerAngle { vertex: 1 }));
+    assert_eq!(angle(1, 7.0), Ok(()));
+    assert_eq!(angle(1, 13.0), Err(MeshError::BadCornerAngle { vertex: 1 }));
     // A fan of 17 triangles: the centre has 18 edges, above MAX_VALENCE.
     let mut fan = vec![[0.0, 0.0, 0.0]];
     let mut ff = vec![];

@@ -21,8 +21,38 @@ pub struct ControlOut<'a> {
     pub faces: &'a [[u32; 3]],
     /// Corner vertices.
     pub corners: &'a [u32],
+    /// Per corner: the sector angle its rules were built with (radians), if it has one.
+    pub corner_angles: &'a [Option<f64>],
     /// Crease edges inside the mesh (boundary edges are creases anyway).
     pub creases: &'a [[u32; 2]],
+}
+
+impl ControlOut<'_> {
+    /// The corners whose sector angle a file can carry (one angle for all its sectors,
+    /// inside (0, 720) degrees), as `(vertex, degrees)` (0-based vertices), the degrees
+    /// chosen so that reading them back gives the same radians.
+    pub fn angle_entries(&self) -> Vec<(u32, f64)> {
+        self.corners
+            .iter()
+            .zip(self.corner_angles)
+            .filter_map(|(&v, a)| {
+                let d = crate::obj::degrees_reading_back_as((*a)?);
+                (d > 0.0 && d < 720.0).then_some((v, d))
+            })
+            .collect()
+    }
+
+    /// The corners whose angle a file cannot carry: sectors of different angles (interior
+    /// creases through the corner). Read back, their angles are measured on the written
+    /// points.
+    pub fn unwritten_angles(&self) -> Vec<u32> {
+        let written: Vec<u32> = self.angle_entries().iter().map(|e| e.0).collect();
+        self.corners
+            .iter()
+            .copied()
+            .filter(|v| !written.contains(v))
+            .collect()
+    }
 }
 
 impl<'a> ControlOut<'a> {
@@ -32,6 +62,7 @@ impl<'a> ControlOut<'a> {
             positions: &t.control_positions,
             faces: &t.control_faces,
             corners: &t.control_corners,
+            corner_angles: &t.control_corner_angles,
             creases: &t.control_creases,
         }
     }
@@ -176,6 +207,9 @@ fn control_mesh(b: &mut Builder, c: &ControlOut<'_>, materials: &mut Vec<Value>)
         "extras": {"soapfilm": {
             "role": "control mesh",
             "corners": c.corners,
+            "corner_angles": c.angle_entries().iter()
+                .map(|&(v, d)| json!([v, d]))
+                .collect::<Vec<_>>(),
             "creases": c.creases,
         }},
     }))
@@ -399,6 +433,7 @@ mod tests {
             positions: &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.25]],
             faces: &[[0, 1, 2]],
             corners: &[0, 1, 2],
+            corner_angles: &[Some(1.0), None, Some(0.5)],
             creases: &[],
         };
         let (doc, bin) = document(None, &c).unwrap();

@@ -725,7 +725,30 @@ fn read_gltf(path: &Path) -> Result<Input> {
     let nv = w.positions.len() as u32;
     let mut corners = vec![];
     let mut creases = vec![];
+    let mut corner_angles = vec![];
     for (what, e) in &tag_sets {
+        if let Some(c) = e.get("corner_angles") {
+            let what = format!("{what}: extras.soapfilm.corner_angles");
+            let arr = c
+                .as_array()
+                .ok_or_else(|| anyhow!("{what}: expected an array of [vertex, degrees] pairs"))?;
+            for pair in arr {
+                let (v, d) = match pair.as_array().map(|p| p.as_slice()) {
+                    Some([v, d]) => (v.as_u64(), d.as_f64()),
+                    _ => (None, None),
+                };
+                let (Some(v), Some(d)) = (v, d) else {
+                    bail!("{what}: `{pair}` is not a [vertex, degrees] pair");
+                };
+                if v >= u64::from(nv) {
+                    bail!("{what}: vertex {v} does not exist (the mesh has {nv} vertices)");
+                }
+                if !(d > 0.0 && d < 720.0) {
+                    bail!("{what}: corner angle {d} is not between 0 and 720 degrees");
+                }
+                corner_angles.push((v as u32, d.to_radians()));
+            }
+        }
         if let Some(c) = e.get("corners") {
             let what = format!("{what}: extras.soapfilm.corners");
             for v in index_list(c, &what)? {
@@ -759,7 +782,7 @@ fn read_gltf(path: &Path) -> Result<Input> {
             faces: w.faces,
             loops: vec![],
             corners,
-            corner_angles: vec![],
+            corner_angles,
         },
         creases,
         sources,

@@ -322,8 +322,8 @@ fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
                 .trim()
                 .parse()
                 .with_context(|| format!("--corner-angle `{s}`: bad angle"))?;
-            if !(d > 0.0 && d < 360.0) {
-                bail!("--corner-angle `{s}`: the angle must be in (0, 360) degrees");
+            if !(d > 0.0 && d < 720.0) {
+                bail!("--corner-angle `{s}`: the angle must be in (0, 720) degrees");
             }
             Ok((v, d.to_radians()))
         })

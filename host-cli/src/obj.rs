@@ -27,7 +27,8 @@ pub struct ObjFile {
 }
 
 /// Parses the entries of a `# corner-angles:` line: `vertex:degrees` pairs, the vertex
-/// 1-based (as in `f` and `l`), the angle in `(0, 360)`.
+/// 1-based (as in `f` and `l`), the angle in `(0, 720)` (a corner inside the mesh turns
+/// about 360 degrees).
 pub(crate) fn parse_corner_angle_list(
     list: &str,
     nv: usize,
@@ -42,12 +43,28 @@ pub(crate) fn parse_corner_angle_list(
         let d: f64 = deg
             .parse()
             .with_context(|| format!("line {line}: corner angle `{deg}` is not a number"))?;
-        if !(d > 0.0 && d < 360.0) {
-            bail!("line {line}: corner angle {deg} is not between 0 and 360 degrees");
+        if !(d > 0.0 && d < 720.0) {
+            bail!("line {line}: corner angle {deg} is not between 0 and 720 degrees");
         }
         out.push((i, d.to_radians()));
     }
     Ok(out)
+}
+
+/// Degrees `d` with `d.to_radians() == radians` when one lies within a few ulps of
+/// `radians.to_degrees()` (how [`parse_corner_angle_list`] converts), else that value:
+/// written angles read back as the same radians.
+pub(crate) fn degrees_reading_back_as(radians: f64) -> f64 {
+    let d = radians.to_degrees();
+    for k in 0..=8i64 {
+        for c in [k, -k] {
+            let t = f64::from_bits((d.to_bits() as i64 + c) as u64);
+            if t.to_radians() == radians {
+                return t;
+            }
+        }
+    }
+    d
 }
 
 fn parse_index(tok: &str, nv: usize, line: usize) -> Result<u32> {

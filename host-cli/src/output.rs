@@ -29,12 +29,24 @@ pub fn write_surface_file<T: Scalar>(
     }
 }
 
-/// Writes the control mesh of `mesh` with its tags (corners, inner creases) to `path`:
-/// OBJ (`# corners:` line, `l` crease chains) or glTF (mesh `extras`).
+/// Writes the control mesh of `mesh` with its tags (corners with their sector angles,
+/// inner creases) to `path`: OBJ (`# corners:` and `# corner-angles:` lines, `l` crease
+/// chains) or glTF (mesh `extras`). Read back, it is tagged with the rules it was solved
+/// with (the angles measured on the moved control points would be others), except at a
+/// corner whose sectors have different angles, which the formats cannot carry (a note
+/// on stderr names them).
 pub fn write_control_file<T: Scalar>(mesh: &ControlMesh<'_, T>, path: &Path) -> Result<()> {
     // One sample per edge: only the control data and tags are needed.
     let t = tessellate(mesh, 1)?;
     let c = ControlOut::of(&t);
+    let unwritten: Vec<String> = c.unwritten_angles().iter().map(|v| v.to_string()).collect();
+    if !unwritten.is_empty() {
+        eprintln!(
+            "{}: the sector angles of corners {} (0-based) cannot be written (their sectors have different angles): read back, they are measured on the solved control points",
+            path.display(),
+            unwritten.join(", ")
+        );
+    }
     match extension(path).as_deref() {
         Some("obj") => crate::solve::write_atomically(path, control_obj_text(&c).as_bytes()),
         Some("glb" | "gltf") => gltf_out::write_control(&c, path),
@@ -151,7 +163,8 @@ pub fn crease_chains(creases: &[[u32; 2]]) -> Vec<Vec<u32>> {
 }
 
 /// The control mesh as OBJ text: `v` (shortest round-trip decimals), then the
-/// `# corners:` line, `f` triangles and `l` crease chains (all 1-based).
+/// `# corners:` and `# corner-angles:` lines, `f` triangles and `l` crease chains (all
+/// 1-based).
 pub fn control_obj_text(c: &ControlOut<'_>) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
@@ -169,6 +182,14 @@ pub fn control_obj_text(c: &ControlOut<'_>) -> String {
         s.push_str("# corners:");
         for v in c.corners {
             let _ = write!(s, " {}", v + 1);
+        }
+        s.push('\n');
+    }
+    let angles = c.angle_entries();
+    if !angles.is_empty() {
+        s.push_str("# corner-angles:");
+        for (v, d) in angles {
+            let _ = write!(s, " {}:{d}", v + 1);
         }
         s.push('\n');
     }

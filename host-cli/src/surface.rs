@@ -46,6 +46,10 @@ pub struct Tessellation {
     pub control_faces: Vec<[u32; 3]>,
     /// Control vertices tagged as corners (automatic ones included), ascending.
     pub control_corners: Vec<u32>,
+    /// Per entry of `control_corners`: the sector angle (radians) its rules were built
+    /// with, or `None` for a corner whose sectors have different ones
+    /// ([`ControlMesh::corner_sector_angle`]).
+    pub control_corner_angles: Vec<Option<f64>>,
     /// Crease edges of the control mesh that are not on the mesh boundary, as
     /// `[low, high]` vertex pairs, ascending.
     pub control_creases: Vec<[u32; 2]>,
@@ -339,6 +343,10 @@ pub fn tessellate<T: Scalar>(mesh: &ControlMesh<'_, T>, n: usize) -> Result<Tess
     let control_corners: Vec<u32> = (0..mesh.vertex_count() as u32)
         .filter(|&v| mesh.tag(v) == VertexTag::Corner)
         .collect();
+    let control_corner_angles = control_corners
+        .iter()
+        .map(|&v| mesh.corner_sector_angle(v))
+        .collect();
     let mut control_creases: Vec<[u32; 2]> = (0..3 * faces as u32)
         .filter(|&h| mesh.is_crease(h) && mesh.twin(h) != NONE && mesh.twin(h) > h)
         .map(|h| {
@@ -360,6 +368,7 @@ pub fn tessellate<T: Scalar>(mesh: &ControlMesh<'_, T>, n: usize) -> Result<Tess
         control_positions,
         control_faces,
         control_corners,
+        control_corner_angles,
         control_creases,
         min,
         max,

@@ -268,6 +268,66 @@ fn limit_and_eval_read_a_files_tags_as_solve_does() {
     assert_eq!(&first[1..4], &v1[..]);
 }
 
+/// A solved control mesh (`--control-mesh`) reads back as the surface that was solved:
+/// its corners keep the sector angles of the solve (measured on the initial mesh for the
+/// pavilion, from the file for the umbrella), not the ones its moved control points
+/// would measure (before they were written, the limit moved by 7e-4 and 1.5e-3).
+#[test]
+fn a_solved_control_mesh_reads_back_as_the_solved_surface() {
+    let dir = tmp("readback.txt", "").parent().unwrap().to_path_buf();
+    for model in ["pavilion", "umbrella"] {
+        let surface = dir.join(format!("{model}-surface.obj"));
+        let mut written = vec![];
+        for ext in ["obj", "glb"] {
+            let control = dir.join(format!("{model}-control.{ext}"));
+            let r = run(&[
+                "solve",
+                data(&format!("{model}.obj")).to_str().unwrap(),
+                "-q",
+                "-o",
+                surface.to_str().unwrap(),
+                "--tessellate",
+                "1",
+                "--control-mesh",
+                control.to_str().unwrap(),
+            ]);
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+            written.push(control);
+        }
+        // With one sample per edge the surface's vertices are the control vertices' limits.
+        let samples: Vec<Vec<f64>> = std::fs::read_to_string(&surface)
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("v "))
+            .map(numbers_after_tag)
+            .collect();
+        let text = std::fs::read_to_string(&written[0]).unwrap();
+        assert!(
+            text.contains("# corner-angles:"),
+            "{model}: no angles written"
+        );
+        // OBJ keeps every bit of the positions; glTF stores them as f32.
+        for (control, tol) in written.iter().zip([1e-12, 1e-6]) {
+            let out = run(&["limit", control.to_str().unwrap()]);
+            assert!(out.status.success());
+            let mut worst: f64 = 0.0;
+            for l in String::from_utf8(out.stdout).unwrap().lines() {
+                let p = &numbers(l)[1..4];
+                let d = samples
+                    .iter()
+                    .map(|q| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt())
+                    .fold(f64::INFINITY, f64::min);
+                worst = worst.max(d);
+            }
+            assert!(
+                worst < tol,
+                "{model}: {} reads back {worst} away from the solved surface",
+                control.display()
+            );
+        }
+    }
+}
+
 fn numbers_after_tag(line: &str) -> Vec<f64> {
     numbers(line.split_once(' ').unwrap().1)
 }
@@ -629,7 +689,7 @@ fn corner_angle_shapes_the_corner_and_is_checked() {
         "--points",
         pts.to_str().unwrap(),
         "--corner-angle",
-        "0:400",
+        "0:800",
     ]);
     assert_eq!(out.status.code(), Some(2));
 }
@@ -809,8 +869,8 @@ fn corner_angles_in_a_file_are_the_command_line_ones() {
     assert_eq!(overridden, by_flags);
     for (tag, needle) in [
         (
-            "# corner-angles: 1:400\n",
-            "line 19: corner angle 400 is not between 0 and 360",
+            "# corner-angles: 1:800\n",
+            "line 19: corner angle 800 is not between 0 and 720",
         ),
         (
             "# corner-angles: 1-90\n",

@@ -620,6 +620,29 @@ fn bad_input_files_get_one_clear_error() {
         &["extras.glb", "extras.soapfilm.corners"],
         &[&out],
     );
+    for (angles, needle) in [
+        (json!([[7]]), "is not a [vertex, degrees] pair"),
+        (json!([[7, "90"]]), "is not a [vertex, degrees] pair"),
+        (json!({"7": 90}), "expected an array"),
+        (json!([[99, 90]]), "vertex 99 does not exist"),
+        (json!([[7, 800]]), "not between 0 and 720"),
+        (json!([[4, 90]]), "not a corner"),
+    ] {
+        let (doc_a, bin_a) = gltf(
+            &p,
+            Some(&idx),
+            Some(json!({"soapfilm": {"corners": [7], "corner_angles": angles}})),
+            None,
+        );
+        let bad_angles = d.join("angles.glb");
+        write_glb(&bad_angles, &doc_a, &bin_a);
+        fails_with(
+            3,
+            &["solve", s(&bad_angles), "-o", o],
+            &["angles.glb", needle],
+            &[&out],
+        );
+    }
 
     // A triangle whose corners weld into one point.
     let mut dup = p.clone();

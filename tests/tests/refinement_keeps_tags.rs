@@ -134,3 +134,61 @@ proptest! {
         prop_assert!(e < 1e-12, "limit moved by {}", e);
     }
 }
+
+/// The angle between two edges from `c`.
+fn angle_at(c: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (u, v) = (
+        [a[0] - c[0], a[1] - c[1], a[2] - c[2]],
+        [b[0] - c[0], b[1] - c[1], b[2] - c[2]],
+    );
+    let dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let n = |w: [f64; 3]| (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    (dot / (n(u) * n(v))).acos()
+}
+
+/// `corner_sector_angle` gives back the angle the rules were built with (measured on the
+/// control mesh, or given), at every level, so a written control mesh can be tagged again
+/// with it; a corner whose sectors differ, and a vertex that is not a corner, have none.
+#[test]
+fn corner_sector_angles_are_the_rules_angles_at_every_level() {
+    let data = grid(3, 3, |x, y| 0.1 * x * y - 0.05 * x * x);
+    let p = &data.positions;
+    // Vertex 0 = (0, 0): faces (0, 1, 5) and (0, 5, 4); vertex 3 = (3, 0): face (2, 3, 7).
+    let measured0 = angle_at(p[0], p[1], p[5]) + angle_at(p[0], p[5], p[4]);
+    let measured3 = angle_at(p[3], p[7], p[2]);
+    // Vertex 5 = (1, 1) with creases to 4 (left) and 9 (up): sectors of about 90 and 270
+    // degrees.
+    let tags = TagOptions {
+        corners: &[0, 15, 5],
+        creases: &[[4, 5], [5, 9]],
+        corner_angles: &[(15, 2.0)],
+        ..Default::default()
+    };
+    let mut store = Store::<f64>::new(&data);
+    let base = store.mesh(&tags).unwrap();
+    let want = [
+        (0, Some(measured0)),
+        (3, Some(measured3)),
+        (15, Some(2.0)),
+        (5, None),
+        (1, None),
+        (6, None),
+    ];
+    for (v, a) in want {
+        match (base.corner_sector_angle(v), a) {
+            (Some(got), Some(a)) => assert!((got - a).abs() < 1e-12, "vertex {v}: {got} vs {a}"),
+            (None, None) => {}
+            (got, a) => panic!("vertex {v}: {got:?} vs {a:?}"),
+        }
+    }
+    let at_base: Vec<Option<f64>> = (0..16).map(|v| base.corner_sector_angle(v)).collect();
+    with_refined(&base, Refinement::Loop, 2, |fine: &ControlMesh<'_, f64>| {
+        for v in 0..16u32 {
+            assert_eq!(
+                fine.corner_sector_angle(v),
+                at_base[v as usize],
+                "vertex {v}"
+            );
+        }
+    });
+}
