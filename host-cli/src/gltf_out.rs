@@ -23,6 +23,8 @@ pub struct ControlOut<'a> {
     pub corners: &'a [u32],
     /// Per corner: the sector angle its rules were built with (radians), if it has one.
     pub corner_angles: &'a [Option<f64>],
+    /// Whether concave corners have the flatness modification.
+    pub concave_flatness: bool,
     /// Crease edges inside the mesh (boundary edges are creases anyway).
     pub creases: &'a [[u32; 2]],
 }
@@ -63,6 +65,7 @@ impl<'a> ControlOut<'a> {
             faces: &t.control_faces,
             corners: &t.control_corners,
             corner_angles: &t.control_corner_angles,
+            concave_flatness: t.control_concave_flatness,
             creases: &t.control_creases,
         }
     }
@@ -211,6 +214,7 @@ fn control_mesh(b: &mut Builder, c: &ControlOut<'_>, materials: &mut Vec<Value>)
                 .map(|&(v, d)| json!([v, d]))
                 .collect::<Vec<_>>(),
             "creases": c.creases,
+            "concave_flatness": c.concave_flatness,
         }},
     }))
 }
@@ -434,6 +438,7 @@ mod tests {
             faces: &[[0, 1, 2]],
             corners: &[0, 1, 2],
             corner_angles: &[Some(1.0), None, Some(0.5)],
+            concave_flatness: false,
             creases: &[],
         };
         let (doc, bin) = document(None, &c).unwrap();

@@ -15,6 +15,8 @@ pub struct Initial {
     pub corners: Vec<u32>,
     /// Corner sector angles from the file (mesh numbering, radians).
     pub corner_angles: Vec<(u32, f64)>,
+    /// The file asks for the flatness modification at concave corners.
+    pub concave_flatness: bool,
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -54,6 +56,7 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
             },
             corners: file.corners.clone(),
             corner_angles: file.corner_angles.clone(),
+            concave_flatness: file.concave_flatness,
         });
     }
     let loops: Vec<Vec<[f64; 3]>> = file
@@ -153,6 +156,7 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
         mesh,
         corners,
         corner_angles,
+        concave_flatness: file.concave_flatness,
     })
 }
 

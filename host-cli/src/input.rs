@@ -164,6 +164,8 @@ struct ObjScan {
     corners: Vec<(usize, usize)>,
     /// Per `# corner-angles:` entry: its line, file vertex index and angle (radians).
     corner_angles: Vec<(usize, usize, f64)>,
+    /// The last `# concave-flatness:` line's value.
+    concave_flatness: bool,
     /// The text for tobj.
     clean: String,
 }
@@ -175,6 +177,7 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
         chains: vec![],
         corners: vec![],
         corner_angles: vec![],
+        concave_flatness: false,
         clean: String::with_capacity(text.len()),
     };
     for (i, raw) in text.lines().enumerate() {
@@ -193,6 +196,9 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
                 for (v, a) in crate::obj::parse_corner_angle_list(list, s.positions.len(), line)? {
                     s.corner_angles.push((line, v, a));
                 }
+            }
+            if let Some(value) = rest.trim().strip_prefix("concave-flatness:") {
+                s.concave_flatness = crate::obj::parse_switch(value, line)?;
             }
             s.clean.push('\n');
             continue;
@@ -398,6 +404,7 @@ fn read_obj(path: &Path) -> Result<Input> {
             loops: vec![],
             corners,
             corner_angles,
+            concave_flatness: scan.concave_flatness,
         },
         creases,
         sources,
@@ -726,7 +733,13 @@ fn read_gltf(path: &Path) -> Result<Input> {
     let mut corners = vec![];
     let mut creases = vec![];
     let mut corner_angles = vec![];
+    let mut concave_flatness = false;
     for (what, e) in &tag_sets {
+        if let Some(c) = e.get("concave_flatness") {
+            concave_flatness |= c.as_bool().ok_or_else(|| {
+                anyhow!("{what}: extras.soapfilm.concave_flatness: expected true or false")
+            })?;
+        }
         if let Some(c) = e.get("corner_angles") {
             let what = format!("{what}: extras.soapfilm.corner_angles");
             let arr = c
@@ -783,6 +796,7 @@ fn read_gltf(path: &Path) -> Result<Input> {
             loops: vec![],
             corners,
             corner_angles,
+            concave_flatness,
         },
         creases,
         sources,

@@ -99,6 +99,7 @@ fn mesh_file(mesh: ObjMesh, corners: Vec<u32>) -> ObjFile {
         loops: vec![],
         corners,
         corner_angles: vec![],
+        concave_flatness: false,
     }
 }
 

@@ -24,6 +24,18 @@ pub struct ObjFile {
     /// Corner sector angles from `# corner-angles: i:deg ...` lines: vertex (0-based here)
     /// and angle in radians.
     pub corner_angles: Vec<(u32, f64)>,
+    /// `# concave-flatness: on`: the file asks for Biermann's flatness modification at
+    /// concave corners, as `--concave-flatness` does (a solved control mesh records it).
+    pub concave_flatness: bool,
+}
+
+/// The value of a `# concave-flatness:` line: `on` or `off`.
+pub(crate) fn parse_switch(value: &str, line: usize) -> Result<bool> {
+    match value.trim() {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        other => bail!("line {line}: concave-flatness `{other}` is not `on` or `off`"),
+    }
 }
 
 /// Parses the entries of a `# corner-angles:` line: `vertex:degrees` pairs, the vertex
@@ -96,9 +108,13 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
     let mut loops = vec![];
     let mut corners = vec![];
     let mut corner_angles = vec![];
+    let mut concave_flatness = false;
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         if let Some(rest) = raw.trim().strip_prefix('#') {
+            if let Some(value) = rest.trim().strip_prefix("concave-flatness:") {
+                concave_flatness = parse_switch(value, line)?;
+            }
             if let Some(list) = rest.trim().strip_prefix("corners:") {
                 for tok in list.split_whitespace() {
                     corners.push(parse_index(tok, positions.len(), line)?);
@@ -170,5 +186,6 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
         loops,
         corners,
         corner_angles,
+        concave_flatness,
     })
 }

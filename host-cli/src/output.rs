@@ -30,8 +30,9 @@ pub fn write_surface_file<T: Scalar>(
 }
 
 /// Writes the control mesh of `mesh` with its tags (corners with their sector angles,
-/// inner creases) to `path`: OBJ (`# corners:` and `# corner-angles:` lines, `l` crease
-/// chains) or glTF (mesh `extras`). Read back, it is tagged with the rules it was solved
+/// inner creases, the flatness modification) to `path`: OBJ (`# corners:`,
+/// `# corner-angles:` and `# concave-flatness:` lines, `l` crease chains) or glTF (mesh
+/// `extras`). Read back, it is tagged with the rules it was solved
 /// with (the angles measured on the moved control points would be others), except at a
 /// corner whose sectors have different angles, which the formats cannot carry (a note
 /// on stderr names them).
@@ -163,8 +164,8 @@ pub fn crease_chains(creases: &[[u32; 2]]) -> Vec<Vec<u32>> {
 }
 
 /// The control mesh as OBJ text: `v` (shortest round-trip decimals), then the
-/// `# corners:` and `# corner-angles:` lines, `f` triangles and `l` crease chains (all
-/// 1-based).
+/// `# corners:`, `# concave-flatness: on` (when the mesh has it) and `# corner-angles:`
+/// lines, `f` triangles and `l` crease chains (all 1-based).
 pub fn control_obj_text(c: &ControlOut<'_>) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
@@ -184,6 +185,9 @@ pub fn control_obj_text(c: &ControlOut<'_>) -> String {
             let _ = write!(s, " {}", v + 1);
         }
         s.push('\n');
+    }
+    if c.concave_flatness {
+        s.push_str("# concave-flatness: on\n");
     }
     let angles = c.angle_entries();
     if !angles.is_empty() {

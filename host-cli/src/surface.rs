@@ -50,6 +50,8 @@ pub struct Tessellation {
     /// with, or `None` for a corner whose sectors have different ones
     /// ([`ControlMesh::corner_sector_angle`]).
     pub control_corner_angles: Vec<Option<f64>>,
+    /// Whether concave corners have the flatness modification (a rule of the mesh).
+    pub control_concave_flatness: bool,
     /// Crease edges of the control mesh that are not on the mesh boundary, as
     /// `[low, high]` vertex pairs, ascending.
     pub control_creases: Vec<[u32; 2]>,
@@ -369,6 +371,7 @@ pub fn tessellate<T: Scalar>(mesh: &ControlMesh<'_, T>, n: usize) -> Result<Tess
         control_faces,
         control_corners,
         control_corner_angles,
+        control_concave_flatness: mesh.concave_flatness(),
         control_creases,
         min,
         max,

@@ -49,7 +49,7 @@ pub fn run(
                 creases: vec![],
                 corners: init.corners,
                 corner_angles: init.corner_angles,
-                concave_flatness: false,
+                concave_flatness: init.concave_flatness,
                 level,
                 coarse_to_fine,
                 flow,

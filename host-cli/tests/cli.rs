@@ -271,18 +271,24 @@ fn limit_and_eval_read_a_files_tags_as_solve_does() {
 /// A solved control mesh (`--control-mesh`) reads back as the surface that was solved:
 /// its corners keep the sector angles of the solve (measured on the initial mesh for the
 /// pavilion, from the file for the umbrella), not the ones its moved control points
-/// would measure (before they were written, the limit moved by 7e-4 and 1.5e-3).
+/// would measure (before they were written, the limit moved by 7e-4 and 1.5e-3), and a
+/// solve with `--concave-flatness` keeps the modification.
 #[test]
 fn a_solved_control_mesh_reads_back_as_the_solved_surface() {
     let dir = tmp("readback.txt", "").parent().unwrap().to_path_buf();
-    for model in ["pavilion", "umbrella"] {
+    let l_saddle = tmp("l-saddle-readback.obj", &l_saddle_obj());
+    for (model, input, extra) in [
+        ("pavilion", data("pavilion.obj"), None),
+        ("umbrella", data("umbrella.obj"), None),
+        ("l-saddle", l_saddle, Some("--concave-flatness")),
+    ] {
         let surface = dir.join(format!("{model}-surface.obj"));
         let mut written = vec![];
         for ext in ["obj", "glb"] {
             let control = dir.join(format!("{model}-control.{ext}"));
-            let r = run(&[
+            let mut args = vec![
                 "solve",
-                data(&format!("{model}.obj")).to_str().unwrap(),
+                input.to_str().unwrap(),
                 "-q",
                 "-o",
                 surface.to_str().unwrap(),
@@ -290,7 +296,9 @@ fn a_solved_control_mesh_reads_back_as_the_solved_surface() {
                 "1",
                 "--control-mesh",
                 control.to_str().unwrap(),
-            ]);
+            ];
+            args.extend(extra);
+            let r = run(&args);
             assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
             written.push(control);
         }
@@ -305,6 +313,11 @@ fn a_solved_control_mesh_reads_back_as_the_solved_surface() {
         assert!(
             text.contains("# corner-angles:"),
             "{model}: no angles written"
+        );
+        assert_eq!(
+            text.contains("# concave-flatness: on"),
+            extra.is_some(),
+            "{model}: the flatness modification is not recorded"
         );
         // OBJ keeps every bit of the positions; glTF stores them as f32.
         for (control, tol) in written.iter().zip([1e-12, 1e-6]) {
@@ -885,6 +898,10 @@ fn corner_angles_in_a_file_are_the_command_line_ones() {
             "line 19: vertex index 99 out of range",
         ),
         ("# corner-angles: 2:90\n", "not a corner"),
+        (
+            "# concave-flatness: maybe\n",
+            "line 19: concave-flatness `maybe` is not `on` or `off`",
+        ),
     ] {
         let p = tmp("square-bad.obj", &square_loop(tag));
         assert_fails(&["solve", p.to_str().unwrap(), "-q"], needle);

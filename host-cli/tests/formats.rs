@@ -643,6 +643,20 @@ fn bad_input_files_get_one_clear_error() {
             &[&out],
         );
     }
+    let (doc_f, bin_f) = gltf(
+        &p,
+        Some(&idx),
+        Some(json!({"soapfilm": {"concave_flatness": "yes"}})),
+        None,
+    );
+    let bad_flag = d.join("flag.glb");
+    write_glb(&bad_flag, &doc_f, &bin_f);
+    fails_with(
+        3,
+        &["solve", s(&bad_flag), "-o", o],
+        &["flag.glb", "concave_flatness: expected true or false"],
+        &[&out],
+    );
 
     // A triangle whose corners weld into one point.
     let mut dup = p.clone();
