@@ -1,5 +1,7 @@
-//! Reading triangle control meshes from Wavefront OBJ: `v` and `f` records in file order
-//! (so vertex and face numbers match the file), with line-numbered errors.
+//! The strict Wavefront OBJ pass: boundary-loop files (`l` loops) and the models' own
+//! files, in file order with line-numbered errors; and the tag lines every OBJ reader shares
+//! (`# corners:`, `# corner-angles:`, `# concave-flatness:`). Face files from users go
+//! through `input` (tobj, welding).
 
 use anyhow::{bail, Context, Result};
 
