@@ -54,7 +54,7 @@ enum BetaArg {
 struct MeshArgs {
     /// Control mesh, read as `solve` reads it: OBJ or glTF (`.gltf`, `.glb`), polygons
     /// fan-triangulated in file order, equal vertices welded; the file's crease chains,
-    /// `# corners:` and `# corner-angles:` apply.
+    /// `# corners:`, `# corner-angles:` and `# concave-flatness:` apply.
     mesh: PathBuf,
     /// Scalar type of the computation.
     #[arg(long, value_enum, default_value = "f64")]
