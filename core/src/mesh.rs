@@ -755,30 +755,27 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         if v as usize >= self.vertex_count() || self.tag(v) != VertexTag::Corner {
             return None;
         }
-        let (ring, n, start) = self.sector_ring(v);
+        let (ring, n) = self.sector_ring(v);
+        let ring = &ring[..n];
         let mut angle: Option<f64> = None;
         let mut i = 0;
         while i < n {
-            let h = ring[(start + i) % n];
-            let mut k = 1;
-            while i + k < n && !self.is_crease(ring[(start + i + k) % n]) {
-                k += 1;
-            }
-            let alpha = k as f64 * theta_of_gamma(self.corner_gamma(h).to_f64());
+            let j = self.sector_end(ring, i);
+            let alpha = (j - i) as f64 * theta_of_gamma(self.corner_gamma(ring[i]).to_f64());
             match angle {
                 None => angle = Some(alpha),
                 Some(a) if (a - alpha).abs() <= 1e-9 * a => {}
                 Some(_) => return None,
             }
-            i += k;
+            i = j;
         }
         angle
     }
 
-    /// The outgoing half-edges of `v` (the first `n` of the array) and the position of a
-    /// crease among them (0 if none): a walk from there meets the sectors as contiguous
-    /// runs, each up to the next crease half-edge.
-    fn sector_ring(&self, v: u32) -> ([u32; 4 * MAX_VALENCE], usize, usize) {
+    /// The outgoing half-edges of `v` (the first `n` of the array), counter-clockwise
+    /// from a crease half-edge (from [`Self::vertex_edge`] if none): the sectors are
+    /// contiguous runs, each from a crease half-edge to the next ([`Self::sector_end`]).
+    fn sector_ring(&self, v: u32) -> ([u32; 4 * MAX_VALENCE], usize) {
         let mut ring = [NONE; 4 * MAX_VALENCE];
         let mut n = 0;
         self.for_each_outgoing(v, |_, h| {
@@ -788,25 +785,28 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             }
         });
         let start = (0..n).find(|&i| self.is_crease(ring[i])).unwrap_or(0);
-        (ring, n, start)
+        ring[..n].rotate_left(start);
+        (ring, n)
+    }
+
+    /// The end (exclusive) of the sector that starts at `ring[i]`.
+    fn sector_end(&self, ring: &[u32], i: usize) -> usize {
+        let mut j = i + 1;
+        while j < ring.len() && !self.is_crease(ring[j]) {
+            j += 1;
+        }
+        j
     }
 
     fn assign_sector_gammas(&mut self, v: u32, tag: VertexTag, override_angle: Option<f64>) {
-        let (ring, n, start) = self.sector_ring(v);
+        let (ring, n) = self.sector_ring(v);
         let mut i = 0;
         while i < n {
-            // A sector: faces from ring[start+i] until the next crease half-edge.
-            let mut k = 0;
+            let j = self.sector_end(&ring[..n], i);
+            let k = j - i;
             let mut alpha = 0.0f64;
-            let mut j = i;
-            loop {
-                let h = ring[(start + j) % n];
+            for &h in &ring[i..j] {
                 alpha += self.corner_angle(h);
-                k += 1;
-                j += 1;
-                if j >= n || self.is_crease(ring[(start + j) % n]) {
-                    break;
-                }
             }
             let alpha = override_angle.unwrap_or(alpha);
             // A crease sector of three faces is the regular case: exactly Loop's 3/8.
@@ -815,8 +815,8 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             } else {
                 T::from_f64(gamma_of_theta(sector_theta(tag, k, alpha)))
             };
-            for jj in i..j {
-                self.gammas[ring[(start + jj) % n] as usize] = gamma;
+            for &h in &ring[i..j] {
+                self.gammas[h as usize] = gamma;
             }
             i = j;
         }

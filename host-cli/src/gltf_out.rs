@@ -30,29 +30,29 @@ pub struct ControlOut<'a> {
 }
 
 impl ControlOut<'_> {
-    /// The corners whose sector angle a file can carry (one angle for all its sectors,
-    /// inside (0, 720) degrees), as `(vertex, degrees)` (0-based vertices), the degrees
-    /// chosen so that reading them back gives the same radians.
+    /// Per corner: its sector angle as the files write it (degrees chosen so that
+    /// reading them back gives the same radians), or `None` if a file cannot carry it
+    /// (sectors of different angles, or outside the angles files accept).
+    fn written_degrees(&self) -> impl Iterator<Item = (u32, Option<f64>)> + '_ {
+        self.corners.iter().zip(self.corner_angles).map(|(&v, a)| {
+            let d = a.map(crate::obj::degrees_reading_back_as);
+            (v, d.filter(|&d| crate::obj::is_corner_degrees(d)))
+        })
+    }
+
+    /// The corners whose sector angle a file can carry, as `(vertex, degrees)` (0-based
+    /// vertices).
     pub fn angle_entries(&self) -> Vec<(u32, f64)> {
-        self.corners
-            .iter()
-            .zip(self.corner_angles)
-            .filter_map(|(&v, a)| {
-                let d = crate::obj::degrees_reading_back_as((*a)?);
-                (d > 0.0 && d < 720.0).then_some((v, d))
-            })
+        self.written_degrees()
+            .filter_map(|(v, d)| Some((v, d?)))
             .collect()
     }
 
-    /// The corners whose angle a file cannot carry: sectors of different angles (interior
-    /// creases through the corner). Read back, their angles are measured on the written
-    /// points.
+    /// The corners whose angle a file cannot carry (interior creases through the corner).
+    /// Read back, their angles are measured on the written points.
     pub fn unwritten_angles(&self) -> Vec<u32> {
-        let written: Vec<u32> = self.angle_entries().iter().map(|e| e.0).collect();
-        self.corners
-            .iter()
-            .copied()
-            .filter(|v| !written.contains(v))
+        self.written_degrees()
+            .filter_map(|(v, d)| d.is_none().then_some(v))
             .collect()
     }
 }

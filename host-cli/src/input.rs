@@ -756,7 +756,7 @@ fn read_gltf(path: &Path) -> Result<Input> {
                 if v >= u64::from(nv) {
                     bail!("{what}: vertex {v} does not exist (the mesh has {nv} vertices)");
                 }
-                if !(d > 0.0 && d < 720.0) {
+                if !crate::obj::is_corner_degrees(d) {
                     bail!("{what}: corner angle {d} is not between 0 and 720 degrees");
                 }
                 corner_angles.push((v as u32, d.to_radians()));

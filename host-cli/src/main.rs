@@ -296,7 +296,15 @@ enum Command {
     },
 }
 
-/// `vertex:degrees` pairs to `(vertex, radians)`.
+/// Says on stderr when reading renumbered the file's vertices (merged or unused ones).
+fn note_welding(name: &str, dropped_vertices: usize) {
+    if dropped_vertices > 0 {
+        eprintln!(
+            "{name}: {dropped_vertices} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's"
+        );
+    }
+}
+
 /// The file's corner angles, with the command line's replacing them vertex by vertex.
 fn merge_corner_angles(file: &[(u32, f64)], cli: Vec<(u32, f64)>) -> Vec<(u32, f64)> {
     let mut out: Vec<(u32, f64)> = file
@@ -308,6 +316,7 @@ fn merge_corner_angles(file: &[(u32, f64)], cli: Vec<(u32, f64)>) -> Vec<(u32, f
     out
 }
 
+/// `vertex:degrees` pairs to `(vertex, radians)`.
 fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
     list.iter()
         .map(|s| {
@@ -322,7 +331,7 @@ fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
                 .trim()
                 .parse()
                 .with_context(|| format!("--corner-angle `{s}`: bad angle"))?;
-            if !(d > 0.0 && d < 720.0) {
+            if !obj::is_corner_degrees(d) {
                 bail!("--corner-angle `{s}`: the angle must be in (0, 720) degrees");
             }
             Ok((v, d.to_radians()))
@@ -389,12 +398,7 @@ fn with_mesh<T: Scalar + Display>(
             "{name}: no faces{loops}: `limit` and `eval` need a control mesh"
         )));
     }
-    if read.dropped_vertices > 0 {
-        eprintln!(
-            "{name}: {} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's",
-            read.dropped_vertices
-        );
-    }
+    note_welding(&name, read.dropped_vertices);
     let creases = [
         read.creases,
         parse_creases(&args.crease).map_err(exit::usage)?,
@@ -621,12 +625,7 @@ fn run(cli: Cli) -> Result<()> {
             flow.check_outputs(&read.sources).map_err(exit::usage)?;
             let file = read.file;
             let name = input.display().to_string();
-            if read.dropped_vertices > 0 {
-                eprintln!(
-                    "{name}: {} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's",
-                    read.dropped_vertices
-                );
-            }
+            note_welding(&name, read.dropped_vertices);
             // Points on the curve: fit the control points; corners are decided on the
             // points (kinks included), so none are looked for on the fitted polygon.
             let (file, kink) = match points {

@@ -31,6 +31,16 @@ pub struct ObjFile {
     pub concave_flatness: bool,
 }
 
+/// Corner angles are accepted in `(0, MAX_CORNER_DEGREES)` degrees, in every format and
+/// on the command line: a boundary corner spans less than 360, a corner inside the mesh
+/// about 360 (the core takes `(0, 4 pi)`).
+pub(crate) const MAX_CORNER_DEGREES: f64 = 720.0;
+
+/// Whether `d` degrees is an angle a corner can be given.
+pub(crate) fn is_corner_degrees(d: f64) -> bool {
+    d > 0.0 && d < MAX_CORNER_DEGREES
+}
+
 /// The value of a `# concave-flatness:` line: `on` or `off`.
 pub(crate) fn parse_switch(value: &str, line: usize) -> Result<bool> {
     match value.trim() {
@@ -57,7 +67,7 @@ pub(crate) fn parse_corner_angle_list(
         let d: f64 = deg
             .parse()
             .with_context(|| format!("line {line}: corner angle `{deg}` is not a number"))?;
-        if !(d > 0.0 && d < 720.0) {
+        if !is_corner_degrees(d) {
             bail!("line {line}: corner angle {deg} is not between 0 and 720 degrees");
         }
         out.push((i, d.to_radians()));
