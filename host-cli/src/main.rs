@@ -221,11 +221,16 @@ enum Command {
         /// Highest level.
         #[arg(long, default_value_t = 3)]
         max_level: u32,
-        /// Boundary resolution of the analytic models (64: at 16 their coarsest levels are
-        /// a few dozen control points, and interior max |H| then mostly measures the
-        /// boundary layer).
-        #[arg(long, default_value_t = 64)]
-        segments: usize,
+        /// Boundary control spacing of the analytic models: each loop gets its length over
+        /// H control points (default 2 pi / 64 = 0.0982: the catenoid's rings 64, Enneper
+        /// 84, the helicoid 112; much coarser, the coarsest levels are a few dozen control
+        /// points and interior max |H| mostly measures the boundary layer).
+        #[arg(long, value_name = "H")]
+        spacing: Option<f64>,
+        /// Instead of --spacing: the same number of boundary control points per loop for
+        /// every analytic model.
+        #[arg(long, value_name = "N", conflicts_with = "spacing")]
+        segments: Option<usize>,
         /// Stop tolerance (relative normal change).
         #[arg(long, default_value_t = 1e-6)]
         tol: f64,
@@ -701,6 +706,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Table {
             models,
             max_level,
+            spacing,
             segments,
             tol,
             max_steps,
@@ -720,7 +726,16 @@ fn run(cli: Cli) -> Result<()> {
                 anderson,
                 ..Default::default()
             };
-            let rows = table::run(&models, max_level, segments, flow, coarse_to_fine, json)
+            let resolution = match (segments, spacing) {
+                (Some(n), _) => table::Resolution::Segments(n),
+                (None, Some(h)) if !(h.is_finite() && h > 0.0) => {
+                    return Err(exit::usage(anyhow::anyhow!(
+                        "--spacing {h}: the boundary spacing must be a positive number"
+                    )))
+                }
+                (None, h) => table::Resolution::Spacing(h.unwrap_or(table::DEFAULT_SPACING)),
+            };
+            let rows = table::run(&models, max_level, resolution, flow, coarse_to_fine, json)
                 .map_err(exit::solver)?;
             match &plot {
                 Some(p) => report::table_plot(p, &rows),
@@ -746,7 +761,8 @@ fn run(cli: Cli) -> Result<()> {
                 tol: 1e-6,
                 ..Default::default()
             };
-            table::run(&models, max_level, segments, flow, false, json).map(|_| ())
+            let resolution = table::Resolution::Segments(segments);
+            table::run(&models, max_level, resolution, flow, false, json).map(|_| ())
         }
         Command::Compare { .. } => unreachable!("`compare` was rewritten to `solve` above"),
         Command::Limit { mesh } => match mesh.precision {

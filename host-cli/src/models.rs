@@ -78,6 +78,30 @@ pub fn model(name: &str, segments: usize) -> Result<Model> {
     })
 }
 
+/// Length of one boundary loop of an analytic model's exact curve: a catenoid ring, the
+/// helicoid's four sides, Enneper's image of the parameter circle (`ds = (1 + r^2) |dw|`);
+/// `None` for the data-file models, whose boundaries are their files'.
+pub fn boundary_loop_length(name: &str) -> Option<f64> {
+    match name {
+        "catenoid" => Some(2.0 * PI),
+        "helicoid" => Some(2.0 * PI * (1.0 + HELICOID_C * HELICOID_C).sqrt() + 4.0),
+        "enneper" => Some(2.0 * PI * ENNEPER_R * (1.0 + ENNEPER_R * ENNEPER_R)),
+        _ => None,
+    }
+}
+
+/// Boundary control points per loop (`--segments`) that give analytic model `name` a
+/// boundary control spacing of about `spacing` (each model then rounds it as its mesh
+/// needs: Enneper to a multiple of 6, the helicoid to an even count); `None` for the
+/// data-file models or a spacing that is not a positive finite number.
+pub fn segments_for_spacing(name: &str, spacing: f64) -> Option<usize> {
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return None;
+    }
+    let n = (boundary_loop_length(name)? / spacing).round();
+    (n < 1e6).then_some(n as usize)
+}
+
 /// The boundary file of a data-file model, as shipped in `data/`.
 fn data_file(name: &str) -> Result<ObjFile> {
     let text = match name {
@@ -683,6 +707,46 @@ mod tests {
     /// The B-spline limit at control vertex `v` of a chain `a v b`.
     fn limit(a: [f64; 3], v: [f64; 3], b: [f64; 3]) -> [f64; 3] {
         std::array::from_fn(|k| (a[k] + 4.0 * v[k] + b[k]) / 6.0)
+    }
+
+    /// The boundary lengths against fine polylines of the exact curves.
+    #[test]
+    fn boundary_loop_lengths_are_the_exact_curves_lengths() {
+        fn polyline(n: usize, f: impl Fn(f64) -> [f64; 3]) -> f64 {
+            (0..n)
+                .map(|i| norm(sub(f((i + 1) as f64 / n as f64), f(i as f64 / n as f64))))
+                .sum()
+        }
+        let n = 200_000;
+        let ring = polyline(n, |x| [(2.0 * PI * x).cos(), (2.0 * PI * x).sin(), 0.5]);
+        let enneper = polyline(n, |x| {
+            let th = 2.0 * PI * x;
+            enneper_point(ENNEPER_R * th.cos(), ENNEPER_R * th.sin())
+        });
+        let helix = polyline(n, |x| helicoid_point(PI * x, 1.0));
+        let side = polyline(n, |x| helicoid_point(0.0, 2.0 * x - 1.0));
+        let helicoid = 2.0 * helix + 2.0 * side;
+        for (name, measured) in [
+            ("catenoid", ring),
+            ("enneper", enneper),
+            ("helicoid", helicoid),
+        ] {
+            let l = boundary_loop_length(name).unwrap();
+            assert!(
+                (l - measured).abs() < 1e-8 * l,
+                "{name}: {l} against {measured}"
+            );
+        }
+        assert!((enneper - 8.2435).abs() < 1e-4, "{enneper}");
+        assert_eq!(boundary_loop_length("pavilion"), None);
+        let h = 2.0 * PI / 64.0;
+        assert_eq!(segments_for_spacing("catenoid", h), Some(64));
+        assert_eq!(segments_for_spacing("enneper", h), Some(84));
+        assert_eq!(segments_for_spacing("helicoid", h), Some(112));
+        assert_eq!(segments_for_spacing("pavilion", h), None);
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-300] {
+            assert_eq!(segments_for_spacing("enneper", bad), None, "{bad}");
+        }
     }
 
     /// Builds the initial mesh and tags it with the core; returns the corners it tagged.

@@ -4,16 +4,52 @@
 use crate::initial;
 use crate::models;
 use crate::solve::{self, Job};
-use anyhow::Result;
+use anyhow::{anyhow, Result};
 use serde_json::json;
 use soapfilm_core::flow::FlowOptions;
+
+/// The table's default boundary control spacing: the catenoid's rings (radius 1) at 64
+/// control points.
+pub const DEFAULT_SPACING: f64 = 2.0 * std::f64::consts::PI / 64.0;
+
+/// How the analytic models' boundaries are resolved (the data-file models have their own
+/// control points).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Resolution {
+    /// The same boundary control spacing for every analytic model: each gets
+    /// [`models::segments_for_spacing`] points per loop.
+    Spacing(f64),
+    /// The same number of boundary control points per loop for every analytic model.
+    Segments(usize),
+}
+
+impl Resolution {
+    /// `--segments` for model `name` (`None` for the data-file models).
+    pub fn segments(self, name: &str) -> Result<Option<usize>> {
+        if models::boundary_loop_length(name).is_none() {
+            return Ok(None);
+        }
+        match self {
+            Resolution::Segments(n) => Ok(Some(n)),
+            Resolution::Spacing(h) => {
+                models::segments_for_spacing(name, h)
+                    .map(Some)
+                    .ok_or_else(|| {
+                        anyhow!(
+                        "{name}: boundary spacing {h:e} gives no usable number of control points"
+                    )
+                    })
+            }
+        }
+    }
+}
 
 /// Runs the table for `names` (all nine when empty) and levels `0..=max_level`; returns
 /// the rows (as printed with `--json`).
 pub fn run(
     names: &[String],
     max_level: u32,
-    segments: usize,
+    resolution: Resolution,
     flow: FlowOptions,
     coarse_to_fine: bool,
     json_out: bool,
@@ -24,8 +60,9 @@ pub fn run(
         names.to_vec()
     };
     eprintln!(
-        "{:<18} {:>2} {:>8} {:>6} {:>11} {:>11} {:>11} {:>10} {:>8} {:>9} {:>8} {:>9}",
+        "{:<18} {:>4} {:>2} {:>8} {:>6} {:>11} {:>11} {:>11} {:>10} {:>8} {:>9} {:>8} {:>9}",
         "model",
+        "bnd",
         "k",
         "vertices",
         "steps",
@@ -40,8 +77,9 @@ pub fn run(
     );
     let mut rows = vec![];
     for name in &list {
+        let segments = resolution.segments(name).map_err(crate::exit::usage)?;
         for level in 0..=max_level {
-            let m = models::model(name, segments).map_err(crate::exit::usage)?;
+            let m = models::model(name, segments.unwrap_or(0)).map_err(crate::exit::usage)?;
             let init = initial::build(&m.file, 40.0, name)?;
             let job = Job {
                 model: name.clone(),
@@ -64,6 +102,7 @@ pub fn run(
             let paper = m.paper.get(level as usize).copied();
             let row = json!({
                 "model": name,
+                "segments": segments,
                 "level": level,
                 "control_vertices": s["control_vertices"],
                 "steps": s["steps"],
@@ -84,8 +123,9 @@ pub fn run(
             rows.push(row);
             let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
             eprintln!(
-                "{:<18} {:>2} {:>8} {:>6} {:>11.3e} {:>11.3e} {:>11.3e} {:>10} {:>8.2} {:>9.2} {:>8.1} {:>9.2}",
+                "{:<18} {:>4} {:>2} {:>8} {:>6} {:>11.3e} {:>11.3e} {:>11.3e} {:>10} {:>8.2} {:>9.2} {:>8.1} {:>9.2}",
                 name,
+                segments.map_or_else(|| "-".into(), |n| n.to_string()),
                 level,
                 s["control_vertices"].to_string(),
                 s["steps"].to_string(),

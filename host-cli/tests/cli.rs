@@ -26,6 +26,17 @@ fn run(args: &[&str]) -> Output {
     bin().args(args).output().unwrap()
 }
 
+/// The stdout of a run that must have succeeded.
+fn stdout_of(args: &[&str]) -> String {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 /// The summary (last JSON line) of a run that must have succeeded; `what` names it in
 /// failure messages.
 fn summary(o: Output, what: &str) -> serde_json::Value {
@@ -667,13 +678,7 @@ fn corner_angle_shapes_the_corner_and_is_checked() {
             "0",
         ];
         args.extend_from_slice(extra);
-        let out = run(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        numbers(String::from_utf8(out.stdout).unwrap().trim())
+        numbers(stdout_of(&args).trim())
     };
     let (right, sharp) = (
         eval(&["--corner-angle", "0:90"]),
@@ -905,5 +910,66 @@ fn corner_angles_in_a_file_are_the_command_line_ones() {
     ] {
         let p = tmp("square-bad.obj", &square_loop(tag));
         assert_fails(&["solve", p.to_str().unwrap(), "-q"], needle);
+    }
+}
+
+/// The table resolves the analytic models at one boundary control spacing by default (the
+/// catenoid's 64 per ring), or at one count with `--segments`; the data-file models keep
+/// their own; a spacing that is not a positive number is a usage error.
+#[test]
+fn the_table_gives_the_analytic_models_one_boundary_spacing() {
+    let segments = |extra: &[&str]| -> Vec<(String, serde_json::Value)> {
+        let mut args = vec![
+            "table",
+            "--models",
+            "helicoid,enneper,catenoid,pavilion",
+            "--max-level",
+            "0",
+            "--max-steps",
+            "1",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        stdout_of(&args)
+            .lines()
+            .map(|l| {
+                let row: serde_json::Value = serde_json::from_str(l).unwrap();
+                (
+                    row["model"].as_str().unwrap().to_string(),
+                    row["segments"].clone(),
+                )
+            })
+            .collect()
+    };
+    let names = ["helicoid", "enneper", "catenoid", "pavilion"];
+    let expect = |n: [Option<u64>; 4]| -> Vec<(String, serde_json::Value)> {
+        names
+            .iter()
+            .zip(n)
+            .map(|(m, n)| (m.to_string(), n.into()))
+            .collect()
+    };
+    assert_eq!(segments(&[]), expect([Some(112), Some(84), Some(64), None]));
+    assert_eq!(
+        segments(&["--spacing", "0.19635"]),
+        expect([Some(56), Some(42), Some(32), None])
+    );
+    assert_eq!(
+        segments(&["--segments", "48"]),
+        expect([Some(48), Some(48), Some(48), None])
+    );
+    for bad in [
+        "--spacing=0",
+        "--spacing=-0.1",
+        "--spacing=nan",
+        "--spacing=inf",
+    ] {
+        let out = run(&["table", "--models", "enneper", "--max-level", "0", bad]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--spacing") && err.contains("positive"),
+            "{bad}: {err}"
+        );
     }
 }
