@@ -251,10 +251,15 @@ pub fn run_with<T: Scalar + Display, R>(
             "normal_only_from_step": switched,
             "anderson_rejected": anderson_rejected,
             "boundary_size": size,
-            "max_abs_h": h_face.0,
-            "max_abs_h_interior": h_face.1,
-            "max_abs_h_at": h_face.2,
-            "max_abs_h_interior_at": h_face.3,
+            "max_abs_h": h_face.all.0,
+            "max_abs_h_interior": h_face.interior.0,
+            "max_abs_h_at": h_face.all.1,
+            "max_abs_h_interior_at": h_face.interior.1,
+            "max_abs_h_by_distance": PROFILE_DISTANCES
+                .iter()
+                .zip(h_face.by_distance)
+                .map(|(c, h)| json!([c, h]))
+                .collect::<Vec<_>>(),
             "max_abs_h_quadrature": m.max_abs_h.to_f64(),
             "area": m.area.to_f64(),
             "core_bytes": core_bytes,
@@ -287,20 +292,44 @@ pub fn run_with<T: Scalar + Display, R>(
     })
 }
 
+/// Distances from the fixed control points, as fractions of the boundary's size, at which
+/// the summary's `max_abs_h_by_distance` is taken (the first is `INTERIOR_DISTANCE`).
+pub const PROFILE_DISTANCES: [f64; 5] = [
+    soapfilm_core::flow::INTERIOR_DISTANCE,
+    0.07,
+    0.10,
+    0.15,
+    0.20,
+];
+
+/// `max |H|` at the seven degree-5 points of every control face.
+struct FaceCurvature {
+    /// Over all points, and where.
+    all: (f64, [f64; 3]),
+    /// Over points at least `INTERIOR_DISTANCE` times the boundary's size from every fixed
+    /// control point, and where.
+    interior: (f64, [f64; 3]),
+    /// Over points at least `PROFILE_DISTANCES[i]` times the boundary's size from every
+    /// fixed control point.
+    by_distance: [f64; 5],
+}
+
 /// `max |H|` at the seven degree-5 points of every control face (the paper's "Gaussian
 /// quadrature knots" of each triangle), over all faces and over points at least
-/// `INTERIOR_DISTANCE` times the boundary's size from every fixed control point.
-fn face_point_curvature<T: Scalar>(
-    mesh: &ControlMesh<'_, T>,
-    size: T,
-) -> Result<(f64, f64, [f64; 3], [f64; 3])> {
+/// `INTERIOR_DISTANCE` (and each of [`PROFILE_DISTANCES`]) times the boundary's size from
+/// every fixed control point.
+fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result<FaceCurvature> {
     let fixed: Vec<[f64; 3]> = (0..mesh.vertex_count() as u32)
         .filter(|&v| !soapfilm_core::flow::is_free(mesh, v))
         .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
         .collect();
-    let min_d = soapfilm_core::flow::INTERIOR_DISTANCE * size.to_f64();
-    let (mut all, mut inner): (f64, f64) = (0.0, 0.0);
-    let (mut at_all, mut at_inner) = ([0.0; 3], [0.0; 3]);
+    let size = size.to_f64();
+    let min_d = soapfilm_core::flow::INTERIOR_DISTANCE * size;
+    let mut out = FaceCurvature {
+        all: (0.0, [0.0; 3]),
+        interior: (0.0, [0.0; 3]),
+        by_distance: [0.0; 5],
+    };
     for f in 0..mesh.face_count() {
         for (b, _) in soapfilm_core::quadrature::RULE7 {
             let lp = evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))
@@ -320,21 +349,27 @@ fn face_point_curvature<T: Scalar>(
                 / (2.0 * det))
                 .abs();
             let p = lp.position.map(|c| c.to_f64());
-            if h > all {
-                all = h;
-                at_all = p;
+            if h > out.all.0 {
+                out.all = (h, p);
             }
-            let far = fixed.iter().all(|q| {
-                let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-                (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() >= min_d
-            });
-            if far && h > inner {
-                inner = h;
-                at_inner = p;
+            let nearest = fixed
+                .iter()
+                .map(|q| {
+                    let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            if nearest >= min_d && h > out.interior.0 {
+                out.interior = (h, p);
+            }
+            for (m, c) in out.by_distance.iter_mut().zip(PROFILE_DISTANCES) {
+                if nearest >= c * size {
+                    *m = m.max(h);
+                }
             }
         }
     }
-    Ok((all, inner, at_all, at_inner))
+    Ok(out)
 }
 
 /// Largest distance of the limit surface (7 points per face) to the exact surface, and

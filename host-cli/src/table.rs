@@ -109,6 +109,7 @@ pub fn run(
                 "converged": s["converged"],
                 "max_abs_h": s["max_abs_h"],
                 "max_abs_h_interior": s["max_abs_h_interior"],
+                "max_abs_h_by_distance": s["max_abs_h_by_distance"],
                 "paper_max_abs_h": paper,
                 "max_distance": s.get("max_distance"),
                 "area": s["area"],

@@ -973,3 +973,128 @@ fn the_table_gives_the_analytic_models_one_boundary_spacing() {
         );
     }
 }
+
+/// The summary's `max_abs_h_by_distance` against an independent computation: the solved
+/// control mesh (`--control-mesh`) evaluated by `eval --second` at the seven degree-5
+/// points of every face, `H` from the fundamental forms, distances to the boundary's
+/// control points (the fixed ones of a boundary-only input) computed here.
+#[test]
+fn the_curvature_profile_is_the_eval_commands_curvature() {
+    let dir = tmp("profile.txt", "").parent().unwrap().to_path_buf();
+    let control = dir.join("pavilion-profile-control.obj");
+    let s = summary(
+        run(&[
+            "example",
+            "pavilion",
+            "--json",
+            "-q",
+            "--control-mesh",
+            control.to_str().unwrap(),
+        ]),
+        "pavilion",
+    );
+    let profile: Vec<(f64, f64)> = s["max_abs_h_by_distance"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| (e[0].as_f64().unwrap(), e[1].as_f64().unwrap()))
+        .collect();
+    let cuts: Vec<f64> = profile.iter().map(|e| e.0).collect();
+    assert_eq!(cuts, [0.05, 0.07, 0.10, 0.15, 0.20]);
+    assert_eq!(profile[0].1, s["max_abs_h_interior"].as_f64().unwrap());
+
+    let text = std::fs::read_to_string(&control).unwrap();
+    let positions: Vec<[f64; 3]> = text
+        .lines()
+        .filter(|l| l.starts_with("v "))
+        .map(|l| numbers_after_tag(l).try_into().unwrap())
+        .collect();
+    let faces: Vec<[usize; 3]> = text
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .map(|l| {
+            let v: Vec<usize> = l[2..]
+                .split_whitespace()
+                .map(|t| t.split('/').next().unwrap().parse::<usize>().unwrap() - 1)
+                .collect();
+            v.try_into().unwrap()
+        })
+        .collect();
+    let mut edges = std::collections::HashMap::new();
+    for f in &faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let fixed: std::collections::BTreeSet<usize> = edges
+        .iter()
+        .filter(|e| *e.1 == 1)
+        .flat_map(|e| [e.0 .0, e.0 .1])
+        .collect();
+    let (a1, b1, a2, b2) = (
+        0.059715871789770,
+        0.470142064105115,
+        0.797426985353087,
+        0.101286507323456,
+    );
+    let rule = [
+        (1.0 / 3.0, 1.0 / 3.0),
+        (b1, a1),
+        (a1, b1),
+        (b1, b1),
+        (b2, a2),
+        (a2, b2),
+        (b2, b2),
+    ];
+    let points: String = (0..faces.len())
+        .flat_map(|f| rule.iter().map(move |(u, v)| format!("{f} {u} {v}\n")))
+        .collect();
+    let pts = tmp("profile-points.txt", &points);
+    let out = stdout_of(&[
+        "eval",
+        control.to_str().unwrap(),
+        "--points",
+        pts.to_str().unwrap(),
+        "--second",
+    ]);
+    let dot = |a: &[f64], b: &[f64]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let size = s["boundary_size"].as_f64().unwrap();
+    let mut expected = [0.0f64; 5];
+    for line in out.lines() {
+        let x = numbers(line);
+        let (p, du, dv) = (&x[3..6], &x[6..9], &x[9..12]);
+        let (duu, duv, dvv) = (&x[12..15], &x[15..18], &x[18..21]);
+        let n = [
+            du[1] * dv[2] - du[2] * dv[1],
+            du[2] * dv[0] - du[0] * dv[2],
+            du[0] * dv[1] - du[1] * dv[0],
+        ];
+        let len = dot(&n, &n).sqrt();
+        let n = n.map(|c| c / len);
+        let (e, f, g) = (dot(du, du), dot(du, dv), dot(dv, dv));
+        let (l, m, nn) = (dot(duu, &n), dot(duv, &n), dot(dvv, &n));
+        let h = ((e * nn - 2.0 * f * m + g * l) / (2.0 * (e * g - f * f))).abs();
+        let nearest = fixed
+            .iter()
+            .map(|&v| {
+                let q = positions[v];
+                let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                dot(&d, &d).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min);
+        for (m, c) in expected.iter_mut().zip(&cuts) {
+            if nearest >= c * size {
+                *m = m.max(h);
+            }
+        }
+    }
+    for ((c, got), want) in profile.iter().zip(expected) {
+        assert!(
+            (got - want).abs() <= 1e-9 * want,
+            "at {c}: summary {got}, eval {want}"
+        );
+    }
+    // The profile falls away from the boundary (the crease boundary layer).
+    assert!(profile[4].1 < 0.5 * profile[0].1, "{profile:?}");
+}
