@@ -3,8 +3,8 @@
 // workspace's `tests/tests/firmware_job.rs` (this file is included by both).
 
 /// `positions_hash` of the solved control points of `RoofJob::builtin(6)`.
-pub const BUILTIN_6_HASH: u64 = 0x5acf_5b9f_ec28_9989;
+pub const BUILTIN_6_HASH: u64 = 0x35df_b46f_aa36_92d9;
 /// `pins_hash` of its 8x8 pin bed.
-pub const BUILTIN_6_PINS_HASH: u64 = 0x32d4_f005_880d_3149;
+pub const BUILTIN_6_PINS_HASH: u64 = 0x0364_f712_8465_4eff;
 /// Steps it takes.
-pub const BUILTIN_6_STEPS: u32 = 24;
+pub const BUILTIN_6_STEPS: u32 = 32;

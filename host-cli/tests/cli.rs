@@ -115,6 +115,22 @@ fn eval_prints_position_and_derivatives() {
     }
 }
 
+/// A whole solve in f32 ends at the f64 surface to f32 precision, also where the stiffness
+/// matrix is large and ill-conditioned (catenoid, 64 segments, level 1: 3,200 control
+/// vertices). Solving for positions stopped at 9e-6 of the boundary's size here; solving
+/// for displacements with the residual in edge differences reaches 7e-8.
+#[test]
+fn an_f32_solve_ends_at_the_f64_surface_to_f32_precision() {
+    let args = "example catenoid --segments 64 --level 1 --compare --json -q";
+    let s = summary(run(&args.split(' ').collect::<Vec<_>>()), "compare");
+    assert_eq!(s["f32_converged"], true);
+    let surface = s["limit_surface"]["relative_distance"].as_f64().unwrap();
+    let points = s["control_points"]["relative_difference"].as_f64().unwrap();
+    assert!(surface < 5e-7, "surfaces {surface}");
+    assert!(points < 1e-6, "control points {points}");
+    assert!(surface > 0.0, "the f32 run must really run in f32");
+}
+
 #[test]
 fn f32_agrees_with_f64_to_f32_precision() {
     let mesh = data("saddle.obj");
