@@ -5,6 +5,6 @@
 /// `positions_hash` of the solved control points of `RoofJob::builtin(6)`.
 pub const BUILTIN_6_HASH: u64 = 0x35df_b46f_aa36_92d9;
 /// `pins_hash` of its 8x8 pin bed.
-pub const BUILTIN_6_PINS_HASH: u64 = 0x0364_f712_8465_4eff;
+pub const BUILTIN_6_PINS_HASH: u64 = 0xff24_7ac4_0c47_ea6f;
 /// Steps it takes.
 pub const BUILTIN_6_STEPS: u32 = 32;

@@ -118,7 +118,8 @@ fn eval_prints_position_and_derivatives() {
 /// A whole solve in f32 ends at the f64 surface to f32 precision, also where the stiffness
 /// matrix is large and ill-conditioned (catenoid, 64 segments, level 1: 3,200 control
 /// vertices). Solving for positions stopped at 9e-6 of the boundary's size here; solving
-/// for displacements with the residual in edge differences reaches 7e-8.
+/// for displacements with the residual in edge differences reaches 7e-8 (2.4e-8 with
+/// regular patches evaluated relative to a control point).
 #[test]
 fn an_f32_solve_ends_at_the_f64_surface_to_f32_precision() {
     let args = "example catenoid --segments 64 --level 1 --compare --json -q";
@@ -129,6 +130,59 @@ fn an_f32_solve_ends_at_the_f64_surface_to_f32_precision() {
     assert!(surface < 5e-7, "surfaces {surface}");
     assert!(points < 1e-6, "control points {points}");
     assert!(surface > 0.0, "the f32 run must really run in f32");
+}
+
+/// Evaluation in f32 far from the origin: a regular grid at x, y around 1024 whose
+/// coordinates are exact in f32 (multiples of 1/64), so the inputs agree bit for bit and
+/// the difference is the evaluation's own. Summed relative to a vertex of the patch, the
+/// derivatives keep f32's relative precision; summed from the absolute coordinates, they
+/// lost 1024 times f32's epsilon per unit weight (about 1e-3 in the second derivatives).
+#[test]
+fn f32_evaluation_far_from_the_origin_keeps_its_precision() {
+    let mut obj = String::new();
+    for i in 0..9 {
+        for j in 0..9 {
+            let z = ((i * i) as f64 - (j * j) as f64) / 64.0;
+            let (x, y) = (1024.0 + i as f64 / 8.0, 1024.0 + j as f64 / 8.0);
+            obj += &format!("v {x} {y} {z}\n");
+        }
+    }
+    for i in 0..8 {
+        for j in 0..8 {
+            let v = |a: usize, b: usize| 9 * a + b + 1;
+            obj += &format!("f {} {} {}\n", v(i, j), v(i + 1, j), v(i + 1, j + 1));
+            obj += &format!("f {} {} {}\n", v(i, j), v(i + 1, j + 1), v(i, j + 1));
+        }
+    }
+    let mesh = tmp("far-grid.obj", &obj);
+    // The two faces of the centre quad (4, 4): valence 6 two rings around.
+    let pts = tmp(
+        "far-grid.points.txt",
+        "72 0.2 0.3\n72 0.6 0.1\n73 0.25 0.25\n",
+    );
+    let eval = |precision: &str| -> Vec<Vec<f64>> {
+        stdout_of(&[
+            "eval",
+            mesh.to_str().unwrap(),
+            "--points",
+            pts.to_str().unwrap(),
+            "--second",
+            "--precision",
+            precision,
+        ])
+        .lines()
+        .map(numbers)
+        .collect()
+    };
+    let (single, double) = (eval("f32"), eval("f64"));
+    let mut worst: f64 = 0.0;
+    for (a, b) in single.iter().zip(&double) {
+        // Derivatives (first and second): columns 6 onward.
+        for (x, y) in a[6..].iter().zip(&b[6..]) {
+            worst = worst.max((x - y).abs());
+        }
+    }
+    assert!(worst < 1e-5, "f32 derivatives off by {worst}");
 }
 
 #[test]
