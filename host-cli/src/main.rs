@@ -275,9 +275,14 @@ enum Command {
     Example {
         /// Model name.
         name: String,
-        /// Boundary resolution (control points per boundary loop).
-        #[arg(long, default_value_t = 32)]
-        segments: usize,
+        /// Boundary resolution of the analytic models (control points per boundary loop;
+        /// default 32).
+        #[arg(long, value_name = "N")]
+        segments: Option<usize>,
+        /// Instead of --segments: the boundary control spacing, as `table --spacing` (the
+        /// table's 0.0982 gives the catenoid 64, Enneper 84, the helicoid 112).
+        #[arg(long, value_name = "H", conflicts_with = "segments")]
+        spacing: Option<f64>,
         #[command(flatten)]
         flow: FlowArgs,
     },
@@ -322,6 +327,23 @@ fn merge_corner_angles(file: &[(u32, f64)], cli: Vec<(u32, f64)>) -> Vec<(u32, f
 }
 
 /// `vertex:degrees` pairs to `(vertex, radians)`.
+/// The analytic models' boundary resolution from `--segments` / `--spacing` (at most one
+/// given), else `default`; a spacing that is not a positive number is a usage error.
+fn resolution(
+    segments: Option<usize>,
+    spacing: Option<f64>,
+    default: table::Resolution,
+) -> Result<table::Resolution> {
+    match (segments, spacing) {
+        (Some(n), _) => Ok(table::Resolution::Segments(n)),
+        (None, Some(h)) if !(h.is_finite() && h > 0.0) => Err(exit::usage(anyhow::anyhow!(
+            "--spacing {h}: the boundary spacing must be a positive number"
+        ))),
+        (None, Some(h)) => Ok(table::Resolution::Spacing(h)),
+        (None, None) => Ok(default),
+    }
+}
+
 fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
     list.iter()
         .map(|s| {
@@ -668,10 +690,14 @@ fn run(cli: Cli) -> Result<()> {
         Command::Example {
             name,
             segments,
+            spacing,
             flow,
         } => {
             flow.check_outputs(&[]).map_err(exit::usage)?;
-            let m = models::model(&name, segments).map_err(exit::usage)?;
+            let segments = resolution(segments, spacing, table::Resolution::Segments(32))?
+                .segments(&name)
+                .map_err(exit::usage)?;
+            let m = models::model(&name, segments.unwrap_or(0)).map_err(exit::usage)?;
             let init = initial::build(&m.file, 40.0, &name).map_err(exit::input)?;
             let exact = m.exact;
             let job = solve::Job {
@@ -726,15 +752,8 @@ fn run(cli: Cli) -> Result<()> {
                 anderson,
                 ..Default::default()
             };
-            let resolution = match (segments, spacing) {
-                (Some(n), _) => table::Resolution::Segments(n),
-                (None, Some(h)) if !(h.is_finite() && h > 0.0) => {
-                    return Err(exit::usage(anyhow::anyhow!(
-                        "--spacing {h}: the boundary spacing must be a positive number"
-                    )))
-                }
-                (None, h) => table::Resolution::Spacing(h.unwrap_or(table::DEFAULT_SPACING)),
-            };
+            let default = table::Resolution::Spacing(table::DEFAULT_SPACING);
+            let resolution = resolution(segments, spacing, default)?;
             let rows = table::run(&models, max_level, resolution, flow, coarse_to_fine, json)
                 .map_err(exit::solver)?;
             match &plot {

@@ -1034,14 +1034,39 @@ fn the_table_gives_the_analytic_models_one_boundary_spacing() {
         "--spacing=nan",
         "--spacing=inf",
     ] {
-        let out = run(&["table", "--models", "enneper", "--max-level", "0", bad]);
-        assert_eq!(out.status.code(), Some(2), "{bad}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            err.contains("--spacing") && err.contains("positive"),
-            "{bad}: {err}"
-        );
+        for args in [
+            &["table", "--models", "enneper", "--max-level", "0", bad][..],
+            &["example", "enneper", bad][..],
+        ] {
+            let out = run(args);
+            assert_eq!(out.status.code(), Some(2), "{args:?}");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                err.contains("--spacing") && err.contains("positive"),
+                "{bad}: {err}"
+            );
+        }
     }
+    // `example --spacing` picks the table's count: the same solve as `--segments 84`.
+    let hash = |args: &str| {
+        let args: Vec<&str> = args.split(' ').collect();
+        summary(run(&args), "example")["positions_hash"].clone()
+    };
+    let h = "0.0981747704";
+    assert_eq!(
+        hash(&format!(
+            "example enneper --max-steps 2 --json -q --spacing {h}"
+        )),
+        hash("example enneper --max-steps 2 --json -q --segments 84")
+    );
+    assert_ne!(
+        hash(&format!(
+            "example enneper --max-steps 2 --json -q --spacing {h}"
+        )),
+        hash("example enneper --max-steps 2 --json -q")
+    );
+    let both = run(&["example", "enneper", "--segments", "84", "--spacing", h]);
+    assert_eq!(both.status.code(), Some(2));
 }
 
 /// The summary's `max_abs_h_by_distance` against an independent computation: the solved
