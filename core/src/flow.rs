@@ -4,7 +4,10 @@
 //! Unknowns are the untagged control points; crease and corner vertices (the boundary)
 //! stay fixed. A step solves `(M + tau L) x_new = M x - tau L_b x_b` with `M` and `L`
 //! integrated over the current limit surface (Pan & Xu 2011, eq. 3.6); `tau = infinity`
-//! is the fixed-point iteration `L x_new = -L_b x_b`.
+//! is the fixed-point iteration `L x_new = -L_b x_b`. Both are solved for the displacement
+//! `x_new - x`, with right-hand side `-tau L x` (or `-L x`) summed over edge differences
+//! `L_ij (x_j - x_i)`: the rows of `L` sum to zero, and near the steady state the
+//! differences keep f32's relative precision where position-sized sums would cancel.
 //!
 //! Storage: all of it lives in two caller arenas (`u32` words and scalars) whose sizes
 //! [`FlowLayout::new`] computes from the mesh. Regular faces share one table of basis
