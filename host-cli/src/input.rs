@@ -757,7 +757,10 @@ fn read_gltf(path: &Path) -> Result<Input> {
                     bail!("{what}: vertex {v} does not exist (the mesh has {nv} vertices)");
                 }
                 if !crate::obj::is_corner_degrees(d) {
-                    bail!("{what}: corner angle {d} is not between 0 and 720 degrees");
+                    bail!(
+                        "{what}: corner angle {d} is not between 0 and {} degrees",
+                        crate::obj::MAX_CORNER_DEGREES
+                    );
                 }
                 corner_angles.push((v as u32, d.to_radians()));
             }

@@ -326,7 +326,6 @@ fn merge_corner_angles(file: &[(u32, f64)], cli: Vec<(u32, f64)>) -> Vec<(u32, f
     out
 }
 
-/// `vertex:degrees` pairs to `(vertex, radians)`.
 /// The analytic models' boundary resolution from `--segments` / `--spacing` (at most one
 /// given), else `default`; a spacing that is not a positive number is a usage error.
 fn resolution(
@@ -344,6 +343,7 @@ fn resolution(
     }
 }
 
+/// `vertex:degrees` pairs to `(vertex, radians)`.
 fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
     list.iter()
         .map(|s| {
@@ -359,7 +359,10 @@ fn parse_corner_angles(list: &[String]) -> Result<Vec<(u32, f64)>> {
                 .parse()
                 .with_context(|| format!("--corner-angle `{s}`: bad angle"))?;
             if !obj::is_corner_degrees(d) {
-                bail!("--corner-angle `{s}`: the angle must be in (0, 720) degrees");
+                bail!(
+                    "--corner-angle `{s}`: the angle must be in (0, {}) degrees",
+                    obj::MAX_CORNER_DEGREES
+                );
             }
             Ok((v, d.to_radians()))
         })

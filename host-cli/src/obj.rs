@@ -51,8 +51,8 @@ pub(crate) fn parse_switch(value: &str, line: usize) -> Result<bool> {
 }
 
 /// Parses the entries of a `# corner-angles:` line: `vertex:degrees` pairs, the vertex
-/// 1-based (as in `f` and `l`), the angle in `(0, 720)` (a corner inside the mesh turns
-/// about 360 degrees).
+/// 1-based (as in `f` and `l`), the angle in `(0, MAX_CORNER_DEGREES)` (a corner inside
+/// the mesh turns about 360 degrees).
 pub(crate) fn parse_corner_angle_list(
     list: &str,
     nv: usize,
@@ -68,7 +68,9 @@ pub(crate) fn parse_corner_angle_list(
             .parse()
             .with_context(|| format!("line {line}: corner angle `{deg}` is not a number"))?;
         if !is_corner_degrees(d) {
-            bail!("line {line}: corner angle {deg} is not between 0 and 720 degrees");
+            bail!(
+                "line {line}: corner angle {deg} is not between 0 and {MAX_CORNER_DEGREES} degrees"
+            );
         }
         out.push((i, d.to_radians()));
     }
