@@ -10,6 +10,10 @@ use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
 /// Marks "no half-edge" (a mesh-boundary edge has no twin).
 pub const NONE: u32 = u32::MAX;
 
+/// Most face corners at one vertex that validation walks: a vertex in more faces is
+/// rejected at once ([`MeshError::UnsupportedValence`] with the count), whatever its fans.
+const FAN_LIMIT: usize = 4 * MAX_VALENCE;
+
 const FLAG_CREASE: u8 = 1;
 
 /// Why a control mesh was rejected. Small and `Copy`: it names the element at fault.
@@ -152,12 +156,59 @@ impl core::fmt::Display for MeshError {
     }
 }
 
+/// The integer type a mesh stores its vertex and half-edge indices in: `u32` for any
+/// mesh a host holds, `u16` for meshes of fewer than 65,535 half-edges (a device's),
+/// which halves the topology's bytes. Accessors always speak `u32`.
+pub trait MeshIndex: Copy + Eq + Ord + Default + core::fmt::Debug + 'static {
+    /// The stored value of [`NONE`] (this type's largest); every index is below it.
+    const NONE: Self;
+    /// Bytes per stored index.
+    const BYTES: usize;
+    /// `x` as stored (`x` is [`NONE`] or below [`Self::NONE`]).
+    fn store(x: u32) -> Self;
+    /// The stored value as `u32` ([`Self::NONE`] becomes [`NONE`]).
+    fn load(self) -> u32;
+}
+
+impl MeshIndex for u32 {
+    const NONE: Self = u32::MAX;
+    const BYTES: usize = 4;
+    #[inline]
+    fn store(x: u32) -> Self {
+        x
+    }
+    #[inline]
+    fn load(self) -> u32 {
+        self
+    }
+}
+
+impl MeshIndex for u16 {
+    const NONE: Self = u16::MAX;
+    const BYTES: usize = 2;
+    #[inline]
+    fn store(x: u32) -> Self {
+        // NONE (u32::MAX) truncates to u16::MAX; every other value is below it.
+        x as u16
+    }
+    #[inline]
+    fn load(self) -> u32 {
+        if self == u16::MAX {
+            NONE
+        } else {
+            u32::from(self)
+        }
+    }
+}
+
 /// How much storage a mesh of `vertices` vertices and `faces` triangles needs.
 ///
 /// The three buffers handed to [`ControlMesh::new`] must hold at least [`Self::words`]
-/// `u32`s, [`Self::bytes`] bytes and [`Self::scalars`] scalars. In bytes that is
-/// `4 * (9 F + V) + (V + 4 F) + size_of::<T>() * 3 F`, besides the caller's own positions
-/// (`3 V` scalars) and faces (`3 F` indices): about 64 bytes per face in `f64`.
+/// indices (of the mesh's [`MeshIndex`] type), [`Self::bytes`] bytes and
+/// [`Self::scalars`] scalars. In bytes that is `I (3 F + V) + (V + 4 F) + T 3 F` for
+/// index size `I` and scalar size `T`, besides the caller's own positions (`3 V`
+/// scalars) and faces (`3 F` indices, borrowed, not copied): 40 bytes per face in `f64`
+/// with `u32` indices, 22 in `f32` with `u16`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MeshLayout {
     /// Number of vertices.
@@ -171,10 +222,9 @@ impl MeshLayout {
     pub const fn new(vertices: usize, faces: usize) -> Self {
         MeshLayout { vertices, faces }
     }
-    /// `u32` words: twins (3F), the face list (3F), sort scratch (3F), one half-edge per
-    /// vertex (V).
+    /// Index words: a twin per half-edge (3F), one half-edge per vertex (V).
     pub const fn words(&self) -> usize {
-        9 * self.faces + self.vertices
+        3 * self.faces + self.vertices
     }
     /// Bytes: a tag per vertex (V), flags per half-edge (3F), a class per face (F).
     pub const fn bytes(&self) -> usize {
@@ -184,9 +234,18 @@ impl MeshLayout {
     pub const fn scalars(&self) -> usize {
         3 * self.faces
     }
-    /// Total bytes of the three buffers for scalar type `T`.
-    pub const fn total_bytes<T>(&self) -> usize {
-        4 * self.words() + self.bytes() + core::mem::size_of::<T>() * self.scalars()
+    /// Total bytes of the three buffers for scalar type `T` and index type `I`.
+    pub const fn total_bytes<T, I: MeshIndex>(&self) -> usize {
+        I::BYTES * self.words() + self.bytes() + core::mem::size_of::<T>() * self.scalars()
+    }
+    /// Whether index type `I` can number this mesh's vertices and half-edges.
+    pub const fn fits<I: MeshIndex>(&self) -> bool {
+        let limit = if I::BYTES == 2 {
+            u16::MAX as usize
+        } else {
+            (u32::MAX / 4) as usize
+        };
+        self.vertices < limit && 3 * self.faces < limit
     }
 }
 
@@ -219,11 +278,11 @@ pub struct TagOptions<'t> {
 ///
 /// Positions stay the caller's to change between evaluations (the flow moves them);
 /// topology and tags are fixed once built.
-pub struct ControlMesh<'a, T: Scalar> {
+pub struct ControlMesh<'a, T: Scalar, I: MeshIndex = u32> {
     positions: &'a mut [Vec3<T>],
-    faces: &'a mut [u32],
-    twins: &'a mut [u32],
-    vertex_edge: &'a mut [u32],
+    faces: &'a [[I; 3]],
+    twins: &'a mut [I],
+    vertex_edge: &'a mut [I],
     tags: &'a mut [u8],
     flags: &'a mut [u8],
     face_class: &'a mut [u8],
@@ -268,16 +327,17 @@ fn take<'b, X>(
     Ok(head)
 }
 
-impl<'a, T: Scalar> ControlMesh<'a, T> {
+impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// Validates `faces` (triangles of indices into `positions`, counter-clockwise seen
     /// from the side the normals point to), tags the mesh and builds its adjacency.
     ///
     /// `words`, `bytes` and `scalars` must be at least as long as [`MeshLayout`] says
-    /// for this mesh. Nothing is allocated; errors name the element at fault.
+    /// for this mesh; `faces` is borrowed for the mesh's life, not copied. Nothing is
+    /// allocated; errors name the element at fault.
     pub fn new(
         positions: &'a mut [Vec3<T>],
-        faces: &[[u32; 3]],
-        words: &'a mut [u32],
+        faces: &'a [[I; 3]],
+        words: &'a mut [I],
         bytes: &'a mut [u8],
         scalars: &'a mut [T],
         tags: &TagOptions<'_>,
@@ -289,10 +349,15 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
     }
 
     /// Validation and adjacency, without tags.
+    ///
+    /// Twins come from per-vertex lists of outgoing half-edges threaded through the twin
+    /// array itself (heads in the vertex array): each half-edge `a -> b` is matched with
+    /// `b -> a` in `b`'s list, which is then unlinked, so no scratch beyond the mesh's
+    /// own buffers is needed and the work is `O(F * valence)`.
     pub(crate) fn build_topology(
         positions: &'a mut [Vec3<T>],
-        faces: &[[u32; 3]],
-        words: &'a mut [u32],
+        faces: &'a [[I; 3]],
+        words: &'a mut [I],
         bytes: &'a mut [u8],
         scalars: &'a mut [T],
         beta: Beta,
@@ -302,10 +367,10 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         if nf == 0 {
             return Err(MeshError::Empty);
         }
-        if nv >= (u32::MAX / 4) as usize || nf >= (u32::MAX / 4) as usize {
+        let layout = MeshLayout::new(nv, nf);
+        if !layout.fits::<I>() {
             return Err(MeshError::TooLarge);
         }
-        let layout = MeshLayout::new(nv, nf);
         if words.len() < layout.words() {
             return Err(MeshError::Capacity {
                 buffer: "words",
@@ -333,10 +398,8 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             }
         }
         let wl = layout.words();
-        let mut w: &mut [u32] = words;
+        let mut w: &mut [I] = words;
         let twins = take(&mut w, 3 * nf, "words", wl)?;
-        let face_list = take(&mut w, 3 * nf, "words", wl)?;
-        let order = take(&mut w, 3 * nf, "words", wl)?;
         let vertex_edge = take(&mut w, nv, "words", wl)?;
         let bl = layout.bytes();
         let mut b: &mut [u8] = bytes;
@@ -348,78 +411,119 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
 
         for (f, tri) in faces.iter().enumerate() {
             for &i in tri {
-                if i as usize >= nv {
+                if i.load() as usize >= nv {
                     return Err(MeshError::IndexOutOfRange {
                         face: f as u32,
-                        index: i,
+                        index: i.load(),
                     });
                 }
             }
             if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
                 return Err(MeshError::RepeatedIndex { face: f as u32 });
             }
-            face_list[3 * f..3 * f + 3].copy_from_slice(tri);
         }
+        let origin = |h: usize| faces[h / 3][h % 3].load();
+        let target = |h: usize| faces[h / 3][(h % 3 + 1) % 3].load();
 
-        // Twins: sort half-edges by their undirected key, then pair neighbours.
-        let key = |h: u32| -> u64 {
-            let h = h as usize;
-            let a = face_list[h] as u64;
-            let bb = face_list[3 * (h / 3) + (h % 3 + 1) % 3] as u64;
-            if a < bb {
-                (a << 32) | bb
-            } else {
-                (bb << 32) | a
-            }
-        };
-        for (i, o) in order.iter_mut().enumerate() {
-            *o = i as u32;
-        }
-        order.sort_unstable_by_key(|&h| (key(h), h));
-        for t in twins.iter_mut() {
-            *t = NONE;
-        }
-        let mut i = 0;
-        while i < order.len() {
-            let k = key(order[i]);
-            let mut j = i + 1;
-            while j < order.len() && key(order[j]) == k {
-                j += 1;
-            }
-            let (a, bb) = ((k >> 32) as u32, k as u32);
-            match j - i {
-                1 => {}
-                2 => {
-                    let (h1, h2) = (order[i] as usize, order[i + 1] as usize);
-                    if face_list[h1] == face_list[h2] {
-                        return Err(MeshError::InconsistentOrientation { a, b: bb });
-                    }
-                    twins[h1] = h2 as u32;
-                    twins[h2] = h1 as u32;
-                }
-                _ => return Err(MeshError::NonManifoldEdge { a, b: bb }),
-            }
-            i = j;
-        }
-
-        // Incident face counts (in `order`, reused as scratch) and a start half-edge per
-        // vertex: a boundary vertex starts at its outgoing boundary half-edge.
-        for o in order.iter_mut().take(nv) {
-            *o = 0;
-        }
+        // Face corners per vertex (counted in the vertex array): a vertex in more faces
+        // than a fan can be walked around is rejected before its list is searched.
         for v in vertex_edge.iter_mut() {
-            *v = NONE;
+            *v = I::store(0);
         }
         for h in 0..3 * nf {
-            let v = face_list[h] as usize;
-            order[v] += 1;
-            if vertex_edge[v] == NONE || twins[h] == NONE {
-                vertex_edge[v] = h as u32;
+            let v = origin(h) as usize;
+            vertex_edge[v] = I::store(vertex_edge[v].load() + 1);
+        }
+        for (v, c) in vertex_edge.iter().enumerate() {
+            if c.load() as usize > FAN_LIMIT {
+                return Err(MeshError::UnsupportedValence {
+                    vertex: v as u32,
+                    valence: c.load(),
+                });
+            }
+        }
+        // Outgoing lists: head in `vertex_edge`, links in `twins`, in half-edge order.
+        for v in vertex_edge.iter_mut() {
+            *v = I::NONE;
+        }
+        for h in (0..3 * nf).rev() {
+            let v = origin(h) as usize;
+            twins[h] = vertex_edge[v];
+            vertex_edge[v] = I::store(h as u32);
+        }
+        for a in 0..nv {
+            let mut h = vertex_edge[a].load();
+            vertex_edge[a] = I::NONE;
+            while h != NONE {
+                let hu = h as usize;
+                let next_h = twins[hu].load();
+                let bb = target(hu);
+                // Other unmatched half-edges `a -> b` of this vertex.
+                let mut same = 0;
+                let mut g = next_h;
+                while g != NONE {
+                    if target(g as usize) == bb {
+                        same += 1;
+                    }
+                    g = twins[g as usize].load();
+                }
+                // Unmatched half-edges `b -> a`: the first becomes the twin, unlinked.
+                let mut found = NONE;
+                let mut reverse = 0;
+                let mut prev_g = NONE;
+                let mut g = vertex_edge[bb as usize].load();
+                // `b`'s list was consumed if `b` came first; its entries left unmatched
+                // then are boundary edges and already final, so only a later `b` is searched.
+                if (bb as usize) < a {
+                    g = NONE;
+                }
+                while g != NONE {
+                    let gu = g as usize;
+                    let after = twins[gu].load();
+                    if target(gu) == a as u32 {
+                        reverse += 1;
+                        if found == NONE {
+                            found = g;
+                            if prev_g == NONE {
+                                vertex_edge[bb as usize] = I::store(after);
+                            } else {
+                                twins[prev_g as usize] = I::store(after);
+                            }
+                            g = after;
+                            continue;
+                        }
+                    }
+                    prev_g = g;
+                    g = after;
+                }
+                let (lo, hi) = (a.min(bb as usize) as u32, a.max(bb as usize) as u32);
+                match (same, reverse) {
+                    (0, 0) | (0, 1) => {}
+                    (1, 0) => return Err(MeshError::InconsistentOrientation { a: lo, b: hi }),
+                    _ => return Err(MeshError::NonManifoldEdge { a: lo, b: hi }),
+                }
+                twins[hu] = I::store(found);
+                if found != NONE {
+                    twins[found as usize] = I::store(h);
+                }
+                h = next_h;
+            }
+        }
+        // A start half-edge per vertex: a boundary vertex starts at its outgoing boundary
+        // half-edge. Face corners per vertex again (in the tag bytes, at most FAN_LIMIT).
+        for t in vtags.iter_mut() {
+            *t = 0;
+        }
+        for h in 0..3 * nf {
+            let v = origin(h) as usize;
+            vtags[v] += 1;
+            if vertex_edge[v] == I::NONE || twins[h] == I::NONE {
+                vertex_edge[v] = I::store(h as u32);
             }
         }
         let mesh = ControlMesh {
             positions,
-            faces: face_list,
+            faces,
             twins,
             vertex_edge,
             tags: vtags,
@@ -430,11 +534,11 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
             concave_flatness: false,
         };
         for v in 0..nv {
-            if mesh.vertex_edge[v] == NONE {
+            if mesh.vertex_edge[v] == I::NONE {
                 return Err(MeshError::UnusedVertex { vertex: v as u32 });
             }
             let (faces_in_fan, boundary) = mesh.fan_size(v as u32);
-            if faces_in_fan != order[v] as usize {
+            if faces_in_fan != mesh.tags[v] as usize {
                 return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
             }
             let valence = faces_in_fan + usize::from(boundary);
@@ -444,6 +548,9 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
                     valence: valence as u32,
                 });
             }
+        }
+        for t in mesh.tags.iter_mut() {
+            *t = 0;
         }
         Ok(mesh)
     }
@@ -470,7 +577,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
     /// have the regular gamma 3/8). Call after the tags are final.
     pub(crate) fn classify_faces(&mut self) {
         for f in 0..self.face_count() {
-            let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[3 * f + k]));
+            let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[f][k].load()));
             self.face_class[f] = u8::from(regular);
         }
     }
@@ -506,7 +613,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         let h1 = next(h0);
         let h2 = prev(h0);
         let o = |h: u32| self.origin(h);
-        let tw = |h: u32| self.twins[h as usize];
+        let tw = |h: u32| self.twins[h as usize].load();
         let (t0, t1, t2) = (tw(h0), tw(h1), tw(h2));
         [
             o(prev(tw(next(t0)))),
@@ -536,7 +643,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
         let nf = mesh.face_count();
         // Crease flags: boundary edges, then the caller's.
         for h in 0..3 * nf {
-            mesh.flags[h] = if mesh.twins[h] == NONE {
+            mesh.flags[h] = if mesh.twin(h as u32) == NONE {
                 FLAG_CREASE
             } else {
                 0
@@ -547,7 +654,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
                 .find_half_edge(a, bb)
                 .ok_or(MeshError::NotAnEdge { a, b: bb })?;
             mesh.flags[h as usize] |= FLAG_CREASE;
-            let t = mesh.twins[h as usize];
+            let t = mesh.twin(h);
             if t != NONE {
                 mesh.flags[t as usize] |= FLAG_CREASE;
             }
@@ -575,7 +682,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
                 }
                 // The incoming boundary edge of the last face is a crease too.
                 let p = prev(h);
-                if m.twins[p as usize] == NONE {
+                if m.twin(p) == NONE {
                     creases += 1;
                 }
             });
@@ -624,7 +731,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
     }
     /// Number of triangles.
     pub fn face_count(&self) -> usize {
-        self.faces.len() / 3
+        self.faces.len()
     }
     /// The interior weight this mesh was built with.
     pub fn beta(&self) -> Beta {
@@ -662,11 +769,7 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
 
     /// The three vertices of face `f`.
     pub fn face(&self, f: usize) -> [u32; 3] {
-        [
-            self.faces[3 * f],
-            self.faces[3 * f + 1],
-            self.faces[3 * f + 2],
-        ]
+        self.faces[f].map(I::load)
     }
     /// The tag of vertex `v`.
     pub fn tag(&self, v: u32) -> VertexTag {
@@ -683,35 +786,35 @@ impl<'a, T: Scalar> ControlMesh<'a, T> {
     }
     /// The twin of half-edge `h`, or [`NONE`] on the mesh boundary.
     pub fn twin(&self, h: u32) -> u32 {
-        self.twins[h as usize]
+        self.twins[h as usize].load()
     }
     /// The vertex half-edge `h` starts from.
     pub fn origin(&self, h: u32) -> u32 {
-        self.faces[h as usize]
+        self.faces[h as usize / 3][h as usize % 3].load()
     }
     /// The vertex half-edge `h` points to.
     pub fn target(&self, h: u32) -> u32 {
-        self.faces[next(h) as usize]
+        self.origin(next(h))
     }
     /// The first outgoing half-edge of `v` (for a boundary vertex, its boundary edge).
     pub fn vertex_edge(&self, v: u32) -> u32 {
-        self.vertex_edge[v as usize]
+        self.vertex_edge[v as usize].load()
     }
     /// Whether `v` lies on the mesh boundary.
     pub fn is_boundary_vertex(&self, v: u32) -> bool {
-        self.twins[self.vertex_edge[v as usize] as usize] == NONE
+        self.twins[self.vertex_edge[v as usize].load() as usize] == I::NONE
     }
 
     /// Calls `f` for each outgoing half-edge of `v`, counter-clockwise, starting at
     /// [`Self::vertex_edge`]; returns the number visited.
     pub fn for_each_outgoing(&self, v: u32, mut f: impl FnMut(&Self, u32)) -> usize {
-        let start = self.vertex_edge[v as usize];
+        let start = self.vertex_edge(v);
         let mut h = start;
         let mut count = 0;
         loop {
             f(self, h);
             count += 1;
-            let t = self.twins[prev(h) as usize];
+            let t = self.twin(prev(h));
             if t == NONE || t == start || count > 4 * MAX_VALENCE {
                 break;
             }

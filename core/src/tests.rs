@@ -2,7 +2,7 @@
 
 extern crate std;
 use crate::boxspline::basis;
-use crate::mesh::{ControlMesh, MeshError, MeshLayout, TagOptions};
+use crate::mesh::{ControlMesh, MeshError, MeshIndex, MeshLayout, TagOptions, NONE};
 use crate::rules::{gamma_of_theta, Beta};
 use std::vec;
 use std::vec::Vec;
@@ -96,17 +96,102 @@ fn gamma_values_of_math_md() {
     assert_eq!(Beta::Warren.weight::<f64>(3), 3.0 / 16.0);
 }
 
+/// Builds the mesh with `u32` and with `u16` indices: both must agree on the outcome.
 fn build(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    tags: &TagOptions<'_>,
+) -> Result<(), MeshError> {
+    let wide = build_as::<u32>(positions, faces, tags);
+    let narrow = build_as::<u16>(positions, faces, tags);
+    assert_eq!(wide, narrow, "u32 and u16 meshes disagree");
+    wide
+}
+
+fn build_as<I: MeshIndex>(
     positions: &[[f64; 3]],
     faces: &[[u32; 3]],
     tags: &TagOptions<'_>,
 ) -> Result<(), MeshError> {
     let l = MeshLayout::new(positions.len(), faces.len());
     let mut p: Vec<[f64; 3]> = positions.to_vec();
-    let mut w = vec![0u32; l.words()];
+    let f: Vec<[I; 3]> = faces.iter().map(|t| t.map(I::store)).collect();
+    let mut w = vec![I::default(); l.words()];
     let mut b = vec![0u8; l.bytes()];
     let mut s = vec![0.0f64; l.scalars()];
-    ControlMesh::new(&mut p, faces, &mut w, &mut b, &mut s, tags).map(|_| ())
+    ControlMesh::new(&mut p, &f, &mut w, &mut b, &mut s, tags).map(|_| ())
+}
+
+/// A `n x n` grid of squares split along one diagonal, gently curved.
+fn grid_mesh(n: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+    let mut p = vec![];
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, y) = (i as f64, j as f64);
+            p.push([x, y, 0.1 * libm::sin(x + 2.0 * y)]);
+        }
+    }
+    let mut f = vec![];
+    for j in 0..n {
+        for i in 0..n {
+            f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    (p, f)
+}
+
+#[test]
+fn u16_and_u32_meshes_have_the_same_topology() {
+    let (p, f) = grid_mesh(7);
+    let l = MeshLayout::new(p.len(), f.len());
+    let mut p32 = p.clone();
+    let mut w32 = vec![0u32; l.words()];
+    let (mut b32, mut s32) = (vec![0u8; l.bytes()], vec![0.0; l.scalars()]);
+    let tags = TagOptions {
+        corners: &[0, 7, 63],
+        ..Default::default()
+    };
+    let m32 = ControlMesh::new(&mut p32, &f, &mut w32, &mut b32, &mut s32, &tags).unwrap();
+    let f16: Vec<[u16; 3]> = f.iter().map(|t| t.map(|x| x as u16)).collect();
+    let mut p16 = p.clone();
+    let mut w16 = vec![0u16; l.words()];
+    let (mut b16, mut s16) = (vec![0u8; l.bytes()], vec![0.0; l.scalars()]);
+    let m16 = ControlMesh::new(&mut p16, &f16, &mut w16, &mut b16, &mut s16, &tags).unwrap();
+    let mut boundary = 0;
+    for h in 0..3 * f.len() as u32 {
+        assert_eq!(m32.twin(h), m16.twin(h), "half-edge {h}");
+        assert_eq!(m32.origin(h), m16.origin(h));
+        assert_eq!(m32.is_crease(h), m16.is_crease(h));
+        assert_eq!(m32.corner_gamma(h), m16.corner_gamma(h));
+        let t = m32.twin(h);
+        if t == NONE {
+            boundary += 1;
+        } else {
+            // Twins are each other's, run the other way.
+            assert_eq!(m32.twin(t), h);
+            assert_eq!(
+                (m32.origin(t), m32.target(t)),
+                (m32.target(h), m32.origin(h))
+            );
+        }
+    }
+    assert_eq!(boundary, 4 * 7, "the grid's boundary edges");
+    for v in 0..p.len() as u32 {
+        assert_eq!(m32.vertex_edge(v), m16.vertex_edge(v));
+        assert_eq!(m32.tag(v), m16.tag(v));
+    }
+    for face in 0..f.len() {
+        assert_eq!(m32.is_regular_face(face), m16.is_regular_face(face));
+    }
+    // Too many half-edges for u16 indices: rejected, not wrapped.
+    let (p, f) = grid_mesh(105);
+    assert_eq!(build_as::<u32>(&p, &f, &TagOptions::default()), Ok(()));
+    assert_eq!(
+        build_as::<u16>(&p, &f, &TagOptions::default()),
+        Err(MeshError::TooLarge)
+    );
 }
 
 #[test]
@@ -213,6 +298,22 @@ fn validation_names_the_problem() {
         Err(MeshError::UnsupportedValence {
             vertex: 0,
             valence: 18
+        })
+    );
+    // A closed fan of 70 triangles: too many faces to walk around, named as such (not
+    // as a non-manifold vertex).
+    let mut fan = vec![[0.0, 0.0, 1.0]];
+    let mut ff = vec![];
+    for i in 0..70u32 {
+        let a = i as f64 * core::f64::consts::TAU / 70.0;
+        fan.push([libm::cos(a), libm::sin(a), 0.0]);
+        ff.push([0, i + 1, (i + 1) % 70 + 1]);
+    }
+    assert_eq!(
+        build(&fan, &ff, &t),
+        Err(MeshError::UnsupportedValence {
+            vertex: 0,
+            valence: 70
         })
     );
     // Buffers too small.

@@ -100,12 +100,13 @@ pub enum ArenaError {
 pub fn panel_mesh<'m>(
     job: &RoofJob,
     positions: &'m mut [[f32; 3]],
-    faces: &mut [[u32; 3]],
+    faces: &'m mut [[u32; 3]],
     words: &'m mut [u32],
     bytes: &'m mut [u8],
     scalars: &'m mut [f32],
 ) -> Result<ControlMesh<'m, f32>, MeshError> {
     fill_panel(job, positions, faces);
+    let faces: &'m [[u32; 3]] = faces;
     let corners = corner_vertices(job.grid);
     let tags = TagOptions {
         corners: &corners,

@@ -357,7 +357,7 @@ pub fn build_mesh<'m>(
 fn mesh_over<'m>(
     job: &RoofJob,
     positions: &'m mut [[f32; 3]],
-    faces: &mut [[u32; 3]],
+    faces: &'m mut [[u32; 3]],
     words: &'m mut [u32],
     bytes: &'m mut [u8],
     scalars: &'m mut [f32],

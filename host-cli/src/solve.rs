@@ -142,7 +142,7 @@ fn flow_storage<T: Scalar>(
     let layout = FlowLayout::new(mesh, &job.flow, ws)
         .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
     let core_bytes = layout.bytes::<T>()
-        + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T>();
+        + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T, u32>();
     Ok((
         vec![0u32; layout.words],
         vec![T::ZERO; layout.scalars],
