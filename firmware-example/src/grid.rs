@@ -108,8 +108,12 @@ pub fn panel_mesh<'m>(
     fill_panel(job, positions, faces);
     let faces: &'m [[u32; 3]] = faces;
     let corners = corner_vertices(job.grid);
+    // A rectangular panel's corners are right angles: measured on the lifted initial
+    // control mesh they would drift with the grid (89 to 141 degrees from grid 2 to 16).
+    let angles = corners.map(|c| (c, core::f64::consts::FRAC_PI_2));
     let tags = TagOptions {
         corners: &corners,
+        corner_angles: &angles,
         ..TagOptions::default()
     };
     ControlMesh::new(positions, faces, words, bytes, scalars, &tags)
