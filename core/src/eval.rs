@@ -2,10 +2,10 @@
 //! the point lies in a box-spline sub-patch, and the limit masks at control vertices.
 
 use crate::boxspline;
-use crate::mesh::ControlMesh;
+use crate::mesh::{ControlMesh, MeshIndex};
 use crate::region::{Region, RegionOverflow, REGION_VERTICES};
 use crate::rules::{theta_of_gamma, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
-use crate::scalar::{add, cross, normalize, scale, sub, Scalar, Vec3};
+use crate::scalar::{add, cross, normalize, scale, Scalar, Vec3};
 
 /// Why a limit evaluation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -114,7 +114,7 @@ pub(crate) struct LocalBasis<T> {
 
 /// Where a lattice vertex of the box-spline stencil comes from.
 #[derive(Clone, Copy)]
-enum Src {
+pub(crate) enum Src {
     Real(u8),
     /// The phantom `x_a + x_b - x_m` reflected across a crease.
     Phantom(u8, u8, u8),
@@ -150,7 +150,14 @@ impl<T: Scalar> Region<T> {
 
     /// The box-spline stencil of face 0 if the patch is regular, with the rotation `r`
     /// (lattice vertices 4, 5, 8 are face corners `r, r + 1, r + 2`).
-    fn regular_stencil(&self) -> Option<(usize, [Src; 12])> {
+    /// Whether face 0 is one quartic box-spline patch as it stands (regular, or with
+    /// phantoms across a regular crease): what [`ControlMesh::lattice_stencil`] finds on
+    /// the mesh itself.
+    pub fn is_box_spline_patch(&self) -> bool {
+        self.regular_stencil().is_some()
+    }
+
+    pub(crate) fn regular_stencil(&self) -> Option<(usize, [Src; 12])> {
         let (r, st) = self.regular_stencil_of_tags()?;
         // A concave corner's spokes follow the flatness rule, not the box spline's.
         let concave = |v: u8| self.concave[v as usize];
@@ -568,8 +575,8 @@ fn check_point<T: Scalar>(u: T, v: T) -> Result<(), EvalError> {
 /// regular crease edge, or regular crease vertex, with phantom vertices across the
 /// crease). At most `MANTISSA_BITS + 4` levels are taken; a point that close to an
 /// irregular vertex is that vertex, evaluated by its limit masks.
-pub fn evaluate<T: Scalar>(
-    mesh: &ControlMesh<'_, T>,
+pub fn evaluate<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
     face: usize,
     u: T,
     v: T,
@@ -579,17 +586,18 @@ pub fn evaluate<T: Scalar>(
     }
     check_point(u, v)?;
     let pos = mesh.positions();
-    if mesh.is_regular_face(face) {
-        // One box-spline patch: no neighbourhood to build.
-        // Relative to the stencil's first vertex, as the refined path is (`recenter`): the
-        // derivative weights sum to zero, so the sums are of patch-sized differences, and
-        // f32 second derivatives keep their precision on fine meshes.
-        let st = mesh.regular_stencil(face);
+    if let Some(st) = mesh.lattice_stencil(face) {
+        // One box-spline patch (regular, or with phantoms across a regular crease): no
+        // neighbourhood to build. Relative to the stencil's first control vertex, as the
+        // refined path is (`recenter`): the derivative weights sum to zero, so the sums
+        // are of patch-sized differences, and f32 second derivatives keep their
+        // precision on fine meshes.
         let b = boxspline::basis(u, v);
-        let origin = pos[st[0] as usize];
+        let first = st.iter().find(|p| !p.is_phantom()).map_or(st[4].a, |p| p.a);
+        let origin = pos[first as usize];
         let mut acc = [[T::ZERO; 3]; 6];
         for i in 0..12 {
-            let x = sub(pos[st[i] as usize], origin);
+            let x = st[i].relative_to(pos, origin);
             for k in 0..6 {
                 for d in 0..3 {
                     acc[k][d] += b[i][k] * x[d];
@@ -599,6 +607,23 @@ pub fn evaluate<T: Scalar>(
         acc[0] = add(origin, acc[0]);
         return Ok(LimitPoint::from_rows(acc, false));
     }
+    evaluate_refined(mesh, face, u, v)
+}
+
+/// [`evaluate`] through the face's neighbourhood, refined until the point lies in a
+/// box-spline sub-patch, even where the face is one patch already: the general path, a
+/// reference for the direct one.
+pub fn evaluate_refined<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
+    face: usize,
+    u: T,
+    v: T,
+) -> Result<LimitPoint<T>, EvalError> {
+    if face >= mesh.face_count() {
+        return Err(EvalError::FaceOutOfRange { face: face as u32 });
+    }
+    check_point(u, v)?;
+    let pos = mesh.positions();
     let region = Region::from_mesh(mesh, face)?;
     let mut a = [T::ZERO; 3 * REGION_VERTICES];
     let mut b = [T::ZERO; 3 * REGION_VERTICES];
@@ -628,8 +653,8 @@ pub fn evaluate<T: Scalar>(
 /// the vertex's first face). Writes at most [`REGION_VERTICES`] entries into `vertices` and
 /// `weights` and returns their number. The masks are exact for every vertex class (the
 /// neighbourhood is refined once first, so a tagged neighbour's gamma is accounted for).
-pub fn vertex_limit_stencil<T: Scalar>(
-    mesh: &ControlMesh<'_, T>,
+pub fn vertex_limit_stencil<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
     v: u32,
     vertices: &mut [u32],
     weights: &mut [[T; 3]],
@@ -677,8 +702,8 @@ pub fn vertex_limit_stencil<T: Scalar>(
 /// The limit position and unit normal at control vertex `v` (limit masks: Loop's for
 /// interior vertices, the cubic B-spline's along creases, the vertex itself at corners;
 /// at a crease or corner inside the mesh, the normal of the sector of its first face).
-pub fn vertex_limit<T: Scalar>(
-    mesh: &ControlMesh<'_, T>,
+pub fn vertex_limit<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
     v: u32,
 ) -> Result<(Vec3<T>, Vec3<T>), EvalError> {
     let mut vs = [0u32; REGION_VERTICES];

@@ -52,7 +52,7 @@ pub mod scalar;
 pub mod tables;
 
 pub use eval::{evaluate, vertex_limit, EvalError, LimitPoint};
-pub use mesh::{ControlMesh, MeshError, MeshLayout, TagOptions};
+pub use mesh::{ControlMesh, LatticePoint, MeshError, MeshIndex, MeshLayout, TagOptions};
 pub use rules::{Beta, VertexTag, MAX_VALENCE};
 pub use scalar::{Scalar, Vec3};
 

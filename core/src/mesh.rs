@@ -2,10 +2,10 @@
 //! edges, vertex tags and per-sector gammas, all in storage the caller provides.
 
 use crate::rules::{
-    gamma_of_theta, is_concave_sector, sector_theta, theta_of_gamma, Beta, VertexTag, MAX_VALENCE,
-    REGULAR_GAMMA,
+    gamma_of_theta, interior_edge_weights, is_concave_sector, sector_theta, theta_of_gamma, Beta,
+    VertexTag, MAX_VALENCE, REGULAR_GAMMA,
 };
-use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
+use crate::scalar::{add, cross, dot, norm, sub, Scalar, Vec3};
 
 /// Marks "no half-edge" (a mesh-boundary edge has no twin).
 pub const NONE: u32 = u32::MAX;
@@ -15,6 +15,62 @@ pub const NONE: u32 = u32::MAX;
 const FAN_LIMIT: usize = 4 * MAX_VALENCE;
 
 const FLAG_CREASE: u8 = 1;
+
+const FACE_IRREGULAR: u8 = 0;
+const FACE_REGULAR: u8 = 1;
+const FACE_CREASE: u8 = 2;
+
+/// The box-spline lattice turned once about face `(4, 5, 8)`: slot `i` goes to
+/// `LATTICE_ROTATION[i]` when lattice 4, 5, 8 move to 5, 8, 4 (`(s, t) -> (1 - s - t, s)`).
+const LATTICE_ROTATION: [usize; 12] = [6, 9, 11, 2, 5, 8, 10, 1, 4, 7, 0, 3];
+
+/// A point of a face's box-spline lattice ([`ControlMesh::lattice_stencil`]): a control
+/// vertex `a`, or the phantom `a + b - m` reflected across a crease.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LatticePoint {
+    /// The control vertex, or the phantom's first term.
+    pub a: u32,
+    /// The phantom's second term ([`NONE`] for a control vertex).
+    pub b: u32,
+    /// The phantom's subtracted term ([`NONE`] for a control vertex).
+    pub m: u32,
+}
+
+impl LatticePoint {
+    /// Control vertex `a` itself.
+    pub const fn real(a: u32) -> Self {
+        LatticePoint {
+            a,
+            b: NONE,
+            m: NONE,
+        }
+    }
+    /// The phantom `a + b - m`.
+    pub const fn phantom(a: u32, b: u32, m: u32) -> Self {
+        LatticePoint { a, b, m }
+    }
+    /// Whether the point is a phantom.
+    pub const fn is_phantom(&self) -> bool {
+        self.m != NONE
+    }
+    /// Its position, relative to `origin` (phantoms as `(a - o) + (b - o) - (m - o)`).
+    pub fn relative_to<T: Scalar>(&self, positions: &[Vec3<T>], origin: Vec3<T>) -> Vec3<T> {
+        let d = |v: u32| sub(positions[v as usize], origin);
+        if self.is_phantom() {
+            sub(add(d(self.a), d(self.b)), d(self.m))
+        } else {
+            d(self.a)
+        }
+    }
+    /// Calls `f(vertex, coefficient)` for the control vertices it is made of.
+    pub fn for_each_term(&self, mut f: impl FnMut(u32, i8)) {
+        f(self.a, 1);
+        if self.is_phantom() {
+            f(self.b, 1);
+            f(self.m, -1);
+        }
+    }
+}
 
 /// Why a control mesh was rejected. Small and `Copy`: it names the element at fault.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -572,13 +628,21 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         }
     }
 
-    /// Marks the faces that are one regular box-spline patch as they stand: three smooth
-    /// corners of valence 6 whose every edge follows Loop's rule (a tagged neighbour must
-    /// have the regular gamma 3/8). Call after the tags are final.
+    /// Classifies every face as it stands: one regular box-spline patch (three smooth
+    /// corners of valence 6 whose every edge follows Loop's rule; a tagged neighbour must
+    /// have the regular gamma 3/8), one box-spline patch over a lattice reflected across
+    /// a regular crease ([`Self::lattice_stencil`]), or neither. Call after the tags are
+    /// final.
     pub(crate) fn classify_faces(&mut self) {
         for f in 0..self.face_count() {
             let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[f][k].load()));
-            self.face_class[f] = u8::from(regular);
+            self.face_class[f] = if regular {
+                FACE_REGULAR
+            } else if self.crease_lattice(f).is_some() {
+                FACE_CREASE
+            } else {
+                FACE_IRREGULAR
+            };
         }
     }
 
@@ -601,9 +665,227 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         ok && n == 6
     }
 
-    /// Whether face `f` is one regular box-spline patch (no refinement needed).
+    /// Whether face `f` is one regular box-spline patch of 12 control vertices (no
+    /// refinement needed, no crease in its stencil).
     pub fn is_regular_face(&self, f: usize) -> bool {
-        self.face_class[f] != 0
+        self.face_class[f] == FACE_REGULAR
+    }
+
+    /// Whether face `f` is one box-spline patch: regular, or next to a regular crease
+    /// with phantom points ([`Self::lattice_stencil`] gives its 12 lattice points).
+    pub fn is_lattice_face(&self, f: usize) -> bool {
+        self.face_class[f] != FACE_IRREGULAR
+    }
+
+    /// The 12 lattice points of face `f` in box-spline order, the face being the lattice
+    /// triangle `(4, 5, 8)` with its corners `0, 1, 2` there, if the face is one
+    /// box-spline patch: for a regular face its 12 control vertices; for a face with a
+    /// regular crease edge, or a regular crease vertex, the points beyond the crease are
+    /// phantoms `a + b - m` (the crease's cubic B-spline rule is Loop's rule on the
+    /// lattice reflected across it, so the patch is exact without refinement).
+    pub fn lattice_stencil(&self, f: usize) -> Option<[LatticePoint; 12]> {
+        match self.face_class[f] {
+            FACE_REGULAR => Some(self.regular_stencil(f).map(LatticePoint::real)),
+            FACE_CREASE => self.crease_lattice(f),
+            _ => None,
+        }
+    }
+
+    /// The vertex `z` of the face `(x, y, z)` holding the directed edge `x -> y`.
+    fn opp(&self, x: u32, y: u32) -> Option<u32> {
+        let mut z = None;
+        self.for_each_outgoing(x, |m, h| {
+            if m.target(h) == y {
+                z = Some(m.origin(prev(h)));
+            }
+        });
+        z
+    }
+
+    /// The half-edge `x -> y`, if a face holds it.
+    fn directed(&self, x: u32, y: u32) -> Option<u32> {
+        let mut found = None;
+        self.for_each_outgoing(x, |m, h| {
+            if m.target(h) == y {
+                found = Some(h);
+            }
+        });
+        found
+    }
+
+    /// Whether edge `{x, y}` exists and is a crease.
+    fn is_crease_edge(&self, x: u32, y: u32) -> bool {
+        self.find_half_edge(x, y).is_some_and(|h| self.is_crease(h))
+    }
+
+    /// Gamma of the sector of `x` holding edge `{x, y}` (regular if the edge is absent).
+    fn gamma_at(&self, x: u32, y: u32) -> T {
+        if let Some(h) = self.directed(x, y) {
+            return self.corner_gamma(h);
+        }
+        if let Some(h) = self.directed(y, x) {
+            return self.corner_gamma(next(h));
+        }
+        T::from_f64(REGULAR_GAMMA)
+    }
+
+    /// Whether edge `{x, y}` refines by Loop's `3/8, 3/8, 1/8, 1/8`: interior, not a
+    /// crease, no concave corner's flattened spoke, tagged ends of regular gamma.
+    fn edge_is_standard(&self, x: u32, y: u32) -> bool {
+        let (Some(hx), Some(hy)) = (self.directed(x, y), self.directed(y, x)) else {
+            return false;
+        };
+        if self.is_crease(hx)
+            || self.concave_sector(hx).is_some()
+            || self.concave_sector(hy).is_some()
+        {
+            return false;
+        }
+        let (wa, wb) = interior_edge_weights(
+            self.tag(x).is_tagged(),
+            self.gamma_at(x, y),
+            self.tag(y).is_tagged(),
+            self.gamma_at(y, x),
+        );
+        let s = T::from_f64(0.375);
+        wa == s && wb == s
+    }
+
+    /// Whether face corner `h` is a crease vertex whose sector holding the face is
+    /// regular: three faces, gamma 3/8, Loop's rule on its two interior spokes.
+    fn is_crease_regular(&self, h: u32) -> bool {
+        let x = self.origin(h);
+        if self.tag(x) != VertexTag::Crease || self.corner_gamma(h) != T::from_f64(REGULAR_GAMMA) {
+            return false;
+        }
+        // The sector's first face: clockwise from face h / 3 to a crease spoke.
+        let mut s = h;
+        let mut guard = 0;
+        while !self.is_crease(s) {
+            let t = self.twin(s);
+            if t == NONE || guard > MAX_VALENCE {
+                return false;
+            }
+            s = next(t);
+            guard += 1;
+        }
+        // Three faces counter-clockwise, the last one ending at a crease spoke.
+        let mut g = s;
+        let mut spokes = [NONE; 2];
+        for k in 0..3 {
+            if k > 0 {
+                let t = self.twin(prev(g));
+                if self.is_crease(prev(g)) || t == NONE {
+                    return false;
+                }
+                g = t;
+                spokes[k - 1] = self.target(g);
+            }
+        }
+        self.is_crease(prev(g))
+            && self.edge_is_standard(x, spokes[0])
+            && self.edge_is_standard(x, spokes[1])
+    }
+
+    /// The lattice of face `f` next to a regular crease, in the face's own orientation
+    /// (see [`Self::lattice_stencil`]); the same patterns as the evaluator's.
+    fn crease_lattice(&self, f: usize) -> Option<[LatticePoint; 12]> {
+        let c = self.face(f);
+        let hs = [0, 1, 2].map(|k| (3 * f + k) as u32);
+        let smooth = c.map(|v| self.is_regular_smooth_vertex(v));
+        let crease = [0, 1, 2].map(|k| !smooth[k] && self.is_crease_regular(hs[k]));
+        if !(0..3).all(|k| smooth[k] || crease[k]) || smooth.iter().all(|&s| s) {
+            return None;
+        }
+        let real = LatticePoint::real;
+        let ph = LatticePoint::phantom;
+        for r in 0..3 {
+            let (s4, s5, s8) = (r, (r + 1) % 3, (r + 2) % 3);
+            let (v4, v5, v8) = (c[s4], c[s5], c[s8]);
+            let st = if smooth[s8]
+                && self.is_crease(hs[s4])
+                && crease[s4]
+                && crease[s5]
+                && self.edge_is_standard(v4, v8)
+                && self.edge_is_standard(v5, v8)
+            {
+                // One crease edge along 4-5.
+                let v7 = self.opp(v4, v8)?;
+                let v3 = self.opp(v4, v7)?;
+                let v9 = self.opp(v8, v5)?;
+                let v6 = self.opp(v9, v5)?;
+                let v10 = self.opp(v7, v8)?;
+                let v11 = self.opp(v8, v9)?;
+                if !self.is_crease_edge(v4, v3) || !self.is_crease_edge(v5, v6) {
+                    continue;
+                }
+                [
+                    ph(v3, v4, v7),
+                    ph(v4, v5, v8),
+                    ph(v5, v6, v9),
+                    real(v3),
+                    real(v4),
+                    real(v5),
+                    real(v6),
+                    real(v7),
+                    real(v8),
+                    real(v9),
+                    real(v10),
+                    real(v11),
+                ]
+            } else if smooth[s5]
+                && smooth[s8]
+                && crease[s4]
+                && !hs.iter().any(|&h| self.is_crease(h))
+            {
+                // One crease vertex at 4, the crease running 1-4-7.
+                let v7 = self.opp(v4, v8)?;
+                let v1 = self.opp(v5, v4)?;
+                if !self.is_crease_edge(v4, v7) || !self.is_crease_edge(v4, v1) {
+                    continue;
+                }
+                let v9 = self.opp(v8, v5)?;
+                let v2 = self.opp(v5, v1)?;
+                let v6 = self.opp(v9, v5)?;
+                let v10 = self.opp(v7, v8)?;
+                let v11 = self.opp(v8, v9)?;
+                [
+                    ph(v1, v4, v5),
+                    real(v1),
+                    real(v2),
+                    ph(v4, v7, v8),
+                    real(v4),
+                    real(v5),
+                    real(v6),
+                    real(v7),
+                    real(v8),
+                    real(v9),
+                    real(v10),
+                    real(v11),
+                ]
+            } else {
+                continue;
+            };
+            // A concave corner's spokes follow the flatness rule, not the box spline's.
+            if st.iter().any(|p| {
+                [p.a, p.b, p.m]
+                    .iter()
+                    .any(|&v| v != NONE && self.is_concave_corner(v))
+            }) {
+                return None;
+            }
+            // Rotated so that lattice 4, 5, 8 are the face's corners 0, 1, 2: rotation
+            // `R` (4 -> 5 -> 8 -> 4) taken `r` times.
+            let mut out = st;
+            for _ in 0..r {
+                let prev_out = out;
+                for (i, &j) in LATTICE_ROTATION.iter().enumerate() {
+                    out[j] = prev_out[i];
+                }
+            }
+            return Some(out);
+        }
+        None
     }
 
     /// The 12 control vertices of regular face `f` in box-spline order (MATH.md §4:

@@ -1,7 +1,7 @@
 //! Quadrature on the limit surface's parameter triangles: a degree-5 seven-point rule on
 //! every face, on sub-triangles graded toward irregular corners where the basis is only C1.
 
-use crate::mesh::ControlMesh;
+use crate::mesh::{ControlMesh, MeshIndex};
 use crate::rules::{VertexTag, REGULAR_GAMMA};
 use crate::scalar::Scalar;
 
@@ -39,7 +39,11 @@ impl Default for QuadratureOptions {
 
 /// Whether corner `k` of face `f` is a vertex where the basis is only C1 (extraordinary
 /// valence, dart, crease sector with k != 3, corner).
-pub fn is_irregular_corner<T: Scalar>(mesh: &ControlMesh<'_, T>, f: usize, k: usize) -> bool {
+pub fn is_irregular_corner<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
+    f: usize,
+    k: usize,
+) -> bool {
     let h = (3 * f + k) as u32;
     let v = mesh.origin(h);
     match mesh.tag(v) {
@@ -50,8 +54,8 @@ pub fn is_irregular_corner<T: Scalar>(mesh: &ControlMesh<'_, T>, f: usize, k: us
 }
 
 /// Number of quadrature points on face `f`.
-pub fn points_on_face<T: Scalar>(
-    mesh: &ControlMesh<'_, T>,
+pub fn points_on_face<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
     f: usize,
     opts: QuadratureOptions,
 ) -> usize {
@@ -63,8 +67,8 @@ pub fn points_on_face<T: Scalar>(
 /// Calls `visit(u, v, w)` for each quadrature point of face `f`; the weights sum to the
 /// parameter triangle's area 1/2, so `sum w g(u, v) sqrt(det I)` integrates `g` over the
 /// limit patch.
-pub fn for_each_point<T: Scalar>(
-    mesh: &ControlMesh<'_, T>,
+pub fn for_each_point<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
     f: usize,
     opts: QuadratureOptions,
     mut visit: impl FnMut(T, T, T),

@@ -1,7 +1,7 @@
 //! The local neighbourhood of one face (its corners' one-rings) and its refinement toward
 //! one of the four children: the engine behind exact evaluation and stencil tables.
 
-use crate::mesh::ControlMesh;
+use crate::mesh::{ControlMesh, MeshIndex};
 use crate::rules::{
     concave_flat_weights, interior_edge_weights, is_concave_sector, Beta, VertexTag,
     CONCAVE_FLATNESS, MAX_VALENCE, REGULAR_GAMMA,
@@ -99,7 +99,10 @@ impl<T: Scalar> Region<T> {
     }
 
     /// The neighbourhood of `face` in `mesh`: all faces touching one of its corners.
-    pub fn from_mesh(mesh: &ControlMesh<'_, T>, face: usize) -> Result<Self, RegionOverflow> {
+    pub fn from_mesh<I: MeshIndex>(
+        mesh: &ControlMesh<'_, T, I>,
+        face: usize,
+    ) -> Result<Self, RegionOverflow> {
         let mut r = Region::empty(mesh.beta());
         let corners = mesh.face(face);
         for &c in &corners {
@@ -120,7 +123,11 @@ impl<T: Scalar> Region<T> {
     }
 
     /// Adds every face around global vertex `v` that the region does not hold yet.
-    fn push_fan(&mut self, mesh: &ControlMesh<'_, T>, v: u32) -> Result<(), RegionOverflow> {
+    fn push_fan<I: MeshIndex>(
+        &mut self,
+        mesh: &ControlMesh<'_, T, I>,
+        v: u32,
+    ) -> Result<(), RegionOverflow> {
         let mut overflow = false;
         mesh.for_each_outgoing(v, |m, h| {
             let f = h / 3;
@@ -134,11 +141,15 @@ impl<T: Scalar> Region<T> {
         Ok(())
     }
 
-    fn has_global_face(&self, _mesh: &ControlMesh<'_, T>, f: u32) -> bool {
+    fn has_global_face<I: MeshIndex>(&self, _mesh: &ControlMesh<'_, T, I>, f: u32) -> bool {
         self.face_origin[..self.nf].contains(&f)
     }
 
-    fn local_vertex(&mut self, mesh: &ControlMesh<'_, T>, g: u32) -> Result<u8, RegionOverflow> {
+    fn local_vertex<I: MeshIndex>(
+        &mut self,
+        mesh: &ControlMesh<'_, T, I>,
+        g: u32,
+    ) -> Result<u8, RegionOverflow> {
         if let Some(i) = (0..self.nv).find(|&i| self.origin[i] == g) {
             return Ok(i as u8);
         }
@@ -152,7 +163,11 @@ impl<T: Scalar> Region<T> {
         Ok((self.nv - 1) as u8)
     }
 
-    fn push_face(&mut self, mesh: &ControlMesh<'_, T>, h0: u32) -> Result<(), RegionOverflow> {
+    fn push_face<I: MeshIndex>(
+        &mut self,
+        mesh: &ControlMesh<'_, T, I>,
+        h0: u32,
+    ) -> Result<(), RegionOverflow> {
         if self.nf >= REGION_FACES {
             return Err(RegionOverflow);
         }

@@ -8,7 +8,7 @@
 //! `4 + 6 size_of::<T>()` bytes per entry: 52 bytes per entry in `f64`, 28 in `f32`.
 
 use crate::eval::{evaluate_local, EvalError, LimitPoint};
-use crate::mesh::ControlMesh;
+use crate::mesh::{ControlMesh, MeshIndex};
 use crate::region::{Region, REGION_VERTICES};
 use crate::scalar::{Scalar, Vec3};
 
@@ -57,8 +57,8 @@ pub struct FacePoint<T> {
 /// The stencil of one point: writes its control vertices and weights into `vertices`,
 /// `weights` (at least [`REGION_VERTICES`] long) and returns the number of entries.
 /// Entries whose six weights are all zero are left out; the order is fixed by the mesh.
-pub fn point_stencil<T: Scalar>(
-    mesh: &ControlMesh<'_, T>,
+pub fn point_stencil<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
     point: FacePoint<T>,
     vertices: &mut [u32],
     weights: &mut [[T; 6]],
@@ -72,24 +72,50 @@ pub fn point_stencil<T: Scalar>(
     if !(u.is_finite() && v.is_finite()) || u < T::ZERO || v < T::ZERO || u + v > T::ONE {
         return Err(EvalError::PointOutsideFace);
     }
-    if mesh.is_regular_face(face) {
+    if let Some(st) = mesh.lattice_stencil(face) {
+        // One box-spline patch: the basis weights of its 12 lattice points, a phantom's
+        // folded onto the control vertices it is made of.
         if vertices.len() < 12 || weights.len() < 12 {
             return Err(EvalError::Capacity {
                 needed: 12,
                 provided: vertices.len().min(weights.len()),
             });
         }
-        let st = mesh.regular_stencil(face);
         let b = crate::boxspline::basis(u, v);
         let mut n = 0;
         for i in 0..12 {
-            if b[i].iter().any(|&x| x != T::ZERO) {
-                vertices[n] = st[i];
-                weights[n] = b[i];
-                n += 1;
+            if b[i].iter().all(|&x| x == T::ZERO) {
+                continue;
+            }
+            st[i].for_each_term(|g, c| {
+                let at = match vertices[..n].iter().position(|&x| x == g) {
+                    Some(at) => at,
+                    None => {
+                        vertices[n] = g;
+                        weights[n] = [T::ZERO; 6];
+                        n += 1;
+                        n - 1
+                    }
+                };
+                for k in 0..6 {
+                    if c > 0 {
+                        weights[at][k] += b[i][k];
+                    } else {
+                        weights[at][k] -= b[i][k];
+                    }
+                }
+            });
+        }
+        // Phantom terms can cancel a vertex's weights exactly: leave it out.
+        let mut kept = 0;
+        for j in 0..n {
+            if weights[j].iter().any(|&x| x != T::ZERO) {
+                vertices[kept] = vertices[j];
+                weights[kept] = weights[j];
+                kept += 1;
             }
         }
-        return Ok((n, false));
+        return Ok((kept, false));
     }
     let region = Region::from_mesh(mesh, face)?;
     let n0 = region.vertex_count();
@@ -190,8 +216,8 @@ impl<'a, T: Scalar> StencilTable<'a, T> {
 
     /// Builds the stencils of `points`; `offsets` needs `points.len() + 1` elements,
     /// `vertices` and `weights` one element per entry.
-    pub fn build(
-        mesh: &ControlMesh<'_, T>,
+    pub fn build<I: MeshIndex>(
+        mesh: &ControlMesh<'_, T, I>,
         points: &[FacePoint<T>],
         offsets: &'a mut [u32],
         vertices: &'a mut [u32],
