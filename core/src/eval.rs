@@ -5,7 +5,7 @@ use crate::boxspline;
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::region::{Region, RegionOverflow, REGION_VERTICES};
 use crate::rules::{theta_of_gamma, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
-use crate::scalar::{add, cross, normalize, scale, Scalar, Vec3};
+use crate::scalar::{add, cross, dot, normalize, scale, Scalar, Vec3};
 
 /// Why a limit evaluation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,6 +101,30 @@ impl<T: Scalar> LimitPoint<T> {
     /// Unit normal `du x dv / |du x dv|`.
     pub fn normal(&self) -> Vec3<T> {
         normalize(cross(self.du, self.dv))
+    }
+
+    /// Mean curvature `H = (b11 g22 - 2 b12 g12 + b22 g11) / (2 det g)` from the first
+    /// and second fundamental forms (`b_ij` the second derivatives along the unit normal
+    /// `du x dv / |du x dv|`, so `H > 0` where the surface bends toward that normal);
+    /// `None` where the metric degenerates or the point is singular (no second
+    /// derivatives there).
+    pub fn mean_curvature(&self) -> Option<T> {
+        if self.singular {
+            return None;
+        }
+        let (g11, g12, g22) = (
+            dot(self.du, self.du),
+            dot(self.du, self.dv),
+            dot(self.dv, self.dv),
+        );
+        let det = g11 * g22 - g12 * g12;
+        if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+            return None;
+        }
+        let n = scale(T::ONE / det.sqrt(), cross(self.du, self.dv));
+        let (b11, b12, b22) = (dot(self.duu, n), dot(self.duv, n), dot(self.dvv, n));
+        let two = T::from_f64(2.0);
+        Some((b11 * g22 - two * b12 * g12 + b22 * g11) / (two * det))
     }
 }
 

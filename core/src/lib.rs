@@ -40,15 +40,19 @@
 
 pub mod boundary;
 pub mod boxspline;
+pub mod classes;
 pub mod eval;
 pub mod fit;
 pub mod flow;
+pub mod grid;
+pub mod height;
 pub mod mesh;
 pub mod quadrature;
 pub mod refine;
 pub mod region;
 pub mod rules;
 pub mod scalar;
+pub mod sparse;
 pub mod tables;
 
 pub use eval::{evaluate, vertex_limit, EvalError, LimitPoint};

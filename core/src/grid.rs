@@ -1,0 +1,351 @@
+//! Grid control meshes spanning a four-sided boundary loop (a panel): `m x n` squares,
+//! each split along one diagonal, the interior the Coons patch of the boundary polygon.
+//!
+//! The job class of roof panels and moulds: every size is a `const fn` of `m` and `n`, so
+//! firmware declares its storage from the grid alone. Vertex `(i, j)`, `0 <= i <= m`,
+//! `0 <= j <= n`, is number `j (m + 1) + i`; square `(i, j)` holds faces `2 (j m + i)`
+//! (`(i, j), (i + 1, j), (i + 1, j + 1)`) and `2 (j m + i) + 1` (`(i, j), (i + 1, j + 1),
+//! (i, j + 1)`). Every interior vertex has valence 6 and every boundary vertex but the
+//! corners three faces (a regular crease), so only the faces at the four corners are not
+//! one box-spline patch ([`crate::ControlMesh::lattice_stencil`]). The corners `(0, 0)`
+//! and `(m, n)` have two faces, `(m, 0)` and `(0, n)` one.
+
+use crate::mesh::{MeshIndex, MeshLayout};
+use crate::scalar::{add, scale, sub, Scalar, Vec3};
+
+/// A grid of `m x n` squares (`m` along the loop's first side).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Grid {
+    /// Squares along the first (and third) side.
+    pub m: usize,
+    /// Squares along the second (and fourth) side.
+    pub n: usize,
+}
+
+/// Why a grid could not be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GridError {
+    /// A side has fewer than [`MIN_SQUARES`] squares.
+    TooSmall,
+    /// More vertices or half-edges than the mesh's index type holds.
+    TooLarge,
+    /// The boundary loop does not have `2 (m + n)` points.
+    LoopLength {
+        /// Points the grid needs.
+        needed: usize,
+        /// Points given.
+        given: usize,
+    },
+    /// A boundary point has a NaN or infinite coordinate.
+    NonFinite {
+        /// The point's index in the loop.
+        point: u32,
+    },
+    /// A caller buffer is too short.
+    Capacity {
+        /// Which buffer: "positions" or "faces".
+        buffer: &'static str,
+        /// Elements needed.
+        needed: usize,
+        /// Elements provided.
+        provided: usize,
+    },
+}
+
+impl core::fmt::Display for GridError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            GridError::TooSmall => write!(f, "a grid needs at least {MIN_SQUARES} squares per side"),
+            GridError::TooLarge => write!(f, "the grid is too large for the mesh's index type"),
+            GridError::LoopLength { needed, given } => write!(
+                f,
+                "the boundary loop has {given} points; the grid needs {needed}"
+            ),
+            GridError::NonFinite { point } => {
+                write!(f, "boundary point {point} has a NaN or infinite coordinate")
+            }
+            GridError::Capacity {
+                buffer,
+                needed,
+                provided,
+            } => write!(
+                f,
+                "capacity exceeded: the {buffer} buffer holds {provided} elements, {needed} are needed"
+            ),
+        }
+    }
+}
+
+/// Fewest squares per side: with two, every side has an interior point.
+pub const MIN_SQUARES: usize = 2;
+
+impl Grid {
+    /// A grid of `m x n` squares.
+    pub const fn new(m: usize, n: usize) -> Self {
+        Grid { m, n }
+    }
+    /// Control vertices: `(m + 1) (n + 1)`.
+    pub const fn vertices(&self) -> usize {
+        (self.m + 1) * (self.n + 1)
+    }
+    /// Triangles: `2 m n`.
+    pub const fn faces(&self) -> usize {
+        2 * self.m * self.n
+    }
+    /// Points of the boundary loop: `2 (m + n)`.
+    pub const fn boundary_points(&self) -> usize {
+        2 * (self.m + self.n)
+    }
+    /// Interior vertices (the unknowns of a solve with a fixed boundary).
+    pub const fn interior_vertices(&self) -> usize {
+        (self.m - 1) * (self.n - 1)
+    }
+    /// The mesh buffers' layout ([`crate::ControlMesh::new`]).
+    pub const fn mesh_layout(&self) -> MeshLayout {
+        MeshLayout::new(self.vertices(), self.faces())
+    }
+    /// Vertex `(i, j)`.
+    pub const fn vertex(&self, i: usize, j: usize) -> u32 {
+        (j * (self.m + 1) + i) as u32
+    }
+    /// The four corners, in loop order: `(0, 0)`, `(m, 0)`, `(m, n)`, `(0, n)`.
+    pub const fn corners(&self) -> [u32; 4] {
+        [
+            self.vertex(0, 0),
+            self.vertex(self.m, 0),
+            self.vertex(self.m, self.n),
+            self.vertex(0, self.n),
+        ]
+    }
+    /// Grid coordinates `(i, j)` of point `k` of the boundary loop: counter-clockwise
+    /// from `(0, 0)`, first along `j = 0`, then `i = m`, `j = n` and `i = 0`.
+    pub const fn boundary_coordinates(&self, k: usize) -> (usize, usize) {
+        let (m, n) = (self.m, self.n);
+        if k < m {
+            (k, 0)
+        } else if k < m + n {
+            (m, k - m)
+        } else if k < 2 * m + n {
+            (m - (k - m - n), n)
+        } else {
+            (0, n - (k - 2 * m - n))
+        }
+    }
+}
+
+/// Writes the grid spanning `boundary` (its `2 (m + n)` control points in the order of
+/// [`Grid::boundary_coordinates`]) into `positions` and `faces` (at least
+/// [`Grid::vertices`] and [`Grid::faces`] long; the first that many are written).
+///
+/// Interior points are the discrete Coons patch of the boundary polygon at uniform
+/// parameters `s = i / m`, `t = j / n`: the boundary's two ruled surfaces less the
+/// bilinear surface of the corners. For a planar rectangle that is the uniform grid.
+pub fn grid<T: Scalar, I: MeshIndex>(
+    g: Grid,
+    boundary: &[Vec3<T>],
+    positions: &mut [Vec3<T>],
+    faces: &mut [[I; 3]],
+) -> Result<(), GridError> {
+    if g.m < MIN_SQUARES || g.n < MIN_SQUARES {
+        return Err(GridError::TooSmall);
+    }
+    if !g.mesh_layout().fits::<I>() {
+        return Err(GridError::TooLarge);
+    }
+    if boundary.len() != g.boundary_points() {
+        return Err(GridError::LoopLength {
+            needed: g.boundary_points(),
+            given: boundary.len(),
+        });
+    }
+    for (k, p) in boundary.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
+            return Err(GridError::NonFinite { point: k as u32 });
+        }
+    }
+    if positions.len() < g.vertices() {
+        return Err(GridError::Capacity {
+            buffer: "positions",
+            needed: g.vertices(),
+            provided: positions.len(),
+        });
+    }
+    if faces.len() < g.faces() {
+        return Err(GridError::Capacity {
+            buffer: "faces",
+            needed: g.faces(),
+            provided: faces.len(),
+        });
+    }
+    let (m, n) = (g.m, g.n);
+    for (k, p) in boundary.iter().enumerate() {
+        let (i, j) = g.boundary_coordinates(k);
+        positions[g.vertex(i, j) as usize] = *p;
+    }
+    let at = |positions: &[Vec3<T>], i: usize, j: usize| positions[g.vertex(i, j) as usize];
+    let [c00, cm0, cmn, c0n] = g.corners().map(|c| positions[c as usize]);
+    for j in 1..n {
+        let t = T::from_usize(j) / T::from_usize(n);
+        let (left, right) = (at(positions, 0, j), at(positions, m, j));
+        for i in 1..m {
+            let s = T::from_usize(i) / T::from_usize(m);
+            let (bottom, top) = (at(positions, i, 0), at(positions, i, n));
+            let (rs, rt) = (T::ONE - s, T::ONE - t);
+            let ruled = add(
+                add(scale(rs, left), scale(s, right)),
+                add(scale(rt, bottom), scale(t, top)),
+            );
+            let bilinear = add(
+                add(scale(rs * rt, c00), scale(s * rt, cm0)),
+                add(scale(rs * t, c0n), scale(s * t, cmn)),
+            );
+            positions[g.vertex(i, j) as usize] = sub(ruled, bilinear);
+        }
+    }
+    let id = |i: usize, j: usize| I::store(g.vertex(i, j));
+    for j in 0..n {
+        for i in 0..m {
+            let f = 2 * (j * m + i);
+            faces[f] = [id(i, j), id(i + 1, j), id(i + 1, j + 1)];
+            faces[f + 1] = [id(i, j), id(i + 1, j + 1), id(i, j + 1)];
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::mesh::{ControlMesh, TagOptions};
+    use crate::VertexTag;
+    use std::vec;
+    use std::vec::Vec;
+
+    /// The loop of a planar `w x d` rectangle with a saddle lift at the corners.
+    fn rectangle(g: Grid, w: f64, d: f64) -> Vec<[f64; 3]> {
+        (0..g.boundary_points())
+            .map(|k| {
+                let (i, j) = g.boundary_coordinates(k);
+                let (x, y) = (i as f64 / g.m as f64, j as f64 / g.n as f64);
+                [w * x, d * y, 0.3 * (x - 0.5) * (y - 0.5)]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn coons_interior_reproduces_bilinear_surfaces_and_the_mesh_is_valid() {
+        for (m, n) in [(2, 2), (3, 5), (8, 4)] {
+            let g = Grid::new(m, n);
+            let b = rectangle(g, 1.5, 0.8);
+            let mut p = vec![[0.0; 3]; g.vertices()];
+            let mut f = vec![[0u16; 3]; g.faces()];
+            grid(g, &b, &mut p, &mut f).unwrap();
+            // A hyperbolic paraboloid over a rectangle is bilinear: the Coons patch is it.
+            for j in 0..=n {
+                for i in 0..=m {
+                    let (x, y) = (i as f64 / m as f64, j as f64 / n as f64);
+                    let want = [1.5 * x, 0.8 * y, 0.3 * (x - 0.5) * (y - 0.5)];
+                    let got = p[g.vertex(i, j) as usize];
+                    for d in 0..3 {
+                        assert!((got[d] - want[d]).abs() < 1e-15, "({i}, {j})");
+                    }
+                }
+            }
+            let l = g.mesh_layout();
+            let (mut w, mut by, mut s) = (
+                vec![0u16; l.words()],
+                vec![0; l.bytes()],
+                vec![0.0; l.scalars()],
+            );
+            let corners = g.corners();
+            let tags = TagOptions {
+                corners: &corners,
+                ..Default::default()
+            };
+            let mesh = ControlMesh::new(&mut p, &f, &mut w, &mut by, &mut s, &tags).unwrap();
+            let mut boundary = 0;
+            for v in 0..g.vertices() as u32 {
+                if mesh.is_boundary_vertex(v) {
+                    boundary += 1;
+                    let want = if corners.contains(&v) {
+                        VertexTag::Corner
+                    } else {
+                        VertexTag::Crease
+                    };
+                    assert_eq!(mesh.tag(v), want, "vertex {v}");
+                }
+            }
+            assert_eq!(boundary, g.boundary_points());
+            // Every face is one box-spline patch but those in a corner's neighbourhood:
+            // six at a two-face corner, two at a one-face corner, once the grid is large
+            // enough for the corners not to share faces.
+            let irregular = (0..g.faces()).filter(|&x| !mesh.is_lattice_face(x)).count();
+            if m >= 4 && n >= 4 {
+                assert_eq!(irregular, 16);
+            }
+        }
+    }
+
+    #[test]
+    fn the_loop_runs_counter_clockwise_from_the_first_corner() {
+        let g = Grid::new(3, 2);
+        let walk: Vec<(usize, usize)> = (0..g.boundary_points())
+            .map(|k| g.boundary_coordinates(k))
+            .collect();
+        assert_eq!(
+            walk,
+            [
+                (0, 0),
+                (1, 0),
+                (2, 0),
+                (3, 0),
+                (3, 1),
+                (3, 2),
+                (2, 2),
+                (1, 2),
+                (0, 2),
+                (0, 1)
+            ]
+        );
+    }
+
+    #[test]
+    fn bad_grids_are_errors() {
+        let g = Grid::new(3, 3);
+        let b = rectangle(g, 1.0, 1.0);
+        let mut p = vec![[0.0; 3]; g.vertices()];
+        let mut f = vec![[0u32; 3]; g.faces()];
+        assert_eq!(
+            grid(Grid::new(1, 3), &b, &mut p, &mut f),
+            Err(GridError::TooSmall)
+        );
+        assert_eq!(
+            grid(g, &b[1..], &mut p, &mut f),
+            Err(GridError::LoopLength {
+                needed: 12,
+                given: 11
+            })
+        );
+        let mut nan = b.clone();
+        nan[5][2] = f64::NAN;
+        assert_eq!(
+            grid(g, &nan, &mut p, &mut f),
+            Err(GridError::NonFinite { point: 5 })
+        );
+        assert_eq!(
+            grid(g, &b, &mut p[1..], &mut f),
+            Err(GridError::Capacity {
+                buffer: "positions",
+                needed: 16,
+                provided: 15
+            })
+        );
+        let big = Grid::new(200, 200);
+        let mut f16 = vec![[0u16; 3]; 1];
+        assert_eq!(
+            grid(big, &rectangle(big, 1.0, 1.0), &mut p, &mut f16),
+            Err(GridError::TooLarge)
+        );
+    }
+}

@@ -1,0 +1,1695 @@
+//! Minimal graphs: the area of the limit surface minimized over the heights `z` of the
+//! free control points by Newton's method, `x` and `y` of every control point fixed.
+//!
+//! For a boundary that projects one-to-one onto the outline of a convex region of the
+//! `xy` plane (a roof panel over a rectangle), the minimal surface is a graph over that
+//! region (Radó), so nothing is lost by moving heights only, and the problem becomes
+//! convex: a surface's area is `integral |x_u x x_v| du dv`, and with `x, y` fixed each
+//! component of `x_u x x_v` is affine in the heights, so the area is a norm of an affine
+//! map of them. Its gradient and Hessian over the control heights `z_i` are
+//!
+//! `g_i = integral grad phi_i . grad z dA` and `H_ij = integral n_z^2 grad phi_i . grad phi_j dA`
+//!
+//! (surface gradients `grad`, limit basis functions `phi_i`, unit normal `n`): `H` is the
+//! stiffness matrix of the Laplace-Beltrami operator weighted by `n_z^2 = 1 - |grad z|^2`,
+//! positive definite. Each step assembles both on the current limit surface, solves
+//! `H dz = -g` by conjugate gradients and moves the heights; a step that does not lower
+//! the area enough (Armijo) is halved. From the boundary's Coons patch a panel converges
+//! quadratically in three or four steps. The gradient is summed from tangents of the
+//! face relative to its first control point, so near the solution it keeps the relative
+//! precision of the height differences (f32 reaches the f64 surface to f32 precision).
+//!
+//! Storage is the caller's, in three arenas sized by [`HeightLayout`]: `new` counts a
+//! mesh, `of_grid` gives the same counts for a [`Grid`] panel as a `const fn`, so firmware
+//! declares its buffers from the grid alone. Quadrature: the seven-point rule on every
+//! box-spline face ([`ControlMesh::lattice_stencil`]), the classes of
+//! [`crate::classes`] on the others (from caller storage or flash).
+
+use crate::boxspline;
+use crate::classes::{ClassError, StencilClasses};
+use crate::eval::{evaluate, EvalError, LimitPoint};
+use crate::grid::Grid;
+use crate::mesh::{ControlMesh, MeshIndex, NONE};
+use crate::quadrature::{QuadratureOptions, RULE7};
+use crate::region::{Region, REGION_VERTICES};
+use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
+use crate::sparse::{conjugate_gradients, CgError, CgWork, SymmetricMatrix};
+
+/// How far from the fixed control points (relative to the boundary's size) a point must
+/// be to count for [`HeightMeasures::max_abs_h_interior`] (as the flow's measure).
+pub const INTERIOR_DISTANCE: f64 = crate::flow::INTERIOR_DISTANCE;
+
+/// Most columns of one row of the Hessian (control points within three edges).
+pub const ROW_CAPACITY: usize = 256;
+
+/// Most distinct control vertices of one face's stencils assembled as a dense element;
+/// a face with more (a neighbourhood of very high valences) is assembled point by point.
+pub const ELEMENT_VERTICES: usize = 16;
+
+/// Armijo's sufficient-decrease constant.
+const ARMIJO: f64 = 1e-4;
+
+/// Step halvings allowed in a row before the solve gives up.
+const MAX_HALVINGS: u32 = 30;
+
+/// How the solve runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeightOptions {
+    /// Stop after a step whose largest height change is at most `tol` times the
+    /// boundary's size (the diagonal of its bounding box): near the solution Newton's
+    /// error after a step is about the square of that step.
+    pub tol: f64,
+    /// Give up after this many steps.
+    pub max_steps: u32,
+    /// Conjugate gradients stop at this residual relative to the gradient (an inexact
+    /// Newton step: the error it leaves is `cg_tol` times the step).
+    pub cg_tol: f64,
+    /// Conjugate-gradient iterations allowed per step (the last iterate is used if the
+    /// tolerance is not reached: it still lowers the quadratic model).
+    pub cg_max_iter: u32,
+    /// Quadrature on faces at irregular vertices (must match the class table's).
+    pub quadrature: QuadratureOptions,
+}
+
+impl Default for HeightOptions {
+    fn default() -> Self {
+        HeightOptions {
+            tol: 1e-5,
+            max_steps: 30,
+            cg_tol: 1e-4,
+            cg_max_iter: 1000,
+            quadrature: QuadratureOptions::default(),
+        }
+    }
+}
+
+/// Why a height solve failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeightError {
+    /// No control vertex is fixed.
+    NoBoundary,
+    /// No control vertex is free.
+    NoInterior,
+    /// A caller arena is too small.
+    Capacity {
+        /// Which arena: "indices", "offsets" or "scalars".
+        buffer: &'static str,
+        /// Elements needed.
+        needed: usize,
+        /// Elements provided.
+        provided: usize,
+    },
+    /// A row of the Hessian would exceed [`ROW_CAPACITY`] columns.
+    RowTooLong {
+        /// The control vertex of the row.
+        vertex: u32,
+    },
+    /// The class table lacks a face's neighbourhood, or a stencil failed.
+    Classes(ClassError),
+    /// The class table was made for another quadrature grading.
+    GradingMismatch,
+    /// A limit point could not be evaluated.
+    Eval(EvalError),
+    /// The limit surface degenerated on a face (no tangent plane).
+    Collapsed {
+        /// The face.
+        face: u32,
+    },
+    /// The surface is not a graph over `xy` on a face (a vertical tangent plane):
+    /// the boundary does not project one-to-one onto a convex outline.
+    NotAGraph {
+        /// The face.
+        face: u32,
+    },
+    /// Conjugate gradients broke down (the Hessian lost definiteness or a value blew up).
+    Solver(CgError),
+    /// A height became NaN or infinite.
+    NonFinite,
+    /// Halving the step did not lower the area.
+    NoDescent {
+        /// The step.
+        step: u32,
+    },
+}
+
+impl From<EvalError> for HeightError {
+    fn from(e: EvalError) -> Self {
+        HeightError::Eval(e)
+    }
+}
+
+impl From<ClassError> for HeightError {
+    fn from(e: ClassError) -> Self {
+        HeightError::Classes(e)
+    }
+}
+
+impl core::fmt::Display for HeightError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            HeightError::NoBoundary => write!(f, "the mesh has no fixed vertex: nothing to span"),
+            HeightError::NoInterior => write!(f, "the mesh has no free vertex: nothing to solve for"),
+            HeightError::Capacity {
+                buffer,
+                needed,
+                provided,
+            } => write!(
+                f,
+                "capacity exceeded: the {buffer} arena holds {provided} elements, {needed} are needed"
+            ),
+            HeightError::RowTooLong { vertex } => write!(
+                f,
+                "vertex {vertex}: more than {ROW_CAPACITY} control points overlap its basis function"
+            ),
+            HeightError::Classes(e) => write!(f, "{e}"),
+            HeightError::GradingMismatch => {
+                write!(f, "the stencil classes were made for another quadrature grading")
+            }
+            HeightError::Eval(e) => write!(f, "{e}"),
+            HeightError::Collapsed { face } => {
+                write!(f, "the limit surface collapsed on face {face}")
+            }
+            HeightError::NotAGraph { face } => write!(
+                f,
+                "the surface is not a graph over the xy plane at face {face} (the boundary must project one-to-one onto a convex outline)"
+            ),
+            HeightError::Solver(e) => match e {
+                CgError::NotPositiveDefinite { iteration } => write!(
+                    f,
+                    "conjugate gradients broke down at iteration {iteration}: the Hessian is not positive definite"
+                ),
+                CgError::NonFinite => write!(f, "conjugate gradients produced a NaN or infinite value"),
+            },
+            HeightError::NonFinite => write!(f, "a height became NaN or infinite"),
+            HeightError::NoDescent { step } => {
+                write!(f, "step {step}: halving the step does not lower the area")
+            }
+        }
+    }
+}
+
+/// The counts a height solve's storage follows from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HeightLayout {
+    /// Control vertices.
+    pub vertices: usize,
+    /// Free control vertices: the unknowns.
+    pub unknowns: usize,
+    /// Strictly upper entries of the Hessian over the unknowns (pairs of free control
+    /// vertices within three edges of each other).
+    pub nonzeros: usize,
+}
+
+/// Offsets of the upper half of the three-edge neighbourhood on a [`Grid`]: `(di, dj)`
+/// with `dj > 0`, or `dj = 0 < di`, at most three edges away (edges `(1, 0)`, `(0, 1)`
+/// and `(1, 1)`: `max(|di|, |dj|)` edges when `di` and `dj` have the same sign,
+/// `|di| + |dj|` otherwise).
+const GRID_OFFSETS: [(i32, i32); 18] = [
+    (1, 0),
+    (2, 0),
+    (3, 0),
+    (-2, 1),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+    (2, 1),
+    (3, 1),
+    (-1, 2),
+    (0, 2),
+    (1, 2),
+    (2, 2),
+    (3, 2),
+    (0, 3),
+    (1, 3),
+    (2, 3),
+    (3, 3),
+];
+
+/// Scalars per unknown besides the matrix: gradient, step, residual, direction, `A p`,
+/// inverse diagonal, heights before the step.
+const VECTORS: usize = 7;
+
+/// Scalars of the shared regular block: `d/du, d/dv` of the 12 basis functions at the
+/// seven points, and the seven weights.
+const BLOCK: usize = 7 * 12 * 2 + 7;
+
+impl HeightLayout {
+    /// Counts the free vertices and the Hessian's pattern of `mesh` (free: neither on
+    /// the boundary nor tagged crease or corner).
+    pub fn new<T: Scalar, I: MeshIndex>(mesh: &ControlMesh<'_, T, I>) -> Result<Self, HeightError> {
+        let nv = mesh.vertex_count();
+        let unknowns = (0..nv as u32).filter(|&v| is_free(mesh, v)).count();
+        if unknowns == 0 {
+            return Err(HeightError::NoInterior);
+        }
+        if unknowns == nv {
+            return Err(HeightError::NoBoundary);
+        }
+        let mut nonzeros = 0;
+        let mut cols = [0u32; ROW_CAPACITY];
+        for v in 0..nv as u32 {
+            if is_free(mesh, v) {
+                nonzeros += upper_columns(mesh, v, &mut cols, |w| is_free(mesh, w) && w > v)?;
+            }
+        }
+        Ok(HeightLayout {
+            vertices: nv,
+            unknowns,
+            nonzeros,
+        })
+    }
+
+    /// The counts of a [`Grid`] panel with its boundary fixed, as [`Self::new`] finds
+    /// them, in closed form (every interior vertex free; pairs within three edges).
+    pub const fn of_grid(g: Grid) -> Self {
+        let (m, n) = (g.m as i32, g.n as i32);
+        let mut nonzeros = 0;
+        let mut k = 0;
+        while k < GRID_OFFSETS.len() {
+            let (di, dj) = GRID_OFFSETS[k];
+            let (a, b) = (m - 1 - di.abs(), n - 1 - dj.abs());
+            if a > 0 && b > 0 {
+                nonzeros += (a * b) as usize;
+            }
+            k += 1;
+        }
+        HeightLayout {
+            vertices: g.vertices(),
+            unknowns: g.interior_vertices(),
+            nonzeros,
+        }
+    }
+
+    /// Index words (the mesh's index type): an unknown number per vertex, a column per
+    /// strictly upper entry.
+    pub const fn indices(&self) -> usize {
+        self.vertices + self.nonzeros
+    }
+    /// `u32` row offsets of the Hessian.
+    pub const fn offsets(&self) -> usize {
+        self.unknowns + 1
+    }
+    /// Scalars: the Hessian (diagonal and upper entries), seven vectors over the
+    /// unknowns, and the regular faces' shared basis block.
+    pub const fn scalars(&self) -> usize {
+        self.unknowns + self.nonzeros + VECTORS * self.unknowns + BLOCK
+    }
+    /// Bytes of the three arenas for scalar type `T` and index type `I`.
+    pub const fn bytes<T, I: MeshIndex>(&self) -> usize {
+        I::BYTES * self.indices() + 4 * self.offsets() + core::mem::size_of::<T>() * self.scalars()
+    }
+}
+
+/// The three caller arenas of a height solve ([`HeightLayout`] sizes them).
+pub struct HeightStorage<'b, T, I> {
+    /// [`HeightLayout::indices`] index words.
+    pub indices: &'b mut [I],
+    /// [`HeightLayout::offsets`] row offsets.
+    pub offsets: &'b mut [u32],
+    /// [`HeightLayout::scalars`] scalars.
+    pub scalars: &'b mut [T],
+}
+
+/// Whether control vertex `v` moves: not on the boundary, not tagged crease or corner.
+pub fn is_free<T: Scalar, I: MeshIndex>(mesh: &ControlMesh<'_, T, I>, v: u32) -> bool {
+    !mesh.tag(v).is_tagged() && !mesh.is_boundary_vertex(v)
+}
+
+/// Adds `x` to the sorted set `buf[..*n]`; false when full.
+fn insert_sorted(buf: &mut [u32], n: &mut usize, x: u32) -> bool {
+    match buf[..*n].binary_search(&x) {
+        Ok(_) => true,
+        Err(at) => {
+            if *n == buf.len() {
+                return false;
+            }
+            buf.copy_within(at..*n, at + 1);
+            buf[at] = x;
+            *n += 1;
+            true
+        }
+    }
+}
+
+/// The vertices within `rings` edges of `v` that `keep` accepts, sorted into `out`:
+/// for `rings = 3`, the control points whose basis functions overlap `v`'s (two basis
+/// functions overlap where some face's stencil, its corners' one-rings, holds both).
+/// A mesh with Biermann's flatness modification adds the whole fans of concave corners
+/// to regions; its rows take every vertex of the regions of the faces around `v`.
+fn upper_columns<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
+    v: u32,
+    out: &mut [u32; ROW_CAPACITY],
+    keep: impl Fn(u32) -> bool,
+) -> Result<usize, HeightError> {
+    // The 3-ring, grown one ring at a time in a sorted set (`all`), then filtered.
+    let mut all = [0u32; ROW_CAPACITY];
+    let mut n_all = 0;
+    let full = HeightError::RowTooLong { vertex: v };
+    if !insert_sorted(&mut all, &mut n_all, v) {
+        return Err(full);
+    }
+    for _ in 0..3 {
+        let before = n_all;
+        let mut frontier = [0u32; ROW_CAPACITY];
+        frontier[..before].copy_from_slice(&all[..before]);
+        for &x in &frontier[..before] {
+            let mut ok = true;
+            let mut last = NONE;
+            mesh.for_each_outgoing(x, |m, h| {
+                ok &= insert_sorted(&mut all, &mut n_all, m.target(h));
+                last = h;
+            });
+            // A boundary vertex's last neighbour is the origin of its last face's
+            // incoming edge.
+            if mesh.is_boundary_vertex(x) {
+                ok &= insert_sorted(&mut all, &mut n_all, mesh.origin(crate::mesh::prev(last)));
+            }
+            if !ok {
+                return Err(full);
+            }
+        }
+    }
+    if mesh.concave_flatness() {
+        let mut ring = [0u32; ROW_CAPACITY];
+        let mut n_ring = 0;
+        mesh.for_each_outgoing(v, |m, h| {
+            insert_sorted(&mut ring, &mut n_ring, m.target(h));
+        });
+        insert_sorted(&mut ring, &mut n_ring, v);
+        for &x in &ring[..n_ring] {
+            let mut err = None;
+            mesh.for_each_outgoing(x, |m, h| {
+                let f = (h / 3) as usize;
+                if m.is_lattice_face(f) || err.is_some() {
+                    return;
+                }
+                match Region::from_mesh(m, f) {
+                    Ok(r) => {
+                        for i in 0..r.vertex_count() {
+                            if !insert_sorted(&mut all, &mut n_all, r.origin(i)) {
+                                err = Some(full);
+                            }
+                        }
+                    }
+                    Err(_) => err = Some(HeightError::Eval(EvalError::RegionOverflow)),
+                }
+            });
+            if let Some(e) = err {
+                return Err(e);
+            }
+        }
+    }
+    let mut n = 0;
+    for &w in &all[..n_all] {
+        if keep(w) {
+            out[n] = w;
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
+fn take<'b, X>(buf: &mut &'b mut [X], n: usize) -> &'b mut [X] {
+    let b = core::mem::take(buf);
+    let (head, tail) = b.split_at_mut(n);
+    *buf = tail;
+    head
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeightStep<T> {
+    /// Step number (1-based, halvings included).
+    pub step: u32,
+    /// Area of the limit surface before the step.
+    pub area: T,
+    /// Largest height change of the step.
+    pub max_change: T,
+    /// Conjugate-gradient iterations.
+    pub cg_iterations: u32,
+    /// The step was the previous one halved (the area had not fallen enough); no solve.
+    pub halved: bool,
+}
+
+/// Area and mean curvature of the limit surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeightMeasures<T> {
+    /// Area (the quadrature of the assembly).
+    pub area: T,
+    /// Largest `|H|` at the seven degree-5 points of every face (the paper's
+    /// quadrature knots).
+    pub max_abs_h: T,
+    /// Largest `|H|` at those points at least [`INTERIOR_DISTANCE`] times the
+    /// boundary's size away from every fixed control point.
+    pub max_abs_h_interior: T,
+}
+
+/// A minimal-graph solve over a mesh, its stencil classes and three caller arenas.
+pub struct HeightFlow<'m, 'a, 'c, 'b, T: Scalar, I: MeshIndex> {
+    mesh: &'m mut ControlMesh<'a, T, I>,
+    classes: &'c StencilClasses<'c, T>,
+    opts: HeightOptions,
+    layout: HeightLayout,
+    unknown_of: &'b [I],
+    offsets: &'b [u32],
+    cols: &'b [I],
+    diag: &'b mut [T],
+    upper: &'b mut [T],
+    grad: &'b mut [T],
+    delta: &'b mut [T],
+    r: &'b mut [T],
+    p: &'b mut [T],
+    q: &'b mut [T],
+    inv_diag: &'b mut [T],
+    z_before: &'b mut [T],
+    block: &'b mut [T],
+    boundary_size: T,
+    steps: u32,
+    /// The last step's length (1, or halved), the area before it and `g . dz`.
+    last: Option<(T, T, T)>,
+    halvings: u32,
+    converged: bool,
+    /// `+1` or `-1`: the `xy` projection's orientation (0 before the first assembly).
+    orientation: T,
+}
+
+/// A face's element: its distinct control vertices, their positions relative to the
+/// first, and the dense Hessian (packed upper triangle) and gradient over them.
+struct Element<T: Scalar> {
+    n: usize,
+    verts: [u32; ELEMENT_VERTICES],
+    x: [Vec3<T>; ELEMENT_VERTICES],
+    h: [T; ELEMENT_VERTICES * (ELEMENT_VERTICES + 1) / 2],
+    g: [T; ELEMENT_VERTICES],
+}
+
+/// Index of `(a, b)`, `a <= b`, in a packed upper triangle of order [`ELEMENT_VERTICES`].
+fn packed(a: usize, b: usize) -> usize {
+    b * (b + 1) / 2 + a
+}
+
+impl<T: Scalar> Element<T> {
+    fn new() -> Self {
+        Element {
+            n: 0,
+            verts: [0; ELEMENT_VERTICES],
+            x: [[T::ZERO; 3]; ELEMENT_VERTICES],
+            h: [T::ZERO; ELEMENT_VERTICES * (ELEMENT_VERTICES + 1) / 2],
+            g: [T::ZERO; ELEMENT_VERTICES],
+        }
+    }
+    fn clear(&mut self) {
+        for x in self.h[..packed(0, self.n)].iter_mut() {
+            *x = T::ZERO;
+        }
+        for x in self.g[..self.n].iter_mut() {
+            *x = T::ZERO;
+        }
+        self.n = 0;
+    }
+    /// The local number of control vertex `v`, added if new (`None` when full).
+    fn local(&mut self, v: u32, pos: &[Vec3<T>]) -> Option<usize> {
+        if let Some(i) = self.verts[..self.n].iter().position(|&x| x == v) {
+            return Some(i);
+        }
+        if self.n == ELEMENT_VERTICES {
+            return None;
+        }
+        let i = self.n;
+        self.verts[i] = v;
+        self.x[i] = if i == 0 {
+            [T::ZERO; 3]
+        } else {
+            sub(pos[v as usize], pos[self.verts[0] as usize])
+        };
+        self.n += 1;
+        Some(i)
+    }
+}
+
+/// The geometry at one quadrature point from its derivative weights over local
+/// positions `x`: `(x_u, x_v)` relative to the face.
+fn tangents<T: Scalar>(x: &[Vec3<T>], local: &[u8], w: &[[T; 2]]) -> (Vec3<T>, Vec3<T>) {
+    let mut xu = [T::ZERO; 3];
+    let mut xv = [T::ZERO; 3];
+    for (e, &l) in local.iter().enumerate() {
+        let p = x[l as usize];
+        for d in 0..3 {
+            xu[d] += w[e][0] * p[d];
+            xv[d] += w[e][1] * p[d];
+        }
+    }
+    (xu, xv)
+}
+
+/// What a quadrature point contributes: the area weight `wq sqrt(det g)`, and per entry
+/// `ws g^-1 (phi_u, phi_v)`, with `n_z^2`; `None` where the metric degenerates.
+struct PointGeometry<T> {
+    area: T,
+    /// `(x_u x x_v)_z`: the sign of the `xy` projection's orientation.
+    cz: T,
+    nz2: T,
+    zu: T,
+    zv: T,
+    /// `g^-1` scaled by the area weight: `(a, b, c)` for `[[a, b], [b, c]]`.
+    inv: (T, T, T),
+}
+
+fn point_geometry<T: Scalar>(xu: Vec3<T>, xv: Vec3<T>, wq: T) -> Option<PointGeometry<T>> {
+    let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
+    let det = g11 * g22 - g12 * g12;
+    if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) || !det.is_finite() {
+        return None;
+    }
+    let sq = det.sqrt();
+    let ws = wq * sq;
+    let cz = cross(xu, xv)[2];
+    let nz = cz / sq;
+    let s = ws / det;
+    Some(PointGeometry {
+        area: ws,
+        cz,
+        nz2: nz * nz,
+        zu: xu[2],
+        zv: xv[2],
+        inv: (s * g22, -(s * g12), s * g11),
+    })
+}
+
+impl<'m, 'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'m, 'a, 'c, 'b, T, I> {
+    /// Lays out the solve in `storage` and builds the Hessian's pattern. `classes` must
+    /// hold the neighbourhoods of the mesh's faces that are not one box-spline patch
+    /// (checked as each is assembled), made with `opts.quadrature`.
+    pub fn new(
+        mesh: &'m mut ControlMesh<'a, T, I>,
+        classes: &'c StencilClasses<'c, T>,
+        opts: HeightOptions,
+        storage: HeightStorage<'b, T, I>,
+    ) -> Result<Self, HeightError> {
+        if classes.grading() != opts.quadrature.grading {
+            return Err(HeightError::GradingMismatch);
+        }
+        let nv = mesh.vertex_count();
+        let n = (0..nv as u32).filter(|&v| is_free(mesh, v)).count();
+        if n == 0 {
+            return Err(HeightError::NoInterior);
+        }
+        if n == nv {
+            return Err(HeightError::NoBoundary);
+        }
+        let HeightStorage {
+            indices,
+            offsets,
+            scalars,
+        } = storage;
+        let need = |buffer, needed, provided| {
+            if needed > provided {
+                Err(HeightError::Capacity {
+                    buffer,
+                    needed,
+                    provided,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        need("offsets", n + 1, offsets.len())?;
+        need("indices", nv, indices.len())?;
+        let (unknown_of, cols_all) = indices.split_at_mut(nv);
+        let mut k = 0u32;
+        for v in 0..nv as u32 {
+            unknown_of[v as usize] = if is_free(mesh, v) {
+                k += 1;
+                I::store(k - 1)
+            } else {
+                I::NONE
+            };
+        }
+        // The pattern, row by row: a row's columns are written if they fit, counted
+        // regardless, so a capacity error names the whole need.
+        let mut at = 0usize;
+        offsets[0] = 0;
+        let mut row = 0;
+        let mut buf = [0u32; ROW_CAPACITY];
+        let unknown = |w: u32| unknown_of[w as usize].load();
+        for v in 0..nv as u32 {
+            let r = unknown(v);
+            if r == NONE {
+                continue;
+            }
+            let c = upper_columns(mesh, v, &mut buf, |w| {
+                let u = unknown(w);
+                u != NONE && u > r
+            })?;
+            for &w in &buf[..c] {
+                if at < cols_all.len() {
+                    cols_all[at] = I::store(unknown(w));
+                }
+                at += 1;
+            }
+            row += 1;
+            offsets[row] = at.min(u32::MAX as usize) as u32;
+        }
+        need("indices", nv + at, nv + cols_all.len())?;
+        let layout = HeightLayout {
+            vertices: nv,
+            unknowns: n,
+            nonzeros: at,
+        };
+        need("scalars", layout.scalars(), scalars.len())?;
+        let (cols, _) = cols_all.split_at_mut(at);
+        // The columns were found in vertex order; unknowns are numbered in vertex order
+        // too, so each row is already increasing.
+        let mut s: &mut [T] = scalars;
+        let diag = take(&mut s, n);
+        let upper = take(&mut s, at);
+        let grad = take(&mut s, n);
+        let delta = take(&mut s, n);
+        let r = take(&mut s, n);
+        let p = take(&mut s, n);
+        let q = take(&mut s, n);
+        let inv_diag = take(&mut s, n);
+        let z_before = take(&mut s, n);
+        let block = take(&mut s, BLOCK);
+        for (pt, (b, wq)) in RULE7.iter().enumerate() {
+            let bs = boxspline::basis(T::from_f64(b[1]), T::from_f64(b[2]));
+            for i in 0..12 {
+                block[(pt * 12 + i) * 2] = bs[i][1];
+                block[(pt * 12 + i) * 2 + 1] = bs[i][2];
+            }
+            block[7 * 24 + pt] = T::from_f64(0.5 * wq);
+        }
+        // Boundary size: the diagonal of the fixed vertices' bounding box.
+        let pos = mesh.positions();
+        let mut lo = [T::ZERO; 3];
+        let mut hi = [T::ZERO; 3];
+        let mut first = true;
+        for v in 0..nv {
+            if unknown_of[v] != I::NONE {
+                continue;
+            }
+            for d in 0..3 {
+                let x = pos[v][d];
+                if first || x < lo[d] {
+                    lo[d] = x;
+                }
+                if first || x > hi[d] {
+                    hi[d] = x;
+                }
+            }
+            first = false;
+        }
+        let boundary_size = norm(sub(hi, lo));
+        let unknown_of: &'b [I] = unknown_of;
+        let offsets: &'b [u32] = offsets;
+        let cols: &'b [I] = cols;
+        Ok(HeightFlow {
+            mesh,
+            classes,
+            opts,
+            layout,
+            unknown_of,
+            offsets: &offsets[..n + 1],
+            cols,
+            diag,
+            upper,
+            grad,
+            delta,
+            r,
+            p,
+            q,
+            inv_diag,
+            z_before,
+            block,
+            boundary_size,
+            steps: 0,
+            last: None,
+            halvings: 0,
+            converged: false,
+            orientation: T::ZERO,
+        })
+    }
+
+    /// The counts the storage was laid out for.
+    pub fn layout(&self) -> &HeightLayout {
+        &self.layout
+    }
+    /// The mesh (heights move with the solve).
+    pub fn mesh(&self) -> &ControlMesh<'a, T, I> {
+        self.mesh
+    }
+    /// The diagonal of the fixed vertices' bounding box.
+    pub fn boundary_size(&self) -> T {
+        self.boundary_size
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+    /// Whether the last step met the tolerance.
+    pub fn converged(&self) -> bool {
+        self.converged
+    }
+
+    /// One step: assemble the area's gradient and Hessian on the current surface, then
+    /// either halve the previous step (if the area did not fall enough) or take the
+    /// Newton step.
+    pub fn step(&mut self) -> Result<HeightStep<T>, HeightError> {
+        let area = self.assemble()?;
+        self.steps += 1;
+        let step = self.steps;
+        if let Some((t, area_before, slope)) = self.last {
+            // Armijo: the area must fall by a fraction of the predicted decrease, unless
+            // that decrease is below the rounding of the area itself.
+            let predicted = T::from_f64(ARMIJO) * t * slope;
+            let noise = T::from_f64(64.0) * T::EPSILON * area_before;
+            if area > area_before + predicted + noise && -slope * t > noise {
+                self.halvings += 1;
+                if self.halvings > MAX_HALVINGS {
+                    return Err(HeightError::NoDescent { step });
+                }
+                let t = t * T::from_f64(0.5);
+                let mut max_change = T::ZERO;
+                let nv = self.layout.vertices;
+                let pos = self.mesh.positions_mut();
+                for v in 0..nv {
+                    let r = self.unknown_of[v].load();
+                    if r == NONE {
+                        continue;
+                    }
+                    let d = t * self.delta[r as usize];
+                    pos[v][2] = self.z_before[r as usize] + d;
+                    if d.abs() > max_change {
+                        max_change = d.abs();
+                    }
+                }
+                self.last = Some((t, area_before, slope));
+                self.converged = false;
+                return Ok(HeightStep {
+                    step,
+                    area,
+                    max_change,
+                    cg_iterations: 0,
+                    halved: true,
+                });
+            }
+        }
+        self.halvings = 0;
+        let n = self.layout.unknowns;
+        // The right-hand side `b = -g`, in `grad`'s place (the slope below reads it).
+        for i in 0..n {
+            self.grad[i] = -self.grad[i];
+        }
+        let report = {
+            let matrix = SymmetricMatrix::new(self.offsets, self.cols, self.diag, self.upper);
+            let work = CgWork {
+                r: self.r,
+                p: self.p,
+                q: self.q,
+                inv_diag: self.inv_diag,
+            };
+            conjugate_gradients(
+                &matrix,
+                self.grad,
+                self.delta,
+                work,
+                T::from_f64(self.opts.cg_tol),
+                self.opts.cg_max_iter,
+            )
+            .map_err(HeightError::Solver)?
+        };
+        // g . dz = -(b . dz).
+        let mut slope = T::ZERO;
+        for i in 0..n {
+            slope -= self.grad[i] * self.delta[i];
+        }
+        let mut max_change = T::ZERO;
+        let nv = self.layout.vertices;
+        let pos = self.mesh.positions_mut();
+        for v in 0..nv {
+            let r = self.unknown_of[v].load();
+            if r == NONE {
+                continue;
+            }
+            let r = r as usize;
+            let z = pos[v][2];
+            self.z_before[r] = z;
+            let d = self.delta[r];
+            let z_new = z + d;
+            if !z_new.is_finite() {
+                return Err(HeightError::NonFinite);
+            }
+            pos[v][2] = z_new;
+            if d.abs() > max_change {
+                max_change = d.abs();
+            }
+        }
+        self.last = Some((T::ONE, area, slope));
+        self.converged = max_change <= T::from_f64(self.opts.tol) * self.boundary_size;
+        Ok(HeightStep {
+            step,
+            area,
+            max_change,
+            cg_iterations: report.iterations,
+            halved: false,
+        })
+    }
+
+    /// Assembles the Hessian (into `diag`, `upper`) and the gradient (into `grad`) on the
+    /// current surface; returns its area.
+    fn assemble(&mut self) -> Result<T, HeightError> {
+        for x in self.diag.iter_mut() {
+            *x = T::ZERO;
+        }
+        for x in self.upper.iter_mut() {
+            *x = T::ZERO;
+        }
+        for x in self.grad.iter_mut() {
+            *x = T::ZERO;
+        }
+        let mut area = T::ZERO;
+        let mut el = Element::<T>::new();
+        for f in 0..self.mesh.face_count() {
+            area += self.assemble_face(f, &mut el)?;
+        }
+        Ok(area)
+    }
+
+    /// Assembles face `f` (as one element, or point by point when its stencils hold more
+    /// than [`ELEMENT_VERTICES`] control vertices); returns its area.
+    fn assemble_face(&mut self, f: usize, el: &mut Element<T>) -> Result<T, HeightError> {
+        el.clear();
+        let pos = self.mesh.positions();
+        let mut area = T::ZERO;
+        if let Some(st) = self.mesh.lattice_stencil(f) {
+            // Lattice point i's terms as local vertices with signs.
+            let mut terms = [[(0u8, 0i8); 3]; 12];
+            let mut count = [0u8; 12];
+            for i in 0..12 {
+                let mut k = 0;
+                let mut full = false;
+                st[i].for_each_term(|v, c| match el.local(v, pos) {
+                    Some(l) => {
+                        terms[i][k] = (l as u8, c);
+                        k += 1;
+                    }
+                    None => full = true,
+                });
+                if full {
+                    return Err(HeightError::Eval(EvalError::RegionOverflow));
+                }
+                count[i] = k as u8;
+            }
+            for pt in 0..7 {
+                // The point's weights folded onto the local vertices.
+                let mut w = [[T::ZERO; 2]; ELEMENT_VERTICES];
+                for i in 0..12 {
+                    let b = &self.block[(pt * 12 + i) * 2..(pt * 12 + i) * 2 + 2];
+                    for &(l, c) in &terms[i][..count[i] as usize] {
+                        let l = l as usize;
+                        if c > 0 {
+                            w[l][0] += b[0];
+                            w[l][1] += b[1];
+                        } else {
+                            w[l][0] -= b[0];
+                            w[l][1] -= b[1];
+                        }
+                    }
+                }
+                let mut local = [0u8; ELEMENT_VERTICES];
+                for (l, x) in local.iter_mut().enumerate() {
+                    *x = l as u8;
+                }
+                let n = el.n;
+                let wq = self.block[7 * 24 + pt];
+                area += self.checked(f, add_point(el, &local[..n], &w[..n], wq))?;
+            }
+            self.scatter(el);
+            return Ok(area);
+        }
+        let region = Region::from_mesh(self.mesh, f).map_err(EvalError::from)?;
+        let c = self
+            .classes
+            .find(&region)
+            .ok_or(ClassError::Missing { face: f as u32 })?;
+        let pts = self.classes.class_points(c);
+        let nr = region.vertex_count();
+        if nr <= ELEMENT_VERTICES {
+            // Region vertex i is local vertex i.
+            for i in 0..nr {
+                el.local(region.origin(i), pos);
+            }
+            for k in 0..pts.len() {
+                let (wq, local, w) = pts.point(k);
+                area += self.checked(f, add_point(el, local, w, wq))?;
+            }
+            self.scatter(el);
+            return Ok(area);
+        }
+        // A large neighbourhood: each point as its own element of its entries.
+        for k in 0..pts.len() {
+            let (wq, local, w) = pts.point(k);
+            el.clear();
+            let mut map = [0u8; REGION_VERTICES];
+            let pos = self.mesh.positions();
+            for (e, &l) in local.iter().enumerate() {
+                match el.local(region.origin(l as usize), pos) {
+                    Some(i) => map[e] = i as u8,
+                    None => return Err(HeightError::Eval(EvalError::RegionOverflow)),
+                }
+            }
+            area += self.checked(f, add_point(el, &map[..local.len()], w, wq))?;
+            self.scatter(el);
+        }
+        Ok(area)
+    }
+
+    /// A point's area, after checking that the surface is a graph there: the `xy`
+    /// projection keeps the orientation of the first point assembled (`x`, `y` never
+    /// move, so it is fixed for the whole solve).
+    fn checked(&mut self, f: usize, point: Option<(T, T)>) -> Result<T, HeightError> {
+        let (area, cz) = point.ok_or(HeightError::Collapsed { face: f as u32 })?;
+        if self.orientation == T::ZERO {
+            self.orientation = if cz > T::ZERO { T::ONE } else { -T::ONE };
+        }
+        if (cz * self.orientation).partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+            return Err(HeightError::NotAGraph { face: f as u32 });
+        }
+        Ok(area)
+    }
+
+    /// Adds an element into the Hessian and the gradient at its free vertices.
+    fn scatter(&mut self, el: &Element<T>) {
+        let mut rows = [NONE; ELEMENT_VERTICES];
+        for a in 0..el.n {
+            rows[a] = self.unknown_of[el.verts[a] as usize].load();
+        }
+        let mut matrix = SymmetricMatrix::new(self.offsets, self.cols, self.diag, self.upper);
+        for b in 0..el.n {
+            let rb = rows[b];
+            if rb == NONE {
+                continue;
+            }
+            self.grad[rb as usize] += el.g[b];
+            for a in 0..=b {
+                let ra = rows[a];
+                if ra == NONE {
+                    continue;
+                }
+                // Every pair of one face's vertices is in the pattern (within three edges).
+                matrix.add(ra as usize, rb as usize, el.h[packed(a, b)]);
+            }
+        }
+    }
+
+    /// Area and `max |H|` of the current limit surface: the area by the assembly's
+    /// quadrature, curvature at the seven degree-5 points of every face.
+    pub fn measures(&self) -> Result<HeightMeasures<T>, HeightError> {
+        let mesh = &*self.mesh;
+        let pos = mesh.positions();
+        let min_d = T::from_f64(INTERIOR_DISTANCE) * self.boundary_size;
+        let min_d2 = min_d * min_d;
+        let (mut area, mut hmax, mut hmax_in) = (T::ZERO, T::ZERO, T::ZERO);
+        let mut el = Element::<T>::new();
+        for f in 0..mesh.face_count() {
+            area += self.face_area(f, &mut el)?;
+            for (b, _) in RULE7.iter() {
+                let (u, v) = (T::from_f64(b[1]), T::from_f64(b[2]));
+                let lp = match mesh.lattice_stencil(f) {
+                    Some(st) => lattice_point(pos, &st, u, v),
+                    None => evaluate(mesh, f, u, v)?,
+                };
+                let h = lp
+                    .mean_curvature()
+                    .ok_or(HeightError::Collapsed { face: f as u32 })?
+                    .abs();
+                if h > hmax {
+                    hmax = h;
+                }
+                if h > hmax_in {
+                    let far = (0..pos.len()).all(|w| {
+                        self.unknown_of[w] != I::NONE || {
+                            let e = sub(pos[w], lp.position);
+                            dot(e, e) >= min_d2
+                        }
+                    });
+                    if far {
+                        hmax_in = h;
+                    }
+                }
+            }
+        }
+        Ok(HeightMeasures {
+            area,
+            max_abs_h: hmax,
+            max_abs_h_interior: hmax_in,
+        })
+    }
+
+    /// The area of face `f` by the assembly's quadrature.
+    fn face_area(&self, f: usize, el: &mut Element<T>) -> Result<T, HeightError> {
+        el.clear();
+        let pos = self.mesh.positions();
+        let mut area = T::ZERO;
+        if let Some(st) = self.mesh.lattice_stencil(f) {
+            let origin = pos[st[4].a as usize];
+            let mut x = [[T::ZERO; 3]; 12];
+            for i in 0..12 {
+                x[i] = st[i].relative_to(pos, origin);
+            }
+            for pt in 0..7 {
+                let mut xu = [T::ZERO; 3];
+                let mut xv = [T::ZERO; 3];
+                for i in 0..12 {
+                    let b = &self.block[(pt * 12 + i) * 2..(pt * 12 + i) * 2 + 2];
+                    for d in 0..3 {
+                        xu[d] += b[0] * x[i][d];
+                        xv[d] += b[1] * x[i][d];
+                    }
+                }
+                let g = point_geometry(xu, xv, self.block[7 * 24 + pt])
+                    .ok_or(HeightError::Collapsed { face: f as u32 })?;
+                area += g.area;
+            }
+            return Ok(area);
+        }
+        let region = Region::from_mesh(self.mesh, f).map_err(EvalError::from)?;
+        let c = self
+            .classes
+            .find(&region)
+            .ok_or(ClassError::Missing { face: f as u32 })?;
+        let pts = self.classes.class_points(c);
+        let mut x = [[T::ZERO; 3]; REGION_VERTICES];
+        let origin = pos[region.origin(0) as usize];
+        for i in 0..region.vertex_count() {
+            x[i] = sub(pos[region.origin(i) as usize], origin);
+        }
+        for k in 0..pts.len() {
+            let (wq, local, w) = pts.point(k);
+            let (xu, xv) = tangents(&x, local, w);
+            let g = point_geometry(xu, xv, wq).ok_or(HeightError::Collapsed { face: f as u32 })?;
+            area += g.area;
+        }
+        Ok(area)
+    }
+}
+
+/// Adds one quadrature point to the element: entries `local` (element-local vertices)
+/// with weights `w` (`phi_u, phi_v`). Returns the point's area and `(x_u x x_v)_z`,
+/// `None` where the metric degenerates.
+fn add_point<T: Scalar>(el: &mut Element<T>, local: &[u8], w: &[[T; 2]], wq: T) -> Option<(T, T)> {
+    let (xu, xv) = tangents(&el.x, local, w);
+    let g = point_geometry(xu, xv, wq)?;
+    let (a, b, c) = g.inv;
+    let mut ga = [[T::ZERO; 2]; ELEMENT_VERTICES];
+    for (e, &l) in local.iter().enumerate() {
+        let (pu, pv) = (w[e][0], w[e][1]);
+        ga[e] = [a * pu + b * pv, b * pu + c * pv];
+        el.g[l as usize] += ga[e][0] * g.zu + ga[e][1] * g.zv;
+    }
+    for (e, &le) in local.iter().enumerate() {
+        let h = [g.nz2 * ga[e][0], g.nz2 * ga[e][1]];
+        for (k, &lk) in local.iter().enumerate().skip(e) {
+            let x = h[0] * w[k][0] + h[1] * w[k][1];
+            let (lo, hi) = if le <= lk { (le, lk) } else { (lk, le) };
+            el.h[packed(lo as usize, hi as usize)] += x;
+        }
+    }
+    Some((g.area, g.cz))
+}
+
+/// The limit point of a box-spline face from its lattice stencil (as [`evaluate`]).
+fn lattice_point<T: Scalar>(
+    pos: &[Vec3<T>],
+    st: &[crate::mesh::LatticePoint; 12],
+    u: T,
+    v: T,
+) -> LimitPoint<T> {
+    let b = boxspline::basis(u, v);
+    let first = st.iter().find(|p| !p.is_phantom()).map_or(st[4].a, |p| p.a);
+    let origin = pos[first as usize];
+    let mut acc = [[T::ZERO; 3]; 6];
+    for i in 0..12 {
+        let x = st[i].relative_to(pos, origin);
+        for k in 0..6 {
+            for d in 0..3 {
+                acc[k][d] += b[i][k] * x[d];
+            }
+        }
+    }
+    for d in 0..3 {
+        acc[0][d] += origin[d];
+    }
+    LimitPoint::from_rows(acc, false)
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::classes::{ClassBuilder, ClassCounts, ClassStorage, WEIGHTS};
+    use crate::grid::grid;
+    use crate::mesh::TagOptions;
+    use crate::tables::StencilWorkspace;
+    use crate::vertex_limit;
+    use std::boxed::Box;
+    use std::vec;
+    use std::vec::Vec;
+
+    const RIGHT: f64 = core::f64::consts::FRAC_PI_2;
+
+    /// Owned class storage, sized by the bound of one mesh.
+    struct Classes<T> {
+        hashes: Vec<u64>,
+        key_offsets: Vec<u32>,
+        keys: Vec<u8>,
+        point_offsets: Vec<u32>,
+        point_weights: Vec<T>,
+        entry_offsets: Vec<u32>,
+        entry_local: Vec<u8>,
+        entry_weights: Vec<[T; WEIGHTS]>,
+    }
+
+    impl<T: Scalar> Classes<T> {
+        fn of(mesh: &ControlMesh<'_, T, u16>, q: QuadratureOptions) -> Self {
+            let c = ClassCounts::bound(mesh, q).unwrap();
+            let mut s = Classes {
+                hashes: vec![0; c.classes],
+                key_offsets: vec![0; c.classes + 1],
+                keys: vec![0; c.key_bytes],
+                point_offsets: vec![0; c.classes + 1],
+                point_weights: vec![T::ZERO; c.points],
+                entry_offsets: vec![0; c.points + 1],
+                entry_local: vec![0; c.entries],
+                entry_weights: vec![[T::ZERO; WEIGHTS]; c.entries],
+            };
+            let mut ws = Box::new(StencilWorkspace::<T>::new());
+            let mut b = ClassBuilder::new(s.storage(), q);
+            b.add_mesh(mesh, &mut ws).unwrap();
+            let n = b.counts();
+            s.hashes.truncate(n.classes);
+            s.key_offsets.truncate(n.classes + 1);
+            s.keys.truncate(n.key_bytes);
+            s.point_offsets.truncate(n.classes + 1);
+            s.point_weights.truncate(n.points);
+            s.entry_offsets.truncate(n.points + 1);
+            s.entry_local.truncate(n.entries);
+            s.entry_weights.truncate(n.entries);
+            s
+        }
+        fn storage(&mut self) -> ClassStorage<'_, T> {
+            ClassStorage {
+                hashes: &mut self.hashes,
+                key_offsets: &mut self.key_offsets,
+                keys: &mut self.keys,
+                point_offsets: &mut self.point_offsets,
+                point_weights: &mut self.point_weights,
+                entry_offsets: &mut self.entry_offsets,
+                entry_local: &mut self.entry_local,
+                entry_weights: &mut self.entry_weights,
+            }
+        }
+        fn table(&self, grading: u8) -> StencilClasses<'_, T> {
+            StencilClasses::from_parts(
+                &self.hashes,
+                &self.key_offsets,
+                &self.keys,
+                grading,
+                &self.point_offsets,
+                &self.point_weights,
+                &self.entry_offsets,
+                &self.entry_local,
+                &self.entry_weights,
+            )
+        }
+    }
+
+    /// An `m x n` panel over `[0, w] x [0, d]` with boundary heights `z(x, y)` at the
+    /// boundary control points (interior: the Coons patch, then `bump` added), right
+    /// angles at the corners; calls `f` with the mesh and its classes.
+    fn panel<T: Scalar, R>(
+        m: usize,
+        n: usize,
+        z: impl Fn(f64, f64) -> f64,
+        bump: impl Fn(f64, f64) -> f64,
+        f: impl FnOnce(&mut ControlMesh<'_, T, u16>, &StencilClasses<'_, T>) -> R,
+    ) -> R {
+        panel_with(
+            m,
+            n,
+            [0.0, 1.0],
+            z,
+            bump,
+            None,
+            QuadratureOptions::default(),
+            f,
+        )
+    }
+
+    /// [`panel`] over `[lo, hi]^2`, with the corners' sector angles measured on the
+    /// boundary polygon (the angle between the boundary's tangents there) if `measured`,
+    /// and a grading.
+    #[allow(clippy::too_many_arguments)]
+    fn panel_with<T: Scalar, R>(
+        m: usize,
+        n: usize,
+        [lo, hi]: [f64; 2],
+        z: impl Fn(f64, f64) -> f64,
+        bump: impl Fn(f64, f64) -> f64,
+        measured: Option<()>,
+        q: QuadratureOptions,
+        f: impl FnOnce(&mut ControlMesh<'_, T, u16>, &StencilClasses<'_, T>) -> R,
+    ) -> R {
+        let g = Grid::new(m, n);
+        let boundary: Vec<[T; 3]> = (0..g.boundary_points())
+            .map(|k| {
+                let (i, j) = g.boundary_coordinates(k);
+                let (x, y) = (i as f64 / m as f64, j as f64 / n as f64);
+                let (x, y) = (lo + (hi - lo) * x, lo + (hi - lo) * y);
+                [x, y, z(x, y)].map(T::from_f64)
+            })
+            .collect();
+        let mut p = vec![[T::ZERO; 3]; g.vertices()];
+        let mut faces = vec![[0u16; 3]; g.faces()];
+        grid(g, &boundary, &mut p, &mut faces).unwrap();
+        for j in 1..n {
+            for i in 1..m {
+                let (x, y) = (i as f64 / m as f64, j as f64 / n as f64);
+                let (x, y) = (lo + (hi - lo) * x, lo + (hi - lo) * y);
+                p[g.vertex(i, j) as usize][2] += T::from_f64(bump(x, y));
+            }
+        }
+        let l = g.mesh_layout();
+        let (mut w, mut b, mut s) = (
+            vec![0u16; l.words()],
+            vec![0; l.bytes()],
+            vec![T::ZERO; l.scalars()],
+        );
+        let corners = g.corners();
+        let angle = |k: usize| {
+            if measured.is_none() {
+                return RIGHT;
+            }
+            let c = boundary[k].map(|x| x.to_f64());
+            let nb = boundary.len();
+            let (a, b) = (boundary[(k + 1) % nb], boundary[(k + nb - 1) % nb]);
+            let (a, b) = (a.map(|x| x.to_f64()), b.map(|x| x.to_f64()));
+            let (e1, e2) = (crate::scalar::sub(a, c), crate::scalar::sub(b, c));
+            libm::acos(dot(e1, e2) / (norm(e1) * norm(e2)))
+        };
+        let at = [0, m, m + n, 2 * m + n];
+        let angles = [0, 1, 2, 3].map(|i| (corners[i], angle(at[i])));
+        let tags = TagOptions {
+            corners: &corners,
+            corner_angles: &angles,
+            ..Default::default()
+        };
+        let mut mesh = ControlMesh::new(&mut p, &faces, &mut w, &mut b, &mut s, &tags).unwrap();
+        let classes = Classes::of(&mesh, q);
+        let table = classes.table(q.grading);
+        f(&mut mesh, &table)
+    }
+
+    /// Owned arenas for a layout.
+    fn arenas<T: Scalar>(l: HeightLayout) -> (Vec<u16>, Vec<u32>, Vec<T>) {
+        (
+            vec![0; l.indices()],
+            vec![0; l.offsets()],
+            vec![T::ZERO; l.scalars()],
+        )
+    }
+
+    /// Solves; returns the steps' largest changes.
+    fn solve<T: Scalar>(
+        mesh: &mut ControlMesh<'_, T, u16>,
+        classes: &StencilClasses<'_, T>,
+        opts: HeightOptions,
+    ) -> Result<Vec<HeightStep<T>>, HeightError> {
+        let l = HeightLayout::new(mesh)?;
+        let (mut a, mut b, mut c) = arenas::<T>(l);
+        let storage = HeightStorage {
+            indices: &mut a,
+            offsets: &mut b,
+            scalars: &mut c,
+        };
+        let mut flow = HeightFlow::new(mesh, classes, opts, storage)?;
+        let mut steps = vec![];
+        for _ in 0..opts.max_steps {
+            let r = flow.step()?;
+            steps.push(r);
+            if flow.converged() {
+                return Ok(steps);
+            }
+        }
+        Err(HeightError::NoDescent { step: flow.steps() })
+    }
+
+    fn roof(x: f64, y: f64) -> f64 {
+        // The firmware's roof: corners 0, 0.25, 0, 0.25 bilinear, edges sagging 0.05.
+        let bil = 0.25 * (x + y - 2.0 * x * y);
+        let on_x = y == 0.0 || y == 1.0;
+        let on_y = x == 0.0 || x == 1.0;
+        let sx = if on_x && !on_y {
+            0.2 * x * (1.0 - x)
+        } else {
+            0.0
+        };
+        let sy = if on_y && !on_x {
+            0.2 * y * (1.0 - y)
+        } else {
+            0.0
+        };
+        bil - sx - sy
+    }
+
+    #[test]
+    fn the_grid_layout_is_what_the_mesh_counts() {
+        for m in 2..=9 {
+            for n in 2..=9 {
+                let counted = panel::<f64, _>(
+                    m,
+                    n,
+                    roof,
+                    |_, _| 0.0,
+                    |mesh, _| HeightLayout::new(mesh).unwrap(),
+                );
+                assert_eq!(counted, HeightLayout::of_grid(Grid::new(m, n)), "{m} x {n}");
+            }
+        }
+        let l = HeightLayout::of_grid(Grid::new(16, 16));
+        assert_eq!((l.vertices, l.unknowns), (289, 225));
+    }
+
+    #[test]
+    fn a_plane_is_recovered_to_the_corner_quadrature() {
+        // The patch test: the minimal graph over a planar boundary is the plane. The only
+        // inexact quadrature is on the deepest sub-triangles at the corners, so the
+        // error falls with the grading (without the sub-patch quadrature it stayed at
+        // 6.4e-6 whatever the grading).
+        let plane = |x: f64, y: f64| 0.3 * x - 0.2 * y + 0.1;
+        let mut errors = vec![];
+        for grading in [2, 4, 6] {
+            let q = QuadratureOptions { grading };
+            let err = panel_with::<f64, _>(
+                6,
+                5,
+                [0.0, 1.0],
+                plane,
+                |x, y| 0.2 * (x * y).sin(),
+                None,
+                q,
+                |mesh, classes| {
+                    let opts = HeightOptions {
+                        quadrature: q,
+                        tol: 1e-10,
+                        ..Default::default()
+                    };
+                    let steps = solve(mesh, classes, opts).unwrap();
+                    assert!(steps.len() <= 6, "{} steps", steps.len());
+                    mesh.positions()
+                        .iter()
+                        .map(|p| (p[2] - plane(p[0], p[1])).abs())
+                        .fold(0.0, f64::max)
+                },
+            );
+            errors.push(err);
+        }
+        assert!(errors[0] < 1e-6, "{errors:?}");
+        assert!(
+            errors[1] < errors[0] / 10.0 && errors[2] < errors[1] / 10.0,
+            "{errors:?}"
+        );
+    }
+
+    #[test]
+    fn gradient_and_hessian_are_the_area_s_derivatives() {
+        panel::<f64, _>(
+            5,
+            5,
+            roof,
+            |x, y| 0.1 * (3.0 * x).sin() * y,
+            |mesh, classes| {
+                let l = HeightLayout::new(mesh).unwrap();
+                let (mut a, mut b, mut c) = arenas::<f64>(l);
+                let storage = HeightStorage {
+                    indices: &mut a,
+                    offsets: &mut b,
+                    scalars: &mut c,
+                };
+                let mut flow =
+                    HeightFlow::new(mesh, classes, HeightOptions::default(), storage).unwrap();
+                let free: Vec<usize> = (0..l.vertices)
+                    .filter(|&v| flow.unknown_of[v] != u16::MAX)
+                    .collect();
+                let area =
+                    |flow: &mut HeightFlow<'_, '_, '_, '_, f64, u16>| flow.assemble().unwrap();
+                area(&mut flow);
+                let g0: Vec<f64> = flow.grad.to_vec();
+                let h = 1e-5;
+                for (i, &v) in free.iter().enumerate().step_by(3) {
+                    flow.mesh.positions_mut()[v][2] += h;
+                    let ap = area(&mut flow);
+                    let gp: Vec<f64> = flow.grad.to_vec();
+                    flow.mesh.positions_mut()[v][2] -= 2.0 * h;
+                    let am = area(&mut flow);
+                    let gm: Vec<f64> = flow.grad.to_vec();
+                    flow.mesh.positions_mut()[v][2] += h;
+                    let fd = (ap - am) / (2.0 * h);
+                    assert!((fd - g0[i]).abs() < 1e-8, "g[{i}]: {fd} vs {}", g0[i]);
+                    area(&mut flow);
+                    let matrix =
+                        SymmetricMatrix::new(flow.offsets, flow.cols, flow.diag, flow.upper);
+                    for j in 0..free.len() {
+                        let fd = (gp[j] - gm[j]) / (2.0 * h);
+                        let hij = matrix.value(i, j);
+                        assert!((fd - hij).abs() < 1e-7, "H[{i}][{j}]: {fd} vs {hij}");
+                    }
+                }
+            },
+        );
+    }
+
+    #[test]
+    fn the_roof_converges_quadratically_and_f32_reaches_f64() {
+        let z64 = panel::<f64, _>(
+            16,
+            16,
+            roof,
+            |_, _| 0.0,
+            |mesh, classes| {
+                let steps = solve(mesh, classes, HeightOptions::default()).unwrap();
+                let c: Vec<f64> = steps.iter().map(|s| s.max_change).collect();
+                assert!(c.len() <= 4, "{c:?}");
+                // Quadratic: each change about the square of the one before (over the size).
+                for k in 1..c.len() - 1 {
+                    assert!(c[k] < 4.0 * c[k - 1] * c[k - 1] + 1e-12, "{c:?}");
+                }
+                assert!(steps.iter().all(|s| !s.halved));
+                mesh.positions().iter().map(|p| p[2]).collect::<Vec<f64>>()
+            },
+        );
+        let z32 = panel::<f32, _>(
+            16,
+            16,
+            roof,
+            |_, _| 0.0,
+            |mesh, classes| {
+                solve(mesh, classes, HeightOptions::default()).unwrap();
+                mesh.positions()
+                    .iter()
+                    .map(|p| p[2] as f64)
+                    .collect::<Vec<f64>>()
+            },
+        );
+        let d = z64
+            .iter()
+            .zip(&z32)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(d < 2e-6, "f32 {d:e} from f64");
+    }
+
+    #[test]
+    fn scherk_s_surface_is_approached_as_the_grid_refines() {
+        // z = ln(cos y / cos x) over [-a, a]^2, a = 1: boundary control points fitted so
+        // the limit interpolates the exact boundary at the control vertices.
+        let a = 1.0;
+        let scherk = move |x: f64, y: f64| (libm::cos(y) / libm::cos(x)).ln();
+        let mut errors = vec![];
+        for m in [4, 8, 16, 32] {
+            let g = Grid::new(m, m);
+            let pts: Vec<[f64; 3]> = (0..g.boundary_points())
+                .map(|k| {
+                    let (i, j) = g.boundary_coordinates(k);
+                    let (x, y) = (
+                        a * (2.0 * i as f64 / m as f64 - 1.0),
+                        a * (2.0 * j as f64 / m as f64 - 1.0),
+                    );
+                    [x, y, scherk(x, y)]
+                })
+                .collect();
+            let corners: Vec<u32> = (0..4).map(|c| (c * m) as u32).collect();
+            let mut ctrl = vec![[0.0; 3]; pts.len()];
+            let mut work = vec![0.0; crate::fit::work_len(pts.len())];
+            crate::fit::fit_loop(&pts, &corners, &mut ctrl, &mut work).unwrap();
+            let at = |x: f64, y: f64| {
+                // The fitted control point nearest (x, y) on the boundary.
+                let k = (0..pts.len())
+                    .min_by(|&p, &q| {
+                        let d = |i: usize| (pts[i][0] - x).abs() + (pts[i][1] - y).abs();
+                        d(p).partial_cmp(&d(q)).unwrap()
+                    })
+                    .unwrap();
+                ctrl[k][2]
+            };
+            let err = panel_with::<f64, _>(
+                m,
+                m,
+                [-a, a],
+                at,
+                |_, _| 0.0,
+                Some(()),
+                QuadratureOptions::default(),
+                |mesh, classes| {
+                    solve(
+                        mesh,
+                        classes,
+                        HeightOptions {
+                            tol: 1e-10,
+                            ..Default::default()
+                        },
+                    )
+                    .unwrap();
+                    // Worst over all interior control vertices' limit points, and over
+                    // those in the middle quarter of the square.
+                    let (mut worst, mut inner): (f64, f64) = (0.0, 0.0);
+                    for v in 0..mesh.vertex_count() as u32 {
+                        if mesh.is_boundary_vertex(v) {
+                            continue;
+                        }
+                        let (p, _) = vertex_limit(mesh, v).unwrap();
+                        let e = (p[2] - scherk(p[0], p[1])).abs();
+                        worst = worst.max(e);
+                        if p[0].abs() < 0.5 && p[1].abs() < 0.5 {
+                            inner = inner.max(e);
+                        }
+                    }
+                    (worst, inner)
+                },
+            );
+            errors.push(err);
+        }
+        // Measured: worst 3.6e-3, 1.4e-3, 4.2e-4, 1.7e-4 (next to the corners, where the
+        // corner rules' limit has no quadratic precision); middle 1.2e-3, 9.2e-5, 8.3e-6
+        // from m = 8 on (about h^3.6).
+        for k in 1..errors.len() {
+            assert!(errors[k].0 < errors[k - 1].0 / 2.0, "{errors:?}");
+        }
+        for k in 2..errors.len() {
+            assert!(errors[k].1 < errors[k - 1].1 / 8.0, "{errors:?}");
+        }
+        assert!(errors[3].0 < 2e-4, "{errors:?}");
+    }
+
+    #[test]
+    fn a_far_start_halves_steps_and_still_converges() {
+        // The interior lifted 0.2 off the roof's Coons patch, as the old flow's start:
+        // steep walls at the boundary make n_z small there, so the full Newton step
+        // overshoots (to heights of 1.2, then 32, without the Armijo test).
+        panel::<f64, _>(
+            16,
+            16,
+            roof,
+            |_, _| 0.2,
+            |mesh, classes| {
+                let steps = solve(mesh, classes, HeightOptions::default()).unwrap();
+                assert!(steps.iter().any(|s| s.halved), "{steps:?}");
+                assert!(steps.len() < 30, "{}", steps.len());
+                // The same surface as from the Coons patch.
+                let z: Vec<f64> = mesh.positions().iter().map(|p| p[2]).collect();
+                let z0 = panel::<f64, _>(
+                    16,
+                    16,
+                    roof,
+                    |_, _| 0.0,
+                    |mesh, classes| {
+                        solve(mesh, classes, HeightOptions::default()).unwrap();
+                        mesh.positions().iter().map(|p| p[2]).collect::<Vec<f64>>()
+                    },
+                );
+                let d = z
+                    .iter()
+                    .zip(&z0)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(d < 1e-9, "{d:e}");
+            },
+        );
+    }
+
+    #[test]
+    fn errors_are_values() {
+        panel::<f64, _>(
+            4,
+            4,
+            roof,
+            |_, _| 0.0,
+            |mesh, classes| {
+                let l = HeightLayout::new(mesh).unwrap();
+                let (mut a, mut b, mut c) = arenas::<f64>(l);
+                let storage = HeightStorage {
+                    indices: &mut a,
+                    offsets: &mut b,
+                    scalars: &mut c[1..],
+                };
+                assert!(matches!(
+                    HeightFlow::new(mesh, classes, HeightOptions::default(), storage),
+                    Err(HeightError::Capacity {
+                        buffer: "scalars",
+                        ..
+                    })
+                ));
+                let storage = HeightStorage {
+                    indices: &mut a[..l.indices() - 1],
+                    offsets: &mut b,
+                    scalars: &mut c,
+                };
+                assert!(matches!(
+                    HeightFlow::new(mesh, classes, HeightOptions::default(), storage),
+                    Err(HeightError::Capacity {
+                        buffer: "indices",
+                        ..
+                    })
+                ));
+                let storage = HeightStorage {
+                    indices: &mut a,
+                    offsets: &mut b,
+                    scalars: &mut c,
+                };
+                let opts = HeightOptions {
+                    quadrature: QuadratureOptions { grading: 1 },
+                    ..Default::default()
+                };
+                assert!(matches!(
+                    HeightFlow::new(mesh, classes, opts, storage),
+                    Err(HeightError::GradingMismatch)
+                ));
+                // A table without this panel's corners.
+                let empty =
+                    StencilClasses::<f64>::from_parts(&[], &[0], &[], 2, &[0], &[], &[0], &[], &[]);
+                let storage = HeightStorage {
+                    indices: &mut a,
+                    offsets: &mut b,
+                    scalars: &mut c,
+                };
+                let mut flow =
+                    HeightFlow::new(mesh, &empty, HeightOptions::default(), storage).unwrap();
+                assert!(matches!(
+                    flow.step(),
+                    Err(HeightError::Classes(ClassError::Missing { .. }))
+                ));
+            },
+        );
+    }
+}

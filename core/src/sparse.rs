@@ -1,0 +1,294 @@
+//! Symmetric sparse matrices in caller storage (the diagonal, and the strictly upper
+//! triangle in compressed rows with `u16` or `u32` columns), and Jacobi-preconditioned
+//! conjugate gradients over them, in a fixed summation order.
+
+use crate::mesh::MeshIndex;
+use crate::scalar::Scalar;
+
+/// A symmetric `n x n` matrix: `diag[r]`, and row `r`'s strictly upper entries at columns
+/// `cols[offsets[r]..offsets[r + 1]]` (increasing) with values `upper[..]` there.
+pub struct SymmetricMatrix<'a, T, I> {
+    offsets: &'a [u32],
+    cols: &'a [I],
+    diag: &'a mut [T],
+    upper: &'a mut [T],
+}
+
+impl<'a, T: Scalar, I: MeshIndex> SymmetricMatrix<'a, T, I> {
+    /// A matrix over a pattern (`offsets` of `n + 1` elements) and value storage (`diag`
+    /// of `n`, `upper` as long as the pattern); values are not cleared.
+    pub fn new(offsets: &'a [u32], cols: &'a [I], diag: &'a mut [T], upper: &'a mut [T]) -> Self {
+        SymmetricMatrix {
+            offsets,
+            cols,
+            diag,
+            upper,
+        }
+    }
+
+    /// Order `n`.
+    pub fn order(&self) -> usize {
+        self.diag.len()
+    }
+
+    /// Sets every value to zero.
+    pub fn clear(&mut self) {
+        for x in self.diag.iter_mut() {
+            *x = T::ZERO;
+        }
+        for x in self.upper.iter_mut() {
+            *x = T::ZERO;
+        }
+    }
+
+    /// Where entry `(r, c)`, `r < c`, is stored in `upper`, if in the pattern.
+    pub fn position(&self, r: usize, c: usize) -> Option<usize> {
+        let (a, b) = (self.offsets[r] as usize, self.offsets[r + 1] as usize);
+        let row = &self.cols[a..b];
+        let c = I::store(c as u32);
+        row.binary_search(&c).ok().map(|k| a + k)
+    }
+
+    /// Adds `x` to entries `(r, c)` and `(c, r)`; false if the pattern lacks them.
+    pub fn add(&mut self, r: usize, c: usize, x: T) -> bool {
+        if r == c {
+            self.diag[r] += x;
+            return true;
+        }
+        let (lo, hi) = if r < c { (r, c) } else { (c, r) };
+        match self.position(lo, hi) {
+            Some(k) => {
+                self.upper[k] += x;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Entry `(r, c)` (zero outside the pattern).
+    pub fn value(&self, r: usize, c: usize) -> T {
+        if r == c {
+            return self.diag[r];
+        }
+        let (lo, hi) = if r < c { (r, c) } else { (c, r) };
+        self.position(lo, hi).map_or(T::ZERO, |k| self.upper[k])
+    }
+
+    /// The diagonal.
+    pub fn diagonal(&self) -> &[T] {
+        self.diag
+    }
+
+    /// `y = A x`.
+    pub fn apply(&self, x: &[T], y: &mut [T]) {
+        let n = self.order();
+        for r in 0..n {
+            y[r] = self.diag[r] * x[r];
+        }
+        for r in 0..n {
+            let (a, b) = (self.offsets[r] as usize, self.offsets[r + 1] as usize);
+            let xr = x[r];
+            let mut acc = T::ZERO;
+            for k in a..b {
+                let c = self.cols[k].load() as usize;
+                let v = self.upper[k];
+                acc += v * x[c];
+                y[c] += v * xr;
+            }
+            y[r] += acc;
+        }
+    }
+}
+
+/// How a conjugate-gradient solve ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CgReport<T> {
+    /// Iterations taken.
+    pub iterations: u32,
+    /// Final residual norm over the right-hand side's norm.
+    pub relative_residual: T,
+    /// Whether the tolerance was reached (otherwise the iteration cap ended it).
+    pub converged: bool,
+}
+
+/// Why conjugate gradients could not continue.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CgError {
+    /// A search direction had `p^T A p <= 0`: the matrix is not positive definite there.
+    NotPositiveDefinite {
+        /// The iteration at which it happened.
+        iteration: u32,
+    },
+    /// A value became NaN or infinite.
+    NonFinite,
+}
+
+/// The vectors conjugate gradients work in: each of the matrix's order.
+pub struct CgWork<'w, T> {
+    /// The residual.
+    pub r: &'w mut [T],
+    /// The search direction.
+    pub p: &'w mut [T],
+    /// `A p`.
+    pub q: &'w mut [T],
+    /// The inverse diagonal (Jacobi preconditioner), filled by the solve.
+    pub inv_diag: &'w mut [T],
+}
+
+/// Solves `A x = b` from `x = 0` by Jacobi-preconditioned conjugate gradients until the
+/// residual is at most `tol` times `|b|` or `max_iter` iterations are done (then `x` is
+/// the last iterate, which for positive definite `A` still lowers `x^T A x / 2 - b^T x`).
+pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
+    a: &SymmetricMatrix<'_, T, I>,
+    b: &[T],
+    x: &mut [T],
+    work: CgWork<'_, T>,
+    tol: T,
+    max_iter: u32,
+) -> Result<CgReport<T>, CgError> {
+    let n = a.order();
+    let CgWork { r, p, q, inv_diag } = work;
+    for i in 0..n {
+        let d = a.diagonal()[i];
+        inv_diag[i] = if d > T::ZERO { T::ONE / d } else { T::ONE };
+        x[i] = T::ZERO;
+        r[i] = b[i];
+    }
+    let bnorm = dot(b, b).sqrt();
+    if !bnorm.is_finite() {
+        return Err(CgError::NonFinite);
+    }
+    if bnorm == T::ZERO {
+        return Ok(CgReport {
+            iterations: 0,
+            relative_residual: T::ZERO,
+            converged: true,
+        });
+    }
+    let goal = tol * bnorm;
+    let mut rz = T::ZERO;
+    for i in 0..n {
+        p[i] = inv_diag[i] * r[i];
+        rz += r[i] * p[i];
+    }
+    let mut rnorm = bnorm;
+    let mut it = 0;
+    while rnorm > goal && it < max_iter {
+        a.apply(p, q);
+        let pq = dot(p, q);
+        if pq.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+            if !pq.is_finite() {
+                return Err(CgError::NonFinite);
+            }
+            return Err(CgError::NotPositiveDefinite { iteration: it });
+        }
+        let alpha = rz / pq;
+        for i in 0..n {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+        }
+        let mut rz_new = T::ZERO;
+        for i in 0..n {
+            rz_new += r[i] * (inv_diag[i] * r[i]);
+        }
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for i in 0..n {
+            p[i] = inv_diag[i] * r[i] + beta * p[i];
+        }
+        rnorm = dot(r, r).sqrt();
+        it += 1;
+        if !rnorm.is_finite() {
+            return Err(CgError::NonFinite);
+        }
+    }
+    Ok(CgReport {
+        iterations: it,
+        relative_residual: rnorm / bnorm,
+        converged: rnorm <= goal,
+    })
+}
+
+/// `a . b` in index order.
+pub fn dot<T: Scalar>(a: &[T], b: &[T]) -> T {
+    let mut s = T::ZERO;
+    for i in 0..a.len() {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::vec;
+    use std::vec::Vec;
+
+    /// The 1D Laplacian with a shift, tridiagonal, stored symmetric.
+    #[test]
+    fn cg_solves_a_tridiagonal_system_and_apply_is_symmetric() {
+        let n = 50;
+        let offsets: Vec<u32> = (0..=n).map(|r| r.min(n - 1) as u32).collect();
+        let cols: Vec<u16> = (1..n).map(|c| c as u16).collect();
+        let mut diag = vec![0.0f64; n];
+        let mut upper = vec![0.0f64; n - 1];
+        let mut a = SymmetricMatrix::new(&offsets, &cols, &mut diag, &mut upper);
+        for r in 0..n {
+            assert!(a.add(r, r, 2.1));
+            if r + 1 < n {
+                assert!(a.add(r + 1, r, -1.0));
+            }
+        }
+        assert!(!a.add(0, 2, 1.0), "not in the pattern");
+        let want: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+        let mut b = vec![0.0; n];
+        a.apply(&want, &mut b);
+        // Against the dense product.
+        for i in 0..n {
+            let mut s = 2.1 * want[i];
+            if i > 0 {
+                s -= want[i - 1];
+            }
+            if i + 1 < n {
+                s -= want[i + 1];
+            }
+            assert!((s - b[i]).abs() < 1e-14);
+        }
+        let (mut x, mut r, mut p, mut q, mut d) = (
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+        );
+        let work = CgWork {
+            r: &mut r,
+            p: &mut p,
+            q: &mut q,
+            inv_diag: &mut d,
+        };
+        let rep = conjugate_gradients(&a, &b, &mut x, work, 1e-12, 200).unwrap();
+        assert!(rep.converged && rep.iterations <= 50, "{rep:?}");
+        for i in 0..n {
+            assert!((x[i] - want[i]).abs() < 1e-10);
+        }
+        // An indefinite matrix is reported, not solved.
+        a.clear();
+        for r in 0..n {
+            a.add(r, r, if r == 3 { -1.0 } else { 1.0 });
+        }
+        let work = CgWork {
+            r: &mut r,
+            p: &mut p,
+            q: &mut q,
+            inv_diag: &mut d,
+        };
+        let mut e = vec![0.0; n];
+        e[3] = 1.0;
+        assert_eq!(
+            conjugate_gradients(&a, &e, &mut x, work, 1e-12, 200),
+            Err(CgError::NotPositiveDefinite { iteration: 0 })
+        );
+    }
+}
