@@ -1490,7 +1490,7 @@ pub fn disk_sectors<T: Scalar>(
     if n < 3 {
         return Err(BoundaryError::TooFewPoints);
     }
-    if !(3..=6).contains(&sectors) || n % sectors != 0 || n / sectors < 2 {
+    if !(3..=6).contains(&sectors) || !n.is_multiple_of(sectors) || n / sectors < 2 {
         return Err(BoundaryError::CountMismatch);
     }
     let k = n / sectors;
@@ -1690,7 +1690,11 @@ mod sector_tests {
                 for v in 0..nv as u32 {
                     let faces = mesh.for_each_outgoing(v, |_, _| {});
                     if (v as usize) < n {
-                        let expect = if v as usize % (n / s) == 0 { 2 } else { 3 };
+                        let expect = if (v as usize).is_multiple_of(n / s) {
+                            2
+                        } else {
+                            3
+                        };
                         assert_eq!(faces, expect, "n {n}: boundary vertex {v}");
                         assert_eq!(mesh.tag(v), VertexTag::Crease);
                     } else if v as usize == nv - 1 {

@@ -389,8 +389,7 @@ impl ClassCounts {
             let region = Region::from_mesh(mesh, f).map_err(EvalError::from)?;
             let (_, len) = key_hash(&region, quadrature.grading);
             let mut points = 0;
-            for_each_patch_point(mesh, f, quadrature, |_, _, _| points += 1)
-                .map_err(EvalError::from)?;
+            for_each_patch_point(mesh, f, quadrature, |_, _, _| points += 1);
             c.classes += 1;
             c.key_bytes += len;
             c.points += points;
@@ -584,8 +583,7 @@ impl<'a, T: Scalar> ClassBuilder<'a, T> {
             entries += k;
             points += 1;
             s.entry_offsets[points] = entries as u32;
-        })
-        .map_err(EvalError::from)?;
+        });
         if let Some(e) = err {
             return Err(e);
         }
@@ -750,8 +748,7 @@ mod tests {
                             assert!((xv[d] - lp.dv[d]).abs() < 1e-12);
                         }
                         k += 1;
-                    })
-                    .unwrap();
+                    });
                     assert_eq!(k, pts.len());
                 }
             });

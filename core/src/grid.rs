@@ -117,6 +117,38 @@ impl Grid {
             self.vertex(0, self.n),
         ]
     }
+    /// The face holding grid parameter `(s, t)` in `[0, m] x [0, n]` (the grid's own
+    /// coordinates: vertex `(i, j)` at `(i, j)`), the point's `(u, v)` in it, and whether
+    /// it is the first (lower) face of its square. Outside points are clamped.
+    pub fn locate<T: Scalar>(&self, s: T, t: T) -> (usize, T, T, bool) {
+        let clamp = |x: T, hi: usize| {
+            let hi_t = T::from_usize(hi);
+            if x < T::ZERO {
+                T::ZERO
+            } else if x > hi_t {
+                hi_t
+            } else {
+                x
+            }
+        };
+        let (s, t) = (clamp(s, self.m), clamp(t, self.n));
+        // `x` is in `[0, hi]`: its integer part, the last square taking `x = hi`.
+        let cell = |x: T, hi: usize| (x.to_f64() as usize).min(hi - 1);
+        let (i, j) = (cell(s, self.m), cell(t, self.n));
+        let (fs, ft) = (s - T::from_usize(i), t - T::from_usize(j));
+        let square = j * self.m + i;
+        if fs >= ft {
+            let u = fs - ft;
+            let v = if ft < T::ONE - u { ft } else { T::ONE - u };
+            (2 * square, u, v, true)
+        } else {
+            let u = fs;
+            let w = ft - fs;
+            let v = if w < T::ONE - u { w } else { T::ONE - u };
+            (2 * square + 1, u, v, false)
+        }
+    }
+
     /// Grid coordinates `(i, j)` of point `k` of the boundary loop: counter-clockwise
     /// from `(0, 0)`, first along `j = 0`, then `i = m`, `j = n` and `i = 0`.
     pub const fn boundary_coordinates(&self, k: usize) -> (usize, usize) {
@@ -149,19 +181,28 @@ pub fn grid<T: Scalar, I: MeshIndex>(
     if g.m < MIN_SQUARES || g.n < MIN_SQUARES {
         return Err(GridError::TooSmall);
     }
-    if !g.mesh_layout().fits::<I>() {
-        return Err(GridError::TooLarge);
-    }
     if boundary.len() != g.boundary_points() {
         return Err(GridError::LoopLength {
             needed: g.boundary_points(),
             given: boundary.len(),
         });
     }
-    for (k, p) in boundary.iter().enumerate() {
-        if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
-            return Err(GridError::NonFinite { point: k as u32 });
-        }
+    grid_from(g, |k| boundary[k], positions, faces)
+}
+
+/// [`grid`] with the boundary loop given point by point: `boundary(k)` for `k` in
+/// `0..2 (m + n)` (no buffer for the loop).
+pub fn grid_from<T: Scalar, I: MeshIndex>(
+    g: Grid,
+    boundary: impl Fn(usize) -> Vec3<T>,
+    positions: &mut [Vec3<T>],
+    faces: &mut [[I; 3]],
+) -> Result<(), GridError> {
+    if g.m < MIN_SQUARES || g.n < MIN_SQUARES {
+        return Err(GridError::TooSmall);
+    }
+    if !g.mesh_layout().fits::<I>() {
+        return Err(GridError::TooLarge);
     }
     if positions.len() < g.vertices() {
         return Err(GridError::Capacity {
@@ -178,9 +219,13 @@ pub fn grid<T: Scalar, I: MeshIndex>(
         });
     }
     let (m, n) = (g.m, g.n);
-    for (k, p) in boundary.iter().enumerate() {
+    for k in 0..g.boundary_points() {
+        let p = boundary(k);
+        if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
+            return Err(GridError::NonFinite { point: k as u32 });
+        }
         let (i, j) = g.boundary_coordinates(k);
-        positions[g.vertex(i, j) as usize] = *p;
+        positions[g.vertex(i, j) as usize] = p;
     }
     let at = |positions: &[Vec3<T>], i: usize, j: usize| positions[g.vertex(i, j) as usize];
     let [c00, cm0, cmn, c0n] = g.corners().map(|c| positions[c as usize]);

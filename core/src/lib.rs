@@ -47,6 +47,7 @@ pub mod flow;
 pub mod grid;
 pub mod height;
 pub mod mesh;
+pub mod panel;
 pub mod quadrature;
 pub mod refine;
 pub mod region;

@@ -18,7 +18,12 @@ const FLAG_CREASE: u8 = 1;
 
 const FACE_IRREGULAR: u8 = 0;
 const FACE_REGULAR: u8 = 1;
-const FACE_CREASE: u8 = 2;
+/// A face with a regular crease edge along lattice `4-5`, lattice 4 at its corner `r`:
+/// `FACE_CREASE_EDGE + r`.
+const FACE_CREASE_EDGE: u8 = 2;
+/// A face with a regular crease vertex at lattice 4, its corner `r`:
+/// `FACE_CREASE_VERTEX + r`.
+const FACE_CREASE_VERTEX: u8 = 5;
 
 /// The box-spline lattice turned once about face `(4, 5, 8)`: slot `i` goes to
 /// `LATTICE_ROTATION[i]` when lattice 4, 5, 8 move to 5, 8, 4 (`(s, t) -> (1 - s - t, s)`).
@@ -638,8 +643,13 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[f][k].load()));
             self.face_class[f] = if regular {
                 FACE_REGULAR
-            } else if self.crease_lattice(f).is_some() {
-                FACE_CREASE
+            } else if let Some((edge, r)) = self.crease_pattern(f) {
+                let base = if edge {
+                    FACE_CREASE_EDGE
+                } else {
+                    FACE_CREASE_VERTEX
+                };
+                base + r as u8
             } else {
                 FACE_IRREGULAR
             };
@@ -685,9 +695,12 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// lattice reflected across it, so the patch is exact without refinement).
     pub fn lattice_stencil(&self, f: usize) -> Option<[LatticePoint; 12]> {
         match self.face_class[f] {
+            FACE_IRREGULAR => None,
             FACE_REGULAR => Some(self.regular_stencil(f).map(LatticePoint::real)),
-            FACE_CREASE => self.crease_lattice(f),
-            _ => None,
+            c if c < FACE_CREASE_VERTEX => {
+                Some(self.crease_lattice_at(f, true, (c - FACE_CREASE_EDGE) as usize))
+            }
+            c => Some(self.crease_lattice_at(f, false, (c - FACE_CREASE_VERTEX) as usize)),
         }
     }
 
@@ -787,9 +800,13 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             && self.edge_is_standard(x, spokes[1])
     }
 
-    /// The lattice of face `f` next to a regular crease, in the face's own orientation
-    /// (see [`Self::lattice_stencil`]); the same patterns as the evaluator's.
-    fn crease_lattice(&self, f: usize) -> Option<[LatticePoint; 12]> {
+    /// Whether face `f` is one box-spline patch next to a regular crease, and which:
+    /// `(true, r)` for a crease edge along lattice `4-5`, `(false, r)` for a crease
+    /// vertex at lattice 4, lattice 4 being the face's corner `r`. The same patterns and
+    /// conditions as the evaluator's neighbourhood ([`Region::is_box_spline_patch`]).
+    ///
+    /// [`Region::is_box_spline_patch`]: crate::region::Region::is_box_spline_patch
+    fn crease_pattern(&self, f: usize) -> Option<(bool, usize)> {
         let c = self.face(f);
         let hs = [0, 1, 2].map(|k| (3 * f + k) as u32);
         let smooth = c.map(|v| self.is_regular_smooth_vertex(v));
@@ -797,42 +814,27 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         if !(0..3).all(|k| smooth[k] || crease[k]) || smooth.iter().all(|&s| s) {
             return None;
         }
-        let real = LatticePoint::real;
-        let ph = LatticePoint::phantom;
         for r in 0..3 {
             let (s4, s5, s8) = (r, (r + 1) % 3, (r + 2) % 3);
             let (v4, v5, v8) = (c[s4], c[s5], c[s8]);
-            let st = if smooth[s8]
+            let edge = if smooth[s8]
                 && self.is_crease(hs[s4])
                 && crease[s4]
                 && crease[s5]
                 && self.edge_is_standard(v4, v8)
                 && self.edge_is_standard(v5, v8)
             {
-                // One crease edge along 4-5.
+                // One crease edge along 4-5: it must go on past both ends.
                 let v7 = self.opp(v4, v8)?;
                 let v3 = self.opp(v4, v7)?;
                 let v9 = self.opp(v8, v5)?;
                 let v6 = self.opp(v9, v5)?;
-                let v10 = self.opp(v7, v8)?;
-                let v11 = self.opp(v8, v9)?;
+                self.opp(v7, v8)?;
+                self.opp(v8, v9)?;
                 if !self.is_crease_edge(v4, v3) || !self.is_crease_edge(v5, v6) {
                     continue;
                 }
-                [
-                    ph(v3, v4, v7),
-                    ph(v4, v5, v8),
-                    ph(v5, v6, v9),
-                    real(v3),
-                    real(v4),
-                    real(v5),
-                    real(v6),
-                    real(v7),
-                    real(v8),
-                    real(v9),
-                    real(v10),
-                    real(v11),
-                ]
+                true
             } else if smooth[s5]
                 && smooth[s8]
                 && crease[s4]
@@ -845,28 +847,16 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
                     continue;
                 }
                 let v9 = self.opp(v8, v5)?;
-                let v2 = self.opp(v5, v1)?;
-                let v6 = self.opp(v9, v5)?;
-                let v10 = self.opp(v7, v8)?;
-                let v11 = self.opp(v8, v9)?;
-                [
-                    ph(v1, v4, v5),
-                    real(v1),
-                    real(v2),
-                    ph(v4, v7, v8),
-                    real(v4),
-                    real(v5),
-                    real(v6),
-                    real(v7),
-                    real(v8),
-                    real(v9),
-                    real(v10),
-                    real(v11),
-                ]
+                self.opp(v5, v1)?;
+                self.opp(v9, v5)?;
+                self.opp(v7, v8)?;
+                self.opp(v8, v9)?;
+                false
             } else {
                 continue;
             };
             // A concave corner's spokes follow the flatness rule, not the box spline's.
+            let st = self.crease_lattice_at(f, edge, r);
             if st.iter().any(|p| {
                 [p.a, p.b, p.m]
                     .iter()
@@ -874,18 +864,77 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             }) {
                 return None;
             }
-            // Rotated so that lattice 4, 5, 8 are the face's corners 0, 1, 2: rotation
-            // `R` (4 -> 5 -> 8 -> 4) taken `r` times.
-            let mut out = st;
-            for _ in 0..r {
-                let prev_out = out;
-                for (i, &j) in LATTICE_ROTATION.iter().enumerate() {
-                    out[j] = prev_out[i];
-                }
-            }
-            return Some(out);
+            return Some((edge, r));
         }
         None
+    }
+
+    /// The lattice of a face classified as [`Self::crease_pattern`] found it, by walking
+    /// half-edges (every twin on the way exists: the classification checked it), in the
+    /// face's own orientation.
+    fn crease_lattice_at(&self, f: usize, edge: bool, r: usize) -> [LatticePoint; 12] {
+        let real = LatticePoint::real;
+        let ph = LatticePoint::phantom;
+        let h = |k: usize| (3 * f + k % 3) as u32;
+        let (e45, e58, e84) = (h(r), h(r + 1), h(r + 2));
+        let c = self.face(f);
+        let (v4, v5, v8) = (c[r], c[(r + 1) % 3], c[(r + 2) % 3]);
+        let o = |h: u32| self.origin(h);
+        let tw = |h: u32| self.twin(h);
+        // The faces across 8-4 and 5-8: (4, 8, 7) and (8, 5, 9).
+        let t = tw(e84);
+        let t2 = tw(e58);
+        let v7 = o(prev(t));
+        let v9 = o(prev(t2));
+        let v10 = o(prev(tw(next(t))));
+        let v11 = o(prev(tw(prev(t2))));
+        let v6 = o(prev(tw(next(t2))));
+        let st = if edge {
+            let v3 = o(prev(tw(prev(t))));
+            [
+                ph(v3, v4, v7),
+                ph(v4, v5, v8),
+                ph(v5, v6, v9),
+                real(v3),
+                real(v4),
+                real(v5),
+                real(v6),
+                real(v7),
+                real(v8),
+                real(v9),
+                real(v10),
+                real(v11),
+            ]
+        } else {
+            // The face across 4-5: (5, 4, 1).
+            let t1 = tw(e45);
+            let v1 = o(prev(t1));
+            let v2 = o(prev(tw(prev(t1))));
+            [
+                ph(v1, v4, v5),
+                real(v1),
+                real(v2),
+                ph(v4, v7, v8),
+                real(v4),
+                real(v5),
+                real(v6),
+                real(v7),
+                real(v8),
+                real(v9),
+                real(v10),
+                real(v11),
+            ]
+        };
+        // Rotated so that lattice 4, 5, 8 are the face's corners 0, 1, 2: rotation `R`
+        // (4 -> 5 -> 8 -> 4) taken `r` times.
+        let mut out = st;
+        for _ in 0..r {
+            let before = out;
+            for (i, &j) in LATTICE_ROTATION.iter().enumerate() {
+                out[j] = before[i];
+            }
+        }
+        out
     }
 
     /// The 12 control vertices of regular face `f` in box-spline order (MATH.md §4:
@@ -1005,6 +1054,23 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         }
         mesh.classify_faces();
         Ok(())
+    }
+
+    /// The same mesh over the same storage, borrowed for a shorter life (to hand to a
+    /// solver that owns its mesh while this one stays the caller's).
+    pub fn reborrow(&mut self) -> ControlMesh<'_, T, I> {
+        ControlMesh {
+            positions: &mut *self.positions,
+            faces: self.faces,
+            twins: &mut *self.twins,
+            vertex_edge: &mut *self.vertex_edge,
+            tags: &mut *self.tags,
+            flags: &mut *self.flags,
+            face_class: &mut *self.face_class,
+            gammas: &mut *self.gammas,
+            beta: self.beta,
+            concave_flatness: self.concave_flatness,
+        }
     }
 
     /// Number of control vertices.
@@ -1332,7 +1398,7 @@ pub fn next(h: u32) -> u32 {
 /// The previous half-edge in the same face.
 #[inline]
 pub fn prev(h: u32) -> u32 {
-    if h % 3 == 0 {
+    if h.is_multiple_of(3) {
         h + 2
     } else {
         h - 1

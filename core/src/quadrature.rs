@@ -2,7 +2,6 @@
 //! every face, on sub-triangles graded toward irregular corners where the basis is only C1.
 
 use crate::mesh::{ControlMesh, MeshIndex};
-use crate::region::{Region, RegionOverflow};
 use crate::rules::{VertexTag, REGULAR_GAMMA};
 use crate::scalar::Scalar;
 
@@ -72,6 +71,34 @@ pub fn for_each_point<T: Scalar, I: MeshIndex>(
     mesh: &ControlMesh<'_, T, I>,
     f: usize,
     opts: QuadratureOptions,
+    visit: impl FnMut(T, T, T),
+) {
+    points(mesh, f, opts, false, visit)
+}
+
+/// [`for_each_point`], but a face that is not one box-spline patch is always split into
+/// its four children (corner children at irregular vertices graded further, as there).
+///
+/// A face next to a vertex whose edge rules a tagged neighbour's gamma changes (the
+/// interior spoke of a corner, say) is not one patch, yet none of its corners is
+/// irregular: [`for_each_point`] integrates it whole, across the seams of the patches it
+/// is made of. Split, its children are patches (but those still touching such a vertex
+/// at the next level), and the quadrature is consistent to the precision of the corner
+/// sub-triangles: on a panel a plane is recovered to 4e-7 instead of 6.4e-6.
+pub fn for_each_patch_point<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
+    f: usize,
+    opts: QuadratureOptions,
+    visit: impl FnMut(T, T, T),
+) {
+    points(mesh, f, opts, !mesh.is_lattice_face(f), visit)
+}
+
+fn points<T: Scalar, I: MeshIndex>(
+    mesh: &ControlMesh<'_, T, I>,
+    f: usize,
+    opts: QuadratureOptions,
+    split: bool,
     mut visit: impl FnMut(T, T, T),
 ) {
     let corners = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
@@ -87,7 +114,8 @@ pub fn for_each_point<T: Scalar, I: MeshIndex>(
             visit(T::from_f64(u), T::from_f64(v), T::from_f64(0.5 * area * w));
         }
     };
-    if !irregular.iter().any(|&x| x) {
+    let split = split && opts.grading > 0;
+    if !(split || irregular.iter().any(|&x| x)) {
         rule(corners, 1.0);
         return;
     }
@@ -121,72 +149,4 @@ pub fn for_each_point<T: Scalar, I: MeshIndex>(
         }
         rule(tri, area);
     }
-}
-
-/// Calls `visit(u, v, w)` for each quadrature point of face `f` on its box-spline
-/// sub-patches: a face that is one box-spline patch takes the seven-point rule; any other
-/// face is split into its four children, and every child that is not one box-spline
-/// patch either (it touches an irregular vertex, or a vertex whose edge rules a tagged
-/// neighbour's gamma still changes, like the interior spoke of a corner) is split again,
-/// down to `grading` levels. Every sub-triangle but the deepest then carries a polynomial
-/// patch, which the degree-5 rule integrates to the precision of the integrand's
-/// smoothness; the deepest ones (at irregular corners, `2^-grading` of the face) take
-/// the seven-point rule as they are. The weights sum to 1/2, as [`for_each_point`]'s.
-///
-/// [`for_each_point`] grades only toward irregular corners and integrates the other
-/// non-patch faces whole; this one is consistent there (a plane is recovered to rounding
-/// away from the deepest triangles), at the cost of building the face's neighbourhood.
-pub fn for_each_patch_point<T: Scalar, I: MeshIndex>(
-    mesh: &ControlMesh<'_, T, I>,
-    f: usize,
-    opts: QuadratureOptions,
-    mut visit: impl FnMut(T, T, T),
-) -> Result<(), RegionOverflow> {
-    let corners = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
-    let mut rule = |tri: [[f64; 2]; 3], area: f64| {
-        for (b, w) in RULE7 {
-            let u = b[0] * tri[0][0] + b[1] * tri[1][0] + b[2] * tri[2][0];
-            let v = b[0] * tri[0][1] + b[1] * tri[1][1] + b[2] * tri[2][1];
-            visit(T::from_f64(u), T::from_f64(v), T::from_f64(0.5 * area * w));
-        }
-    };
-    if mesh.is_lattice_face(f) || opts.grading == 0 {
-        rule(corners, 1.0);
-        return Ok(());
-    }
-    let region = Region::from_mesh(mesh, f)?;
-    patch_points(&region, corners, 1.0, 0, opts.grading, &mut rule)
-}
-
-/// The sub-triangles of `tri` (a region's face 0) down to `max` levels, as
-/// [`for_each_patch_point`] describes; child `c` is [`Region::refine`]'s child `c`.
-fn patch_points<T: Scalar>(
-    region: &Region<T>,
-    tri: [[f64; 2]; 3],
-    area: f64,
-    depth: u8,
-    max: u8,
-    rule: &mut impl FnMut([[f64; 2]; 3], f64),
-) -> Result<(), RegionOverflow> {
-    if depth == max || (depth > 0 && region.is_box_spline_patch()) {
-        rule(tri, area);
-        return Ok(());
-    }
-    let mid = |a: [f64; 2], b: [f64; 2]| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
-    let (m01, m12, m02) = (
-        mid(tri[0], tri[1]),
-        mid(tri[1], tri[2]),
-        mid(tri[0], tri[2]),
-    );
-    let children = [
-        [tri[0], m01, m02],
-        [m01, tri[1], m12],
-        [m02, m12, tri[2]],
-        [m12, m02, m01],
-    ];
-    for (c, child_tri) in children.into_iter().enumerate() {
-        let (child, _) = region.refine(c)?;
-        patch_points(&child, child_tri, area / 4.0, depth + 1, max, rule)?;
-    }
-    Ok(())
 }

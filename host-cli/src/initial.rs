@@ -166,7 +166,7 @@ fn sector_disk(points: &[[f64; 3]], interior: SectorInterior) -> Option<ObjMesh>
     let n = points.len();
     let sectors = [6, 5, 4, 3]
         .into_iter()
-        .find(|&s| n % s == 0 && n / s >= 2)?;
+        .find(|&s| n.is_multiple_of(s) && n / s >= 2)?;
     let (nv, nf) = disk_sectors_size(n, sectors);
     let mut p = vec![[0.0f64; 3]; nv];
     let mut f = vec![[0u32; 3]; nf];

@@ -353,7 +353,7 @@ fn read_obj(path: &Path) -> Result<Input> {
     // Which `f` record (line) each triangle came from.
     let mut lines = vec![];
     for (line, idx) in &scan.faces {
-        lines.extend(std::iter::repeat(*line).take(idx.len() - 2));
+        lines.extend(std::iter::repeat_n(*line, idx.len() - 2));
     }
     if lines.len() != faces.len() {
         bail!(
@@ -662,7 +662,7 @@ fn read_gltf(path: &Path) -> Result<Input> {
             };
             let tris: Vec<[u32; 3]> = match mode {
                 Mode::Triangles => {
-                    if index.len() % 3 != 0 {
+                    if !index.len().is_multiple_of(3) {
                         bail!(
                             "{what}: {} indices is not a whole number of triangles",
                             index.len()

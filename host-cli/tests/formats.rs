@@ -127,11 +127,11 @@ fn gltf(
 
 fn glb_bytes(doc: &Value, bin: &[u8]) -> Vec<u8> {
     let mut js = serde_json::to_vec(doc).unwrap();
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let mut b = bin.to_vec();
-    while b.len() % 4 != 0 {
+    while !b.len().is_multiple_of(4) {
         b.push(0);
     }
     let total = 12 + 8 + js.len() + 8 + b.len();

@@ -232,7 +232,7 @@ fn compare_reports_f32_against_f64() {
     }
     // Seven points on every control face.
     let samples = c["limit_surface"]["samples"].as_u64().unwrap();
-    assert!(samples > 0 && samples % 7 == 0);
+    assert!(samples > 0 && samples.is_multiple_of(7));
     for level in ["0", "1"] {
         let out = run(&[
             "compare",
