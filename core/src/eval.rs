@@ -136,6 +136,24 @@ pub(crate) struct LocalBasis<T> {
     pub singular: bool,
 }
 
+impl<T: Scalar> LocalBasis<T> {
+    pub(crate) fn new() -> Self {
+        LocalBasis {
+            w: [[T::ZERO; 6]; REGION_VERTICES],
+            n: 0,
+            singular: false,
+        }
+    }
+    /// Zero weights for `n` vertices.
+    fn reset(&mut self, n: usize, singular: bool) {
+        for w in self.w[..n].iter_mut() {
+            *w = [T::ZERO; 6];
+        }
+        self.n = n;
+        self.singular = singular;
+    }
+}
+
 /// Where a lattice vertex of the box-spline stencil comes from.
 #[derive(Clone, Copy)]
 pub(crate) enum Src {
@@ -438,31 +456,41 @@ fn recenter<T: Scalar>(data: &mut [T], n: usize, dim: usize, offset: &mut [T]) {
     }
 }
 
-/// Evaluates the basis of `region`'s face 0 at `(u, v)`, refining `payload` (`dim`
+/// Evaluates the basis of face 0 of `regions[0]` at `(u, v)`, refining `payload` (`dim`
 /// scalars per local vertex, held in `buf_a`; `buf_b` is scratch of the same size) along
-/// the way. The payload is kept relative to `offset` (`dim` scalars, zero on entry): the
-/// value is `offset + sum w q`, derivatives `sum w' q` (the offset is constant). Returns
-/// the basis and which buffer holds the final payload (false: `buf_a`).
+/// the way; the two regions are the refinement's buffers (both overwritten, the face's
+/// neighbourhood given in the first). The payload is kept relative to `offset` (`dim`
+/// scalars, zero on entry): the value is `offset + sum w q`, derivatives `sum w' q` (the
+/// offset is constant). Writes the basis into `basis` and returns which buffer holds the
+/// final payload (false: `buf_a`).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_local<T: Scalar>(
-    region: &Region<T>,
+    regions: &mut [Region<T>; 2],
     u: T,
     v: T,
     dim: usize,
     buf_a: &mut [T],
     buf_b: &mut [T],
     offset: &mut [T],
-) -> Result<(LocalBasis<T>, bool), EvalError> {
-    recenter(buf_a, region.vertex_count(), dim, offset);
-    let mut cur = region.clone();
+    basis: &mut LocalBasis<T>,
+) -> Result<bool, EvalError> {
+    recenter(buf_a, regions[0].vertex_count(), dim, offset);
     let (mut u, mut v) = (u, v);
     let mut factor = T::ONE;
     let mut in_b = false;
     let cap = T::MANTISSA_BITS as usize + 4;
     let mut depth = 0;
     loop {
+        // The current level is in `regions[depth % 2]`, the next goes to the other.
+        let (first, second) = regions.split_at_mut(1);
+        let (cur, next) = if depth % 2 == 0 {
+            (&first[0], &mut second[0])
+        } else {
+            (&second[0], &mut first[0])
+        };
         if let Some((r, st)) = cur.regular_stencil() {
-            let basis = box_basis(&cur, r, &st, u, v, factor);
-            return Ok((basis, in_b));
+            box_basis(cur, r, &st, u, v, factor, basis);
+            return Ok(in_b);
         }
         // The point is exactly on an irregular corner, or too close to tell apart.
         let zero = T::ZERO;
@@ -489,19 +517,19 @@ pub(crate) fn evaluate_local<T: Scalar>(
                     2
                 }
             });
-            return Ok((vertex_basis(&cur, slot, factor), in_b));
+            vertex_basis(cur, slot, factor, basis);
+            return Ok(in_b);
         }
         let (child, cu, cv, f) = locate(u, v);
-        let (next, rules) = cur.refine(child)?;
+        let children = cur.refine_into(child, next)?;
         if in_b {
-            rules.apply(buf_b, buf_a, dim);
+            cur.apply(&children, buf_b, buf_a, dim);
             recenter(buf_a, next.vertex_count(), dim, offset);
         } else {
-            rules.apply(buf_a, buf_b, dim);
+            cur.apply(&children, buf_a, buf_b, dim);
             recenter(buf_b, next.vertex_count(), dim, offset);
         }
         in_b = !in_b;
-        cur = next;
         u = cu;
         v = cv;
         factor *= f;
@@ -516,7 +544,8 @@ fn box_basis<T: Scalar>(
     u: T,
     v: T,
     factor: T,
-) -> LocalBasis<T> {
+    out: &mut LocalBasis<T>,
+) {
     // Lattice coordinates of the rotated patch and the Jacobian d(s, t) / d(u, v).
     let one = T::ONE;
     let z = T::ZERO;
@@ -527,11 +556,7 @@ fn box_basis<T: Scalar>(
     };
     let b = boxspline::basis(s, t);
     let f2 = factor * factor;
-    let mut out = LocalBasis {
-        w: [[T::ZERO; 6]; REGION_VERTICES],
-        n: region.nv,
-        singular: false,
-    };
+    out.reset(region.nv, false);
     for i in 0..12 {
         let [w, ws, wt, wss, wst, wtt] = b[i];
         let row = [
@@ -557,17 +582,12 @@ fn box_basis<T: Scalar>(
             }
         }
     }
-    out
 }
 
-fn vertex_basis<T: Scalar>(region: &Region<T>, slot: usize, factor: T) -> LocalBasis<T> {
+fn vertex_basis<T: Scalar>(region: &Region<T>, slot: usize, factor: T, out: &mut LocalBasis<T>) {
     let mut m = [[T::ZERO; 3]; REGION_VERTICES];
     region.vertex_masks(slot, &mut m);
-    let mut out = LocalBasis {
-        w: [[T::ZERO; 6]; REGION_VERTICES],
-        n: region.nv,
-        singular: true,
-    };
+    out.reset(region.nv, true);
     // D_a, D_b are derivatives along the edges toward the next and previous corners;
     // express them as d/du, d/dv of the face (see the module docs for the convention).
     for q in 0..region.nv {
@@ -581,7 +601,6 @@ fn vertex_basis<T: Scalar>(region: &Region<T>, slot: usize, factor: T) -> LocalB
         out.w[q][1] = factor * fu;
         out.w[q][2] = factor * fv;
     }
-    out
 }
 
 fn check_point<T: Scalar>(u: T, v: T) -> Result<(), EvalError> {
@@ -648,14 +667,25 @@ pub fn evaluate_refined<T: Scalar, I: MeshIndex>(
     }
     check_point(u, v)?;
     let pos = mesh.positions();
-    let region = Region::from_mesh(mesh, face)?;
+    let mut regions = [Region::empty(mesh.beta()), Region::empty(mesh.beta())];
+    regions[0].build(mesh, face)?;
     let mut a = [T::ZERO; 3 * REGION_VERTICES];
     let mut b = [T::ZERO; 3 * REGION_VERTICES];
-    for i in 0..region.vertex_count() {
-        a[3 * i..3 * i + 3].copy_from_slice(&pos[region.origin(i) as usize]);
+    for i in 0..regions[0].vertex_count() {
+        a[3 * i..3 * i + 3].copy_from_slice(&pos[regions[0].origin(i) as usize]);
     }
     let mut offset = [T::ZERO; 3];
-    let (basis, in_b) = evaluate_local(&region, u, v, 3, &mut a, &mut b, &mut offset)?;
+    let mut basis = LocalBasis::new();
+    let in_b = evaluate_local(
+        &mut regions,
+        u,
+        v,
+        3,
+        &mut a,
+        &mut b,
+        &mut offset,
+        &mut basis,
+    )?;
     let data = if in_b { &b } else { &a };
     let mut acc = [[T::ZERO; 3]; 6];
     for q in 0..basis.n {
@@ -699,14 +729,16 @@ pub fn vertex_limit_stencil<T: Scalar, I: MeshIndex>(
     }
     // One level of local refinement first: the masks assume standard edge rules around
     // the vertex, which a tagged neighbour's gamma can break at level 0.
-    let (child, rules) = region.refine(slot)?;
+    let mut child = Region::empty(mesh.beta());
+    let children = region.refine_into(slot, &mut child)?;
     let mut m = [[T::ZERO; 3]; REGION_VERTICES];
     child.vertex_masks(slot, &mut m);
     let mut acc = [[T::ZERO; 3]; REGION_VERTICES];
     for q in 0..child.vertex_count() {
-        for k in 0..rules.len[q] as usize {
-            let j = rules.idx[q][k] as usize;
-            let w = rules.w[q][k];
+        let rule = region.rule(&children, q);
+        for k in 0..rule.len {
+            let j = rule.idx[k] as usize;
+            let w = rule.w[k];
             for c in 0..3 {
                 acc[j][c] += m[q][c] * w;
             }

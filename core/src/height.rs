@@ -225,9 +225,8 @@ const GRID_OFFSETS: [(i32, i32); 18] = [
     (3, 3),
 ];
 
-/// Scalars per unknown besides the matrix: gradient, step, residual, direction, `A p`,
-/// inverse diagonal, heights before the step.
-const VECTORS: usize = 7;
+/// Scalars per unknown besides the matrix: gradient, step, residual, direction, `A p`.
+const VECTORS: usize = 5;
 
 /// Scalars of the shared regular block: `d/du, d/dv` of the 12 basis functions at the
 /// seven points, and the seven weights.
@@ -289,8 +288,8 @@ impl HeightLayout {
     pub const fn offsets(&self) -> usize {
         self.unknowns + 1
     }
-    /// Scalars: the Hessian (diagonal and upper entries), seven vectors over the
-    /// unknowns, and the regular faces' shared basis block.
+    /// Scalars: the Hessian (diagonal and upper entries), five vectors over the unknowns,
+    /// and the regular faces' shared basis block.
     pub const fn scalars(&self) -> usize {
         self.unknowns + self.nonzeros + VECTORS * self.unknowns + BLOCK
     }
@@ -462,8 +461,6 @@ pub struct HeightFlow<'a, 'c, 'b, T: Scalar, I: MeshIndex> {
     r: &'b mut [T],
     p: &'b mut [T],
     q: &'b mut [T],
-    inv_diag: &'b mut [T],
-    z_before: &'b mut [T],
     block: &'b mut [T],
     boundary_size: T,
     steps: u32,
@@ -670,8 +667,6 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         let r = take(&mut s, n);
         let p = take(&mut s, n);
         let q = take(&mut s, n);
-        let inv_diag = take(&mut s, n);
-        let z_before = take(&mut s, n);
         let block = take(&mut s, BLOCK);
         for (pt, (b, wq)) in RULE7.iter().enumerate() {
             let bs = boxspline::basis(T::from_f64(b[1]), T::from_f64(b[2]));
@@ -720,8 +715,6 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             r,
             p,
             q,
-            inv_diag,
-            z_before,
             block,
             boundary_size,
             steps: 0,
@@ -774,6 +767,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                 if self.halvings > MAX_HALVINGS {
                     return Err(HeightError::NoDescent { step });
                 }
+                // Back from `z + t dz` to `z + (t / 2) dz`.
                 let t = t * T::from_f64(0.5);
                 let mut max_change = T::ZERO;
                 let nv = self.layout.vertices;
@@ -784,7 +778,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                         continue;
                     }
                     let d = t * self.delta[r as usize];
-                    pos[v][2] = self.z_before[r as usize] + d;
+                    pos[v][2] -= d;
                     if d.abs() > max_change {
                         max_change = d.abs();
                     }
@@ -812,7 +806,6 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                 r: self.r,
                 p: self.p,
                 q: self.q,
-                inv_diag: self.inv_diag,
             };
             conjugate_gradients(
                 &matrix,
@@ -839,7 +832,6 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
             let r = r as usize;
             let z = pos[v][2];
-            self.z_before[r] = z;
             let d = self.delta[r];
             let z_new = z + d;
             if !z_new.is_finite() {

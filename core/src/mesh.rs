@@ -14,8 +14,6 @@ pub const NONE: u32 = u32::MAX;
 /// rejected at once ([`MeshError::UnsupportedValence`] with the count), whatever its fans.
 const FAN_LIMIT: usize = 4 * MAX_VALENCE;
 
-const FLAG_CREASE: u8 = 1;
-
 const FACE_IRREGULAR: u8 = 0;
 const FACE_REGULAR: u8 = 1;
 /// A face with a regular crease edge along lattice `4-5`, lattice 4 at its corner `r`:
@@ -287,9 +285,10 @@ impl MeshLayout {
     pub const fn words(&self) -> usize {
         3 * self.faces + self.vertices
     }
-    /// Bytes: a tag per vertex (V), flags per half-edge (3F), a class per face (F).
+    /// Bytes: a tag per vertex (V), a class per face (F), a crease bit per half-edge
+    /// (`ceil(3F / 8)`).
     pub const fn bytes(&self) -> usize {
-        self.vertices + 4 * self.faces
+        self.vertices + self.faces + (3 * self.faces).div_ceil(8)
     }
     /// Scalars: one gamma per face corner (3F).
     pub const fn scalars(&self) -> usize {
@@ -465,7 +464,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let bl = layout.bytes();
         let mut b: &mut [u8] = bytes;
         let vtags = take(&mut b, nv, "bytes", bl)?;
-        let flags = take(&mut b, 3 * nf, "bytes", bl)?;
+        let flags = take(&mut b, (3 * nf).div_ceil(8), "bytes", bl)?;
         let face_class = take(&mut b, nf, "bytes", bl)?;
         let mut s: &mut [T] = scalars;
         let gammas = take(&mut s, 3 * nf, "scalars", 3 * nf)?;
@@ -624,8 +623,13 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         tag: impl Fn(u32) -> VertexTag,
         gamma: impl Fn(u32) -> T,
     ) {
-        for h in 0..self.flags.len() as u32 {
-            self.flags[h as usize] = if crease(h) { FLAG_CREASE } else { 0 };
+        for x in self.flags.iter_mut() {
+            *x = 0;
+        }
+        for h in 0..3 * self.face_count() as u32 {
+            if crease(h) {
+                self.set_crease(h);
+            }
             self.gammas[h as usize] = gamma(h);
         }
         for v in 0..self.tags.len() as u32 {
@@ -973,21 +977,22 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let nv = mesh.vertex_count();
         let nf = mesh.face_count();
         // Crease flags: boundary edges, then the caller's.
+        for x in mesh.flags.iter_mut() {
+            *x = 0;
+        }
         for h in 0..3 * nf {
-            mesh.flags[h] = if mesh.twin(h as u32) == NONE {
-                FLAG_CREASE
-            } else {
-                0
-            };
+            if mesh.twin(h as u32) == NONE {
+                mesh.set_crease(h as u32);
+            }
         }
         for &[a, bb] in tags.creases {
             let h = mesh
                 .find_half_edge(a, bb)
                 .ok_or(MeshError::NotAnEdge { a, b: bb })?;
-            mesh.flags[h as usize] |= FLAG_CREASE;
+            mesh.set_crease(h);
             let t = mesh.twin(h);
             if t != NONE {
-                mesh.flags[t as usize] |= FLAG_CREASE;
+                mesh.set_crease(t);
             }
         }
         for &c in tags.corners {
@@ -1008,7 +1013,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             let (nfaces, boundary) = mesh.fan_size(v as u32);
             let mut creases = 0usize;
             mesh.for_each_outgoing(v as u32, |m, h| {
-                if m.flags[h as usize] & FLAG_CREASE != 0 {
+                if m.is_crease(h) {
                     creases += 1;
                 }
                 // The incoming boundary edge of the last face is a crease too.
@@ -1126,8 +1131,12 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// Whether half-edge `h` (corner `h % 3` of face `h / 3`, running to the next corner)
     /// lies on a crease.
     pub fn is_crease(&self, h: u32) -> bool {
-        self.flags[h as usize] & FLAG_CREASE != 0
+        self.flags[h as usize / 8] & (1 << (h % 8)) != 0
     }
+    fn set_crease(&mut self, h: u32) {
+        self.flags[h as usize / 8] |= 1 << (h % 8);
+    }
+
     /// The gamma of the sector holding face corner `h` (meaningful at tagged vertices).
     pub fn corner_gamma(&self, h: u32) -> T {
         self.gammas[h as usize]

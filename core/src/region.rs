@@ -37,13 +37,23 @@ pub struct Region<T: Scalar> {
     pub(crate) beta: Beta,
 }
 
-/// The refinement of a region toward one child: for each new local vertex, its weights
-/// over the parent's local vertices.
-pub struct Rules<T: Scalar> {
+/// The refinement of a region toward one child: what each new local vertex is (a vertex
+/// point or an edge point of the parent's local vertices). Its subdivision rule follows
+/// from the parent ([`Region::rule`]), so no table of weights is kept.
+#[derive(Clone, Copy)]
+pub struct Children {
     pub(crate) n: usize,
-    pub(crate) len: [u8; REGION_VERTICES],
-    pub(crate) idx: [[u8; MAX_RULE]; REGION_VERTICES],
-    pub(crate) w: [[T; MAX_RULE]; REGION_VERTICES],
+    ids: [ChildVertex; REGION_VERTICES],
+}
+
+/// One refined vertex's weights over the parent's local vertices.
+pub struct Rule<T> {
+    /// Number of parents.
+    pub len: usize,
+    /// Parent local vertices.
+    pub idx: [u8; MAX_RULE],
+    /// Their weights.
+    pub w: [T; MAX_RULE],
 }
 
 /// Errors of region construction: only a configuration beyond the fixed capacities.
@@ -83,7 +93,8 @@ fn ep(a: u8, b: u8) -> ChildVertex {
 }
 
 impl<T: Scalar> Region<T> {
-    fn empty(beta: Beta) -> Self {
+    /// An empty region (a buffer for [`Self::refine_into`]).
+    pub fn empty(beta: Beta) -> Self {
         Region {
             nv: 0,
             nf: 0,
@@ -98,28 +109,46 @@ impl<T: Scalar> Region<T> {
         }
     }
 
+    /// Clears the region for reuse (only the counts and what refinement reads unwritten).
+    fn reset(&mut self, beta: Beta) {
+        self.nv = 0;
+        self.nf = 0;
+        self.beta = beta;
+    }
+
     /// The neighbourhood of `face` in `mesh`: all faces touching one of its corners.
     pub fn from_mesh<I: MeshIndex>(
         mesh: &ControlMesh<'_, T, I>,
         face: usize,
     ) -> Result<Self, RegionOverflow> {
         let mut r = Region::empty(mesh.beta());
+        r.build(mesh, face)?;
+        Ok(r)
+    }
+
+    /// [`Self::from_mesh`] into this region (overwritten), so no region is copied out.
+    pub fn build<I: MeshIndex>(
+        &mut self,
+        mesh: &ControlMesh<'_, T, I>,
+        face: usize,
+    ) -> Result<(), RegionOverflow> {
+        self.reset(mesh.beta());
         let corners = mesh.face(face);
         for &c in &corners {
-            r.local_vertex(mesh, c)?;
+            self.local_vertex(mesh, c)?;
         }
-        r.push_face(mesh, 3 * face as u32)?;
+        self.push_face(mesh, 3 * face as u32)?;
         for &c in &corners {
-            r.push_fan(mesh, c)?;
+            self.push_fan(mesh, c)?;
         }
         // The flatness rule of a concave corner's spoke needs the corner's whole sector.
-        let around_corners = r.nv;
+        let around_corners = self.nv;
         for i in 0..around_corners {
-            if r.concave[i] {
-                r.push_fan(mesh, r.origin[i])?;
+            if self.concave[i] {
+                self.push_fan(mesh, self.origin[i])?;
             }
         }
-        Ok(r)
+        Ok(())
     }
 
     /// Adds every face around global vertex `v` that the region does not hold yet.
@@ -388,16 +417,22 @@ impl<T: Scalar> Region<T> {
     }
 
     /// Refines toward child `child` of face 0 (0, 1, 2: the corner children at local
-    /// vertices 0, 1, 2; 3: the middle child), producing the child's region and the
-    /// weights of its vertices over this region's vertices.
-    pub fn refine(&self, child: usize) -> Result<(Region<T>, Rules<T>), RegionOverflow> {
+    /// vertices 0, 1, 2; 3: the middle child) into `out` (overwritten), returning what its
+    /// vertices are; [`Self::rule`] and [`Self::apply`] give their weights over this
+    /// region's vertices.
+    pub fn refine_into(
+        &self,
+        child: usize,
+        out: &mut Region<T>,
+    ) -> Result<Children, RegionOverflow> {
         let target: [ChildVertex; 3] = match child {
             0 => [vp(0), ep(0, 1), ep(0, 2)],
             1 => [ep(0, 1), vp(1), ep(1, 2)],
             2 => [ep(0, 2), ep(1, 2), vp(2)],
             _ => [ep(1, 2), ep(0, 2), ep(0, 1)],
         };
-        let mut out = Region::empty(self.beta);
+        out.reset(self.beta);
+        let out = &mut *out;
         let mut ids = [vp(0); REGION_VERTICES];
         // The target child first, so that its corners become local vertices 0, 1, 2.
         let (vs, cbits, gam) = child_face(self, 0, child);
@@ -407,7 +442,7 @@ impl<T: Scalar> Region<T> {
         let vs = [vs[rot(0)], vs[rot(1)], vs[rot(2)]];
         let cbits = (0..3).fold(0u8, |acc, i| acc | (((cbits >> rot(i)) & 1) << i));
         let gam = [gam[rot(0)], gam[rot(1)], gam[rot(2)]];
-        push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+        push_child(self, out, &mut ids, vs, cbits, gam)?;
         let mut pushed = [0u8; REGION_FACES];
         pushed[0] = 1 << child;
         for fi in 0..self.nf {
@@ -417,7 +452,7 @@ impl<T: Scalar> Region<T> {
                 }
                 let (vs, cbits, gam) = child_face(self, fi, ci);
                 if vs.iter().any(|v| target.contains(v)) {
-                    push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+                    push_child(self, out, &mut ids, vs, cbits, gam)?;
                     pushed[fi] |= 1 << ci;
                 }
             }
@@ -434,33 +469,54 @@ impl<T: Scalar> Region<T> {
                         continue;
                     }
                     let (vs, cbits, gam) = child_face(self, fi, ci);
-                    push_child(self, &mut out, &mut ids, vs, cbits, gam)?;
+                    push_child(self, out, &mut ids, vs, cbits, gam)?;
                     pushed[fi] |= 1 << ci;
                 }
             }
         }
-        // Rules for every new vertex.
-        let mut rules = Rules {
-            n: out.nv,
-            len: [0; REGION_VERTICES],
-            idx: [[0; MAX_RULE]; REGION_VERTICES],
-            w: [[T::ZERO; MAX_RULE]; REGION_VERTICES],
-        };
-        for i in 0..out.nv {
-            self.rule_for(ids[i], &mut rules, i);
-        }
-        Ok((out, rules))
+        Ok(Children { n: out.nv, ids })
     }
 
-    fn rule_for(&self, cv: ChildVertex, rules: &mut Rules<T>, i: usize) {
-        let push = |rules: &mut Rules<T>, j: u8, w: T| {
-            let n = rules.len[i] as usize;
-            if let Some(m) = (0..n).find(|&m| rules.idx[i][m] == j) {
-                rules.w[i][m] += w;
+    /// Applies the rules of `children` to per-vertex data of `dim` scalars each:
+    /// `new[i] = sum w old[j]` for every child vertex `i`.
+    pub fn apply(&self, children: &Children, old: &[T], new: &mut [T], dim: usize) {
+        for i in 0..children.n {
+            let rule = self.rule(children, i);
+            let row = &mut new[i * dim..(i + 1) * dim];
+            for x in row.iter_mut() {
+                *x = T::ZERO;
+            }
+            for k in 0..rule.len {
+                let j = rule.idx[k] as usize;
+                let w = rule.w[k];
+                let src = &old[j * dim..(j + 1) * dim];
+                for d in 0..dim {
+                    row[d] += w * src[d];
+                }
+            }
+        }
+    }
+
+    /// The rule of child vertex `i` of `children` over this region's vertices.
+    pub fn rule(&self, children: &Children, i: usize) -> Rule<T> {
+        let mut rule = Rule {
+            len: 0,
+            idx: [0; MAX_RULE],
+            w: [T::ZERO; MAX_RULE],
+        };
+        self.rule_for(children.ids[i], &mut rule);
+        rule
+    }
+
+    fn rule_for(&self, cv: ChildVertex, rules: &mut Rule<T>) {
+        let push = |rules: &mut Rule<T>, j: u8, w: T| {
+            let n = rules.len;
+            if let Some(m) = (0..n).find(|&m| rules.idx[m] == j) {
+                rules.w[m] += w;
             } else if n < MAX_RULE {
-                rules.idx[i][n] = j;
-                rules.w[i][n] = w;
-                rules.len[i] += 1;
+                rules.idx[n] = j;
+                rules.w[n] = w;
+                rules.len += 1;
             }
         };
         if cv.a == cv.b {
@@ -565,6 +621,7 @@ fn push_child<T: Scalar>(
     out.faces[out.nf] = l;
     out.crease[out.nf] = cbits;
     out.gamma[out.nf] = gam;
+    out.face_origin[out.nf] = u32::MAX;
     out.nf += 1;
     Ok(())
 }
@@ -593,24 +650,4 @@ fn out_vertex<T: Scalar>(
     out.origin[out.nv] = u32::MAX;
     out.nv += 1;
     Ok((out.nv - 1) as u8)
-}
-
-impl<T: Scalar> Rules<T> {
-    /// Applies the rules to per-vertex data of `dim` scalars each: `new[i] = sum w old[j]`.
-    pub fn apply(&self, old: &[T], new: &mut [T], dim: usize) {
-        for i in 0..self.n {
-            let row = &mut new[i * dim..(i + 1) * dim];
-            for x in row.iter_mut() {
-                *x = T::ZERO;
-            }
-            for k in 0..self.len[i] as usize {
-                let j = self.idx[i][k] as usize;
-                let w = self.w[i][k];
-                let src = &old[j * dim..(j + 1) * dim];
-                for d in 0..dim {
-                    row[d] += w * src[d];
-                }
-            }
-        }
-    }
 }

@@ -131,8 +131,17 @@ pub struct CgWork<'w, T> {
     pub p: &'w mut [T],
     /// `A p`.
     pub q: &'w mut [T],
-    /// The inverse diagonal (Jacobi preconditioner), filled by the solve.
-    pub inv_diag: &'w mut [T],
+}
+
+/// The Jacobi preconditioner's `z = r / d` for one entry (`r` itself where the diagonal
+/// is not positive): divided each time rather than stored inverted.
+#[inline]
+fn precondition<T: Scalar>(r: T, d: T) -> T {
+    if d > T::ZERO {
+        r / d
+    } else {
+        r
+    }
 }
 
 /// Solves `A x = b` from `x = 0` by Jacobi-preconditioned conjugate gradients until the
@@ -147,10 +156,9 @@ pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
     max_iter: u32,
 ) -> Result<CgReport<T>, CgError> {
     let n = a.order();
-    let CgWork { r, p, q, inv_diag } = work;
+    let CgWork { r, p, q } = work;
+    let diag = a.diagonal();
     for i in 0..n {
-        let d = a.diagonal()[i];
-        inv_diag[i] = if d > T::ZERO { T::ONE / d } else { T::ONE };
         x[i] = T::ZERO;
         r[i] = b[i];
     }
@@ -168,7 +176,7 @@ pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
     let goal = tol * bnorm;
     let mut rz = T::ZERO;
     for i in 0..n {
-        p[i] = inv_diag[i] * r[i];
+        p[i] = precondition(r[i], diag[i]);
         rz += r[i] * p[i];
     }
     let mut rnorm = bnorm;
@@ -189,12 +197,12 @@ pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
         }
         let mut rz_new = T::ZERO;
         for i in 0..n {
-            rz_new += r[i] * (inv_diag[i] * r[i]);
+            rz_new += r[i] * precondition(r[i], diag[i]);
         }
         let beta = rz_new / rz;
         rz = rz_new;
         for i in 0..n {
-            p[i] = inv_diag[i] * r[i] + beta * p[i];
+            p[i] = precondition(r[i], diag[i]) + beta * p[i];
         }
         rnorm = dot(r, r).sqrt();
         it += 1;
@@ -255,18 +263,11 @@ mod tests {
             }
             assert!((s - b[i]).abs() < 1e-14);
         }
-        let (mut x, mut r, mut p, mut q, mut d) = (
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-        );
+        let (mut x, mut r, mut p, mut q) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let work = CgWork {
             r: &mut r,
             p: &mut p,
             q: &mut q,
-            inv_diag: &mut d,
         };
         let rep = conjugate_gradients(&a, &b, &mut x, work, 1e-12, 200).unwrap();
         assert!(rep.converged && rep.iterations <= 50, "{rep:?}");
@@ -282,7 +283,6 @@ mod tests {
             r: &mut r,
             p: &mut p,
             q: &mut q,
-            inv_diag: &mut d,
         };
         let mut e = vec![0.0; n];
         e[3] = 1.0;

@@ -7,7 +7,7 @@
 //! neighbourhood (at most [`REGION_VERTICES`]). Memory: `4 (P + 1)` bytes of offsets plus
 //! `4 + 6 size_of::<T>()` bytes per entry: 52 bytes per entry in `f64`, 28 in `f32`.
 
-use crate::eval::{evaluate_local, EvalError, LimitPoint};
+use crate::eval::{evaluate_local, EvalError, LimitPoint, LocalBasis};
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::region::{Region, REGION_VERTICES};
 use crate::scalar::{Scalar, Vec3};
@@ -119,6 +119,7 @@ pub fn point_stencil<T: Scalar, I: MeshIndex>(
     }
     let region = Region::from_mesh(mesh, face)?;
     let n0 = region.vertex_count();
+    let origins = region.origin;
     if vertices.len() < n0 || weights.len() < n0 {
         return Err(EvalError::Capacity {
             needed: n0,
@@ -133,8 +134,18 @@ pub fn point_stencil<T: Scalar, I: MeshIndex>(
         ws.a[i * dim + i] = T::ONE;
     }
     let mut offset = [T::ZERO; REGION_VERTICES];
-    let (basis, in_b) =
-        evaluate_local(&region, u, v, dim, &mut ws.a, &mut ws.b, &mut offset[..dim])?;
+    let mut regions = [region, Region::empty(mesh.beta())];
+    let mut basis = LocalBasis::new();
+    let in_b = evaluate_local(
+        &mut regions,
+        u,
+        v,
+        dim,
+        &mut ws.a,
+        &mut ws.b,
+        &mut offset[..dim],
+        &mut basis,
+    )?;
     let data = if in_b { &ws.b } else { &ws.a };
     let mut acc = [[T::ZERO; 6]; REGION_VERTICES];
     for j in 0..n0 {
@@ -154,7 +165,7 @@ pub fn point_stencil<T: Scalar, I: MeshIndex>(
     let mut n = 0;
     for j in 0..n0 {
         if acc[j].iter().any(|&x| x != T::ZERO) {
-            vertices[n] = region.origin(j);
+            vertices[n] = origins[j];
             weights[n] = acc[j];
             n += 1;
         }

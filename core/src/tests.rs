@@ -156,8 +156,9 @@ fn u16_and_u32_meshes_have_the_same_topology() {
     let m32 = ControlMesh::new(&mut p32, &f, &mut w32, &mut b32, &mut s32, &tags).unwrap();
     let f16: Vec<[u16; 3]> = f.iter().map(|t| t.map(|x| x as u16)).collect();
     let mut p16 = p.clone();
-    let mut w16 = vec![0u16; l.words()];
-    let (mut b16, mut s16) = (vec![0u8; l.bytes()], vec![0.0; l.scalars()]);
+    // Storage that held something else before: nothing of it may show through.
+    let mut w16 = vec![0x5a5a_u16; l.words()];
+    let (mut b16, mut s16) = (vec![0xffu8; l.bytes()], vec![7.0; l.scalars()]);
     let m16 = ControlMesh::new(&mut p16, &f16, &mut w16, &mut b16, &mut s16, &tags).unwrap();
     let mut boundary = 0;
     for h in 0..3 * f.len() as u32 {
