@@ -98,7 +98,7 @@ impl Grid {
     }
     /// Interior vertices (the unknowns of a solve with a fixed boundary).
     pub const fn interior_vertices(&self) -> usize {
-        (self.m - 1) * (self.n - 1)
+        self.m.saturating_sub(1) * self.n.saturating_sub(1)
     }
     /// The mesh buffers' layout ([`crate::ControlMesh::new`]).
     pub const fn mesh_layout(&self) -> MeshLayout {

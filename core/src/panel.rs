@@ -21,7 +21,7 @@
 
 use crate::classes::{ClassBuilder, ClassCounts, ClassError, StencilClasses};
 use crate::eval::{evaluate, EvalError};
-use crate::grid::{grid_from, Grid, GridError};
+use crate::grid::{grid_from, Grid, GridError, MIN_SQUARES};
 use crate::height::{
     HeightError, HeightFlow, HeightLayout, HeightMeasures, HeightOptions, HeightStep, HeightStorage,
 };
@@ -127,8 +127,8 @@ impl PanelLayout {
     pub const fn u32s(&self) -> usize {
         self.height.offsets()
     }
-    /// Scalars: the control points (`3 V`), the mesh's gammas, the solve's matrix and
-    /// vectors.
+    /// Scalars: the control points (`3 V`, first: the caller can read the solved panel's
+    /// control points there), the mesh's gammas, the solve's matrix and vectors.
     pub const fn scalars(&self) -> usize {
         3 * self.grid.vertices() + self.mesh.scalars() + self.height.scalars()
     }
@@ -156,23 +156,11 @@ pub struct Panel<'a, T: Scalar> {
     flow: HeightFlow<'a, 'a, 'a, T, u16>,
 }
 
-fn split<'b, X>(
-    buf: &mut &'b mut [X],
-    n: usize,
-    name: &'static str,
-    total: usize,
-) -> Result<&'b mut [X], PanelError> {
+fn split<'b, X>(buf: &mut &'b mut [X], n: usize) -> &'b mut [X] {
     let b = core::mem::take(buf);
-    if b.len() < n {
-        return Err(PanelError::Capacity {
-            buffer: name,
-            needed: total,
-            provided: total - (n - b.len()).min(total),
-        });
-    }
     let (head, tail) = b.split_at_mut(n);
     *buf = tail;
-    Ok(head)
+    head
 }
 
 impl<'a, T: Scalar> Panel<'a, T> {
@@ -188,6 +176,12 @@ impl<'a, T: Scalar> Panel<'a, T> {
         opts: HeightOptions,
         storage: PanelStorage<'a, T>,
     ) -> Result<Self, PanelError> {
+        if grid.m < MIN_SQUARES || grid.n < MIN_SQUARES {
+            return Err(PanelError::Grid(GridError::TooSmall));
+        }
+        if !grid.mesh_layout().fits::<u16>() {
+            return Err(PanelError::Grid(GridError::TooLarge));
+        }
         let l = PanelLayout::new(grid);
         let PanelStorage {
             u16s,
@@ -195,18 +189,32 @@ impl<'a, T: Scalar> Panel<'a, T> {
             u32s,
             scalars,
         } = storage;
+        for (buffer, needed, provided) in [
+            ("u16s", l.u16s(), u16s.len()),
+            ("u8s", l.u8s(), u8s.len()),
+            ("u32s", l.u32s(), u32s.len()),
+            ("scalars", l.scalars(), scalars.len()),
+        ] {
+            if provided < needed {
+                return Err(PanelError::Capacity {
+                    buffer,
+                    needed,
+                    provided,
+                });
+            }
+        }
         let mut w: &mut [u16] = u16s;
-        let faces = split(&mut w, 3 * grid.faces(), "u16s", l.u16s())?;
-        let mesh_words = split(&mut w, l.mesh.words(), "u16s", l.u16s())?;
-        let height_indices = split(&mut w, l.height.indices(), "u16s", l.u16s())?;
+        let faces = split(&mut w, 3 * grid.faces());
+        let mesh_words = split(&mut w, l.mesh.words());
+        let height_indices = split(&mut w, l.height.indices());
         let mut b: &mut [u8] = u8s;
-        let mesh_bytes = split(&mut b, l.mesh.bytes(), "u8s", l.u8s())?;
+        let mesh_bytes = split(&mut b, l.mesh.bytes());
         let mut o: &mut [u32] = u32s;
-        let height_offsets = split(&mut o, l.height.offsets(), "u32s", l.u32s())?;
+        let height_offsets = split(&mut o, l.height.offsets());
         let mut s: &mut [T] = scalars;
-        let positions = split(&mut s, 3 * grid.vertices(), "scalars", l.scalars())?;
-        let mesh_scalars = split(&mut s, l.mesh.scalars(), "scalars", l.scalars())?;
-        let height_scalars = split(&mut s, l.height.scalars(), "scalars", l.scalars())?;
+        let positions = split(&mut s, 3 * grid.vertices());
+        let mesh_scalars = split(&mut s, l.mesh.scalars());
+        let height_scalars = split(&mut s, l.height.scalars());
         let (positions, _) = positions.as_chunks_mut::<3>();
         let (faces, _) = faces.as_chunks_mut::<3>();
         grid_from(grid, boundary, positions, faces).map_err(PanelError::Grid)?;

@@ -15,6 +15,8 @@
 
 use core::fmt;
 
+use soapfilm_core::grid::Grid;
+
 /// Most pins per side of the pin bed.
 pub const MAX_PINS: usize = 16;
 /// Fewest squares per side of the control grid.
@@ -53,6 +55,31 @@ impl RoofJob {
     /// Control vertices of the job's mesh.
     pub const fn control_vertices(&self) -> usize {
         (self.grid + 1) * (self.grid + 1)
+    }
+
+    /// The job's `grid x grid` control grid.
+    pub const fn control_grid(&self) -> Grid {
+        Grid::new(self.grid, self.grid)
+    }
+
+    /// Point `k` of the boundary control loop (in the order of
+    /// [`Grid::boundary_coordinates`]): the corners' heights interpolated bilinearly
+    /// along each edge, less the edge's sag as a parabola, `4 sag s (1 - s)`.
+    pub fn boundary_point(&self, k: usize) -> [f32; 3] {
+        let g = self.control_grid();
+        let (i, j) = g.boundary_coordinates(k);
+        let n = self.grid as f32;
+        let (x, y) = (i as f32 / n, j as f32 / n);
+        let [h0, h1, h2, h3] = self.corners;
+        let bilinear = (1.0 - y) * ((1.0 - x) * h0 + x * h1) + y * ((1.0 - x) * h3 + x * h2);
+        let on_x_edge = j == 0 || j == self.grid;
+        let on_y_edge = i == 0 || i == self.grid;
+        let z = match (on_x_edge, on_y_edge) {
+            (true, false) => bilinear - 4.0 * self.sag * x * (1.0 - x),
+            (false, true) => bilinear - 4.0 * self.sag * y * (1.0 - y),
+            _ => bilinear,
+        };
+        [x * self.size[0], y * self.size[1], z]
     }
 
     /// Parses a job in the text format of this module; `max_grid` is the largest grid the

@@ -1,5 +1,6 @@
 //! The on-device program as a library: a roof-panel fabrication job (parsed from a tiny
-//! text format or compiled in), solved by `soapfilm-core` in `f32` from caller storage.
+//! text format or compiled in), solved by `soapfilm-core`'s panel pipeline in `f32` from
+//! caller storage.
 //!
 //! The firmware binary (`src/main.rs`, feature `device`) runs it on a Cortex-M4F under
 //! QEMU; the host runs exactly the same code (`tests/examples/firmware_job.rs` in the host
@@ -7,9 +8,8 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
-mod grid;
 pub mod job;
 pub mod panel;
 
 pub use job::{JobParseError, RoofJob};
-pub use panel::{run_job, JobError, PanelBuffers, PanelStorage, PanelSummary, Phase, Progress};
+pub use panel::{layout, run_job, JobError, PanelSummary, Phase, Progress, PINS};

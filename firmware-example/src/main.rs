@@ -10,10 +10,10 @@
 mod device;
 
 use cortex_m_rt::entry;
-use soapfilm_core::tables::StencilWorkspace;
+use soapfilm_core::panel::{PanelLayout, PanelStorage};
 use soapfilm_firmware_example::job::MAX_JOB_BYTES;
-use soapfilm_firmware_example::panel::{pin_rows, PanelStorage, Phase, Progress};
-use soapfilm_firmware_example::{panel_storage, run_job, RoofJob};
+use soapfilm_firmware_example::panel::{pin_rows, Phase, Progress};
+use soapfilm_firmware_example::{layout, run_job, PanelSummary, RoofJob, PINS};
 
 use defmt_semihosting as _;
 
@@ -24,15 +24,18 @@ defmt::timestamp!("{=u64}", device::instructions());
 /// Stack below the caller's frame painted again before each phase (enough for any job).
 const PHASE_STACK_WINDOW: usize = 192 * 1024;
 
+/// The storage of jobs up to the largest grid: four arrays sized by a `const fn`.
+const LAYOUT: PanelLayout = layout(GRID);
+
 /// Reports each phase with the instructions it took and its stack peak.
 struct Budget {
     last: u64,
     window: device::StackWindow,
-    tables: u64,
-    steps: u64,
+    /// Instructions: setup, steps, measures, pins.
+    spent: [u64; 4],
     job: u64,
-    /// Stack peaks: mesh, tables, steps, measures, pins.
-    stacks: [usize; 5],
+    /// Stack peaks: setup, steps, measures, pins.
+    stacks: [usize; 4],
     peak: usize,
 }
 
@@ -43,39 +46,29 @@ impl Progress for Budget {
         self.job += spent;
         self.peak = self.peak.max(stack);
         let slot = match phase {
-            Phase::Mesh => 0,
-            Phase::Tables => 1,
-            Phase::Step(_) => 2,
-            Phase::Measures => 3,
-            Phase::Pins => 4,
+            Phase::Setup => 0,
+            Phase::Step(_) => 1,
+            Phase::Measures => 2,
+            Phase::Pins => 3,
         };
+        self.spent[slot] += spent;
         self.stacks[slot] = self.stacks[slot].max(stack);
         match phase {
-            Phase::Mesh => defmt::println!(
-                "mesh built: {=u64} instructions, stack {=usize} bytes",
+            Phase::Setup => defmt::println!(
+                "setup: {=u64} instructions, stack {=usize} bytes",
                 spent,
                 stack
             ),
-            Phase::Tables => {
-                self.tables = spent;
-                defmt::println!(
-                    "tables built: {=u64} instructions, stack {=usize} bytes",
-                    spent,
-                    stack
-                )
-            }
-            Phase::Step(r) => {
-                self.steps += spent;
-                defmt::println!(
-                    "step {=u32}: normal change {=f32} area {=f32} cg {=u32}: {=u64} instructions, stack {=usize} bytes",
-                    r.step,
-                    r.max_normal_change,
-                    r.area,
-                    r.cg_iterations,
-                    spent,
-                    stack
-                )
-            }
+            Phase::Step(r) => defmt::println!(
+                "step {=u32}: height change {=f32} area {=f32} cg {=u32} halved {=bool}: {=u64} instructions, stack {=usize} bytes",
+                r.step,
+                r.max_change,
+                r.area,
+                r.cg_iterations,
+                r.halved,
+                spent,
+                stack
+            ),
             Phase::Measures => defmt::println!(
                 "measures: {=u64} instructions, stack {=usize} bytes",
                 spent,
@@ -93,27 +86,20 @@ impl Progress for Budget {
     }
 }
 
-type Storage = panel_storage!(GRID);
-
 #[entry]
 fn main() -> ! {
     // cortex-m-rt turns these into `&'static mut` (zero-initialized in .bss, no copy).
-    static mut STORAGE: Storage = PanelStorage::new();
+    static mut U16S: [u16; LAYOUT.u16s()] = [0; LAYOUT.u16s()];
+    static mut U8S: [u8; LAYOUT.u8s()] = [0; LAYOUT.u8s()];
+    static mut U32S: [u32; LAYOUT.u32s()] = [0; LAYOUT.u32s()];
+    static mut SCALARS: [f32; LAYOUT.scalars()] = [0.0; LAYOUT.scalars()];
+    static mut PIN_HEIGHTS: [f32; PINS] = [0.0; PINS];
     static mut JOB_TEXT: [u8; MAX_JOB_BYTES] = [0; MAX_JOB_BYTES];
-    let workspace = cortex_m::singleton!(: StencilWorkspace<f32> = StencilWorkspace::new())
-        .expect("the workspace is taken once");
     let peripherals = cortex_m::Peripherals::take().expect("the peripherals are taken once");
     device::start_clock(peripherals.SYST);
 
     let job = if device::has_arg("uart") {
-        let text = match device::receive_job(JOB_TEXT) {
-            Ok(t) => t,
-            Err(e) => reject(device::line(e)),
-        };
-        match RoofJob::parse(text, GRID) {
-            Ok(j) => j,
-            Err(e) => reject(device::line(e)),
-        }
+        receive(JOB_TEXT)
     } else {
         RoofJob::builtin(GRID)
     };
@@ -135,14 +121,18 @@ fn main() -> ! {
     let mut budget = Budget {
         last: device::instructions(),
         window,
-        tables: 0,
-        steps: 0,
+        spent: [0; 4],
         job: 0,
-        stacks: [0; 5],
+        stacks: [0; 4],
         peak: boot_stack,
     };
-    let mut buffers = STORAGE.buffers(workspace);
-    let result = run_job(&job, &mut buffers, &mut budget);
+    let storage = PanelStorage {
+        u16s: U16S,
+        u8s: U8S,
+        u32s: U32S,
+        scalars: SCALARS,
+    };
+    let result = run_job(&job, storage, &mut PIN_HEIGHTS[..], &mut budget);
     // The whole job's instructions: its phases, less the painting and logging between.
     let total = budget.job;
     // With RAM cut to a budget (SOAPFILM_RAM_KIB), a stack that reached its bottom has
@@ -157,45 +147,92 @@ fn main() -> ! {
     }
     match result {
         Ok(summary) => {
-            let heights = &buffers.pins[..job.pins * job.pins];
-            for row in pin_rows(&job, heights) {
-                defmt::println!("{=str}", device::line(row).as_str());
-            }
-            defmt::println!("{=str}", device::line(summary).as_str());
-            let (ram, stack) = (device::static_ram(), budget.peak);
-            defmt::println!(
-                "budget: grid {=usize} control_vertices {=usize} ram_static {=usize} stack_peak {=usize} ram_total {=usize} flash {=usize} instructions_tables {=u64} instructions_steps {=u64} instructions_job {=u64}",
-                job.grid,
-                summary.control_vertices,
-                ram,
-                stack,
-                ram + stack,
-                device::flash_used(),
-                budget.tables,
-                budget.steps,
-                total
+            report(
+                &job,
+                &summary,
+                &PIN_HEIGHTS[..job.pins * job.pins],
+                &budget,
+                total,
             );
-            let [mesh, tables, step, measures, pins] = budget.stacks;
-            defmt::println!(
-                "stack peaks: mesh {=usize} tables {=usize} step {=usize} measures {=usize} pins {=usize}",
-                mesh,
-                tables,
-                step,
-                measures,
-                pins
-            );
-            // Debug, so the line follows the core's counts whatever they are.
-            defmt::println!("layout: {}", defmt::Debug2Format(&summary.layout));
             device::exit(0)
         }
-        Err(e) => {
-            defmt::println!("error: {=str}", device::line(e).as_str());
-            device::exit(1)
-        }
+        Err(e) => fail(e),
     }
 }
 
+/// Ends a run whose job failed. Not inlined, as [`receive`].
+#[inline(never)]
+fn fail(e: soapfilm_firmware_example::JobError) -> ! {
+    defmt::println!("error: {=str}", device::line(e).as_str());
+    device::exit(1)
+}
+
+/// The job over UART0, parsed (a bad one ends the run). Not inlined: its buffers are
+/// gone from the stack when the job runs.
+#[inline(never)]
+fn receive(text: &mut [u8]) -> RoofJob {
+    let text = match device::receive_job(text) {
+        Ok(t) => t,
+        Err(e) => reject(device::line(e)),
+    };
+    match RoofJob::parse(text, GRID) {
+        Ok(j) => j,
+        Err(e) => reject(device::line(e)),
+    }
+}
+
+/// Prints the pin bed, the summary and the budgets. Not inlined, as [`receive`].
+#[inline(never)]
+fn report(job: &RoofJob, summary: &PanelSummary, heights: &[f32], budget: &Budget, total: u64) {
+    for row in pin_rows(job, heights) {
+        defmt::println!("{=str}", device::line(row).as_str());
+    }
+    defmt::println!("{=str}", device::line(summary).as_str());
+    let (ram, stack) = (device::static_ram(), budget.peak);
+    let [setup, steps, measures, pins] = budget.spent;
+    defmt::println!(
+        "budget: grid {=usize} control_vertices {=usize} ram_static {=usize} stack_peak {=usize} ram_total {=usize} flash {=usize} instructions_setup {=u64} instructions_steps {=u64} instructions_measures {=u64} instructions_pins {=u64} instructions_job {=u64} arenas {=usize}",
+        job.grid,
+        summary.control_vertices,
+        ram,
+        stack,
+        ram + stack,
+        device::flash_used(),
+        setup,
+        steps,
+        measures,
+        pins,
+        total,
+        LAYOUT.bytes::<f32>()
+    );
+    let [setup, step, measures, pins] = budget.stacks;
+    defmt::println!(
+        "stack peaks: setup {=usize} step {=usize} measures {=usize} pins {=usize}",
+        setup,
+        step,
+        measures,
+        pins
+    );
+    // Where the arenas' bytes go, from the same const layout the statics are sized by.
+    let (l, m, h) = (LAYOUT, LAYOUT.mesh, LAYOUT.height);
+    let mesh =
+        12 * l.grid.vertices() + 6 * l.grid.faces() + 2 * m.words() + m.bytes() + 4 * m.scalars();
+    let gammas = 4 * m.scalars();
+    let hessian = 2 * (h.vertices + h.nonzeros) + 4 * h.offsets() + 4 * (h.unknowns + h.nonzeros);
+    let vectors = LAYOUT.bytes::<f32>() - mesh - hessian;
+    defmt::println!(
+        "arenas: mesh {=usize} (gammas {=usize}) hessian {=usize} vectors {=usize} unknowns {=usize} nonzeros {=usize}",
+        mesh,
+        gammas,
+        hessian,
+        vectors,
+        h.unknowns,
+        h.nonzeros
+    );
+}
+
 /// Ends a run whose job was rejected.
+#[inline(never)]
 fn reject(message: device::Line) -> ! {
     defmt::println!("error: {=str}", message.as_str());
     device::exit(2)

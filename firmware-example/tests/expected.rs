@@ -1,10 +1,12 @@
 // The results of the job compiled into the firmware (grid 6), as both sides must find
 // them: asserted on the Cortex-M4F by `tests/on_target.rs` and on the host by the host
-// workspace's `tests/tests/firmware_job.rs` (this file is included by both).
+// workspace's `tests/tests/firmware_job.rs` (this file is included by both). After a
+// change that moves the bits, the host prints the new values:
+// `cargo run --release -p soapfilm-tests --example firmware_job` (its summary line).
 
 /// `positions_hash` of the solved control points of `RoofJob::builtin(6)`.
-pub const BUILTIN_6_HASH: u64 = 0xbeff_3b62_64bd_e6a3;
+pub const BUILTIN_6_HASH: u64 = 0x2e6d_1a3a_ce5d_9b0f;
 /// `pins_hash` of its 8x8 pin bed.
-pub const BUILTIN_6_PINS_HASH: u64 = 0x95bb_8ec6_047f_14a0;
+pub const BUILTIN_6_PINS_HASH: u64 = 0xc5a7_ca52_514e_5318;
 /// Steps it takes.
-pub const BUILTIN_6_STEPS: u32 = 32;
+pub const BUILTIN_6_STEPS: u32 = 3;

@@ -1,6 +1,8 @@
 //! Test meshes and helpers shared by the integration tests: closed polyhedra with
 //! valences 3..=9, open grids and fans with creases and corners, and owned mesh storage.
 
+pub mod roof;
+
 use soapfilm_core::mesh::{ControlMesh, MeshError, MeshLayout, TagOptions};
 use soapfilm_core::refine::{refine, refined_size, Refinement};
 use soapfilm_core::Scalar;

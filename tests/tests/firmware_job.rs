@@ -1,66 +1,20 @@
 //! The firmware's job on the host: the same bits as on the Cortex-M4F (the constants the
-//! on-target tests assert too), exact arena sizes, rejected jobs and capacity errors.
+//! on-target tests assert too), its accuracy against f64 and a finer f64 solve, rejected
+//! jobs and capacity errors.
 
-use soapfilm_core::flow::{FlowError, FlowLayout};
-use soapfilm_core::tables::StencilWorkspace;
-use soapfilm_firmware_example::job::{Key, Problem, MAX_PINS};
-use soapfilm_firmware_example::panel::{
-    flow_layout, flow_scalars, flow_words, panel_faces, panel_mesh_layout, panel_vertices, Quiet,
-    ARENA_TABLE_GRID,
-};
-use soapfilm_firmware_example::{run_job, JobError, PanelBuffers, RoofJob};
+use soapfilm_core::grid::Grid;
+use soapfilm_core::height::HeightLayout;
+use soapfilm_core::panel::PanelStorage;
+use soapfilm_firmware_example::job::{Key, Problem};
+use soapfilm_firmware_example::panel::Quiet;
+use soapfilm_firmware_example::{layout, run_job, JobError, RoofJob, PINS};
+use soapfilm_tests::roof::{job_loop, max_gap, refine_loop, run_f32, solve_f64, OwnedClasses};
 
 include!("../../firmware-example/tests/expected.rs");
 
-/// Host buffers for grids up to `grid` (at most [`ARENA_TABLE_GRID`]), with the flow
-/// arenas shortened by `short`.
-struct Host {
-    positions: Vec<[f32; 3]>,
-    faces: Vec<[u32; 3]>,
-    mesh_words: Vec<u32>,
-    mesh_bytes: Vec<u8>,
-    mesh_scalars: Vec<f32>,
-    words: Vec<u32>,
-    scalars: Vec<f32>,
-    workspace: Box<StencilWorkspace<f32>>,
-    pins: Vec<f32>,
-}
-
-impl Host {
-    fn new(grid: usize, short: usize) -> Host {
-        let l = panel_mesh_layout(grid);
-        Host {
-            positions: vec![[0.0; 3]; panel_vertices(grid)],
-            faces: vec![[0; 3]; panel_faces(grid)],
-            mesh_words: vec![0; l.words()],
-            mesh_bytes: vec![0; l.bytes()],
-            mesh_scalars: vec![0.0; l.scalars()],
-            words: vec![0; flow_words(grid)],
-            scalars: vec![0.0; flow_scalars(grid) - short],
-            workspace: Box::new(StencilWorkspace::new()),
-            pins: vec![0.0; MAX_PINS * MAX_PINS],
-        }
-    }
-    fn buffers(&mut self) -> PanelBuffers<'_> {
-        PanelBuffers {
-            positions: &mut self.positions,
-            faces: &mut self.faces,
-            mesh_words: &mut self.mesh_words,
-            mesh_bytes: &mut self.mesh_bytes,
-            mesh_scalars: &mut self.mesh_scalars,
-            flow_words: &mut self.words,
-            flow_scalars: &mut self.scalars,
-            workspace: &mut self.workspace,
-            pins: &mut self.pins,
-        }
-    }
-}
-
 #[test]
 fn builtin_job_gives_the_bits_the_firmware_asserts() {
-    let job = RoofJob::builtin(6);
-    let mut host = Host::new(6, 0);
-    let s = run_job(&job, &mut host.buffers(), &mut Quiet).unwrap();
+    let (s, _, _) = run_f32(&RoofJob::builtin(6)).unwrap();
     assert_eq!(s.hash, BUILTIN_6_HASH, "hash {:016x}", s.hash);
     assert_eq!(
         s.pins_hash, BUILTIN_6_PINS_HASH,
@@ -70,40 +24,81 @@ fn builtin_job_gives_the_bits_the_firmware_asserts() {
     assert_eq!(s.steps, BUILTIN_6_STEPS);
 }
 
+/// The jobs checked below: the builtin roof and one with other corners, size and sag.
+fn jobs(grid: usize) -> [RoofJob; 2] {
+    [
+        RoofJob::builtin(grid),
+        RoofJob {
+            grid,
+            size: [1.2, 0.8],
+            corners: [0.0, 0.3, 0.1, 0.2],
+            sag: -0.04,
+            pins: 5,
+        },
+    ]
+}
+
 #[test]
-fn build_time_arenas_are_what_any_job_on_the_grid_needs() {
-    // build.rs counts each grid's arenas on the job compiled in; a job with other corners,
-    // size and sag on the same grid needs exactly as much (counts follow the topology).
-    for grid in 2..=ARENA_TABLE_GRID {
-        for job in [
-            RoofJob::builtin(grid),
-            RoofJob {
-                grid,
-                size: [1.2, 0.8],
-                corners: [0.0, 0.3, 0.1, 0.2],
-                sag: -0.04,
-                pins: 5,
-            },
-        ] {
-            let mut host = Host::new(grid, 0);
-            let l: FlowLayout = flow_layout(&job, &mut host.buffers()).unwrap();
-            assert_eq!(
-                (flow_words(grid), flow_scalars(grid)),
-                (l.words, l.scalars),
-                "{job:?}"
+fn f32_pins_are_within_1e_5_of_the_f64_solve() {
+    // The embedded issue's bound: the device's pins within 1e-5 of the boundary's size
+    // of the same job and grid solved in f64 (measured: 1.9e-8 at grid 16).
+    let classes = OwnedClasses::<f64>::panels();
+    for grid in [2, 4, 9, 16] {
+        for job in jobs(grid) {
+            let (s, pins, positions) = run_f32(&job).unwrap();
+            let r = solve_f64(&job, job.control_grid(), &job_loop(&job), &classes.table()).unwrap();
+            let pin_gap = max_gap(pins.iter().map(|&z| f64::from(z)), r.pins.iter().copied());
+            let z_gap = max_gap(
+                positions.iter().map(|p| f64::from(p[2])),
+                r.positions.iter().map(|p| p[2]),
             );
+            assert!(
+                pin_gap < 1e-6 * r.size,
+                "{job:?}: pins {:e}",
+                pin_gap / r.size
+            );
+            assert!(
+                z_gap < 1e-6 * r.size,
+                "{job:?}: heights {:e}",
+                z_gap / r.size
+            );
+            assert_eq!(s.steps, r.steps, "{job:?}");
         }
     }
+}
+
+#[test]
+fn pins_approach_a_finer_solve_of_the_same_boundary() {
+    // Refining the control loop keeps the limit boundary curve: the finer solve spans the
+    // same boundary, so the gap is the grid's discretization error (measured 1.9e-3 at
+    // grid 6, 1.1e-4 at grid 16 against grid 64).
+    let classes = OwnedClasses::<f64>::panels();
+    let table = classes.table();
+    let job = |g| RoofJob::builtin(g);
+    let (g32, loop32) = {
+        let (g, l) = refine_loop(job(8).control_grid(), &job_loop(&job(8)));
+        refine_loop(g, &l)
+    };
+    let fine = solve_f64(&job(8), g32, &loop32, &table).unwrap();
+    let gap = |g: Grid, l: &[[f64; 3]]| {
+        let r = solve_f64(&job(8), g, l, &table).unwrap();
+        max_gap(r.pins.iter().copied(), fine.pins.iter().copied()) / r.size
+    };
+    let at8 = gap(job(8).control_grid(), &job_loop(&job(8)));
+    let (g16, l16) = refine_loop(job(8).control_grid(), &job_loop(&job(8)));
+    let at16 = gap(g16, &l16);
+    assert!(
+        at8 < 2e-3 && at16 < at8 / 4.0,
+        "grid 8 {at8:e}, 16 {at16:e}"
+    );
 }
 
 #[test]
 fn pins_lie_between_the_panel_heights_and_are_symmetric() {
     // The builtin roof is symmetric under (x, y) -> (y, x) and under the half turn.
     let job = RoofJob::builtin(6);
-    let mut host = Host::new(6, 0);
-    run_job(&job, &mut host.buffers(), &mut Quiet).unwrap();
+    let (_, z, _) = run_f32(&job).unwrap();
     let p = job.pins;
-    let z = &host.pins[..p * p];
     for r in 0..p {
         for c in 0..p {
             let (a, b) = (z[r * p + c], z[c * p + r]);
@@ -116,30 +111,53 @@ fn pins_lie_between_the_panel_heights_and_are_symmetric() {
 }
 
 #[test]
-fn too_small_buffers_are_capacity_errors() {
-    let mut host = Host::new(4, 0);
-    let err = run_job(&RoofJob::builtin(6), &mut host.buffers(), &mut Quiet).unwrap_err();
+fn the_const_layout_is_what_the_job_needs_and_short_storage_is_an_error() {
+    for grid in 2..=12 {
+        for job in jobs(grid) {
+            let l = layout(grid);
+            assert_eq!(l.height, HeightLayout::of_grid(job.control_grid()));
+            assert!(run_f32(&job).is_ok(), "{job:?}");
+        }
+    }
+    let l = layout(4);
+    let (mut a, mut b, mut c, mut d) = (
+        vec![0u16; l.u16s()],
+        vec![0u8; l.u8s()],
+        vec![0u32; l.u32s()],
+        vec![0.0f32; l.scalars()],
+    );
+    let mut pins = vec![0.0f32; PINS];
+    let storage = PanelStorage {
+        u16s: &mut a,
+        u8s: &mut b,
+        u32s: &mut c,
+        scalars: &mut d,
+    };
+    let err = run_job(&RoofJob::builtin(6), storage, &mut pins, &mut Quiet).unwrap_err();
     assert_eq!(
         err,
         JobError::Capacity {
-            buffer: "positions",
-            needed: 49,
-            provided: 25
+            buffer: "u16s",
+            needed: layout(6).u16s(),
+            provided: l.u16s()
         }
     );
-    let mut host = Host::new(6, 1);
-    let err = run_job(&RoofJob::builtin(6), &mut host.buffers(), &mut Quiet).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            JobError::Flow(FlowError::Capacity {
-                buffer: "scalars",
-                ..
-            })
-        ),
-        "{err:?}"
-    );
     assert!(err.to_string().contains("capacity exceeded"), "{err}");
+    let storage = PanelStorage {
+        u16s: &mut a,
+        u8s: &mut b,
+        u32s: &mut c,
+        scalars: &mut d,
+    };
+    let err = run_job(&RoofJob::builtin(4), storage, &mut pins[..3], &mut Quiet).unwrap_err();
+    assert_eq!(
+        err,
+        JobError::Capacity {
+            buffer: "pins",
+            needed: 64,
+            provided: 3
+        }
+    );
 }
 
 #[test]
