@@ -13,6 +13,7 @@
 //! | [`rules`] | Loop/Warren `beta`, Biermann's `gamma`, limit-mask weights | Sdc |
 //! | [`fit`] | boundary control polygons whose limit passes through given points | — |
 //! | [`boundary`] | initial disk and annulus control meshes spanning boundary control polygons | — |
+//! | [`grid`] | grid control meshes spanning a four-sided loop (panels), `const` sizes | — |
 //! | [`mesh`] | validated triangles, half-edges, crease edges, vertex tags, sector gammas | Vtr (topology) |
 //! | [`refine`] | one level of extended Loop or midpoint refinement of a whole mesh | Vtr (refinement) |
 //! | [`region`] | a face's neighbourhood and its refinement toward one child | — |
@@ -20,7 +21,11 @@
 //! | [`eval`] | exact limit points and derivatives, vertex limit masks | Bfr |
 //! | [`tables`] | stencil tables: weights over control vertices at fixed parameter points | Far stencil tables |
 //! | [`quadrature`] | degree-5 points per face, graded sub-triangles at irregular corners | — |
+//! | [`classes`] | stencils of the faces that are not one box-spline patch, one per neighbourhood | Far stencil tables |
+//! | [`sparse`] | symmetric sparse matrices in caller storage, conjugate gradients | — |
 //! | [`flow`] | mass/stiffness assembly on the limit surface, the semi-implicit step, CG | — |
+//! | [`height`] | minimal graphs: Newton's method on the heights of the control points | — |
+//! | [`panel`] | a panel job end to end in four `const`-sized caller arrays | — |
 //!
 //! ## Exactness
 //!
