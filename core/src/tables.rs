@@ -72,50 +72,28 @@ pub fn point_stencil<T: Scalar, I: MeshIndex>(
     if !(u.is_finite() && v.is_finite()) || u < T::ZERO || v < T::ZERO || u + v > T::ONE {
         return Err(EvalError::PointOutsideFace);
     }
-    if let Some(st) = mesh.lattice_stencil(face) {
-        // One box-spline patch: the basis weights of its 12 lattice points, a phantom's
-        // folded onto the control vertices it is made of.
+    if mesh.is_regular_face(face) {
+        // One regular box-spline patch: its 12 control vertices' basis weights. (A face
+        // next to a crease is a patch too, but its stencil is built through the
+        // neighbourhood, as before that was known: the flow's tables, and the solves
+        // built on them, keep their bits.)
         if vertices.len() < 12 || weights.len() < 12 {
             return Err(EvalError::Capacity {
                 needed: 12,
                 provided: vertices.len().min(weights.len()),
             });
         }
+        let st = mesh.regular_stencil(face);
         let b = crate::boxspline::basis(u, v);
         let mut n = 0;
         for i in 0..12 {
-            if b[i].iter().all(|&x| x == T::ZERO) {
-                continue;
-            }
-            st[i].for_each_term(|g, c| {
-                let at = match vertices[..n].iter().position(|&x| x == g) {
-                    Some(at) => at,
-                    None => {
-                        vertices[n] = g;
-                        weights[n] = [T::ZERO; 6];
-                        n += 1;
-                        n - 1
-                    }
-                };
-                for k in 0..6 {
-                    if c > 0 {
-                        weights[at][k] += b[i][k];
-                    } else {
-                        weights[at][k] -= b[i][k];
-                    }
-                }
-            });
-        }
-        // Phantom terms can cancel a vertex's weights exactly: leave it out.
-        let mut kept = 0;
-        for j in 0..n {
-            if weights[j].iter().any(|&x| x != T::ZERO) {
-                vertices[kept] = vertices[j];
-                weights[kept] = weights[j];
-                kept += 1;
+            if b[i].iter().any(|&x| x != T::ZERO) {
+                vertices[n] = st[i];
+                weights[n] = b[i];
+                n += 1;
             }
         }
-        return Ok((kept, false));
+        return Ok((n, false));
     }
     let region = Region::from_mesh(mesh, face)?;
     let n0 = region.vertex_count();
