@@ -5,7 +5,7 @@ use crate::boxspline;
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::region::{Region, RegionOverflow, REGION_VERTICES};
 use crate::rules::{theta_of_gamma, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
-use crate::scalar::{add, cross, dot, normalize, scale, Scalar, Vec3};
+use crate::scalar::{add, cross, dot, normalize, scale, sub, Scalar, Vec3};
 
 /// Why a limit evaluation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -629,12 +629,29 @@ pub fn evaluate<T: Scalar, I: MeshIndex>(
     }
     check_point(u, v)?;
     let pos = mesh.positions();
+    if mesh.is_regular_face(face) {
+        // One regular box-spline patch: no neighbourhood to build.
+        // Relative to the stencil's first vertex, as the refined path is (`recenter`): the
+        // derivative weights sum to zero, so the sums are of patch-sized differences, and
+        // f32 second derivatives keep their precision on fine meshes.
+        let st = mesh.regular_stencil(face);
+        let b = boxspline::basis(u, v);
+        let origin = pos[st[0] as usize];
+        let mut acc = [[T::ZERO; 3]; 6];
+        for i in 0..12 {
+            let x = sub(pos[st[i] as usize], origin);
+            for k in 0..6 {
+                for d in 0..3 {
+                    acc[k][d] += b[i][k] * x[d];
+                }
+            }
+        }
+        acc[0] = add(origin, acc[0]);
+        return Ok(LimitPoint::from_rows(acc, false));
+    }
     if let Some(st) = mesh.lattice_stencil(face) {
-        // One box-spline patch (regular, or with phantoms across a regular crease): no
-        // neighbourhood to build. Relative to the stencil's first control vertex, as the
-        // refined path is (`recenter`): the derivative weights sum to zero, so the sums
-        // are of patch-sized differences, and f32 second derivatives keep their
-        // precision on fine meshes.
+        // One box-spline patch with phantoms across a regular crease, relative to its
+        // first control vertex in the same way.
         let b = boxspline::basis(u, v);
         let first = st.iter().find(|p| !p.is_phantom()).map_or(st[4].a, |p| p.a);
         let origin = pos[first as usize];

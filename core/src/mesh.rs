@@ -340,7 +340,8 @@ pub struct TagOptions<'t> {
 /// topology and tags are fixed once built.
 pub struct ControlMesh<'a, T: Scalar, I: MeshIndex = u32> {
     positions: &'a mut [Vec3<T>],
-    faces: &'a [[I; 3]],
+    /// The caller's faces, flattened: half-edge `h` starts at `faces[h]`.
+    faces: &'a [I],
     twins: &'a mut [I],
     vertex_edge: &'a mut [I],
     tags: &'a mut [u8],
@@ -583,7 +584,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         }
         let mesh = ControlMesh {
             positions,
-            faces,
+            faces: faces.as_flattened(),
             twins,
             vertex_edge,
             tags: vtags,
@@ -644,7 +645,8 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// final.
     pub(crate) fn classify_faces(&mut self) {
         for f in 0..self.face_count() {
-            let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[f][k].load()));
+            let regular =
+                (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[3 * f + k].load()));
             self.face_class[f] = if regular {
                 FACE_REGULAR
             } else if let Some((edge, r)) = self.crease_pattern(f) {
@@ -1084,7 +1086,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     }
     /// Number of triangles.
     pub fn face_count(&self) -> usize {
-        self.faces.len()
+        self.faces.len() / 3
     }
     /// The interior weight this mesh was built with.
     pub fn beta(&self) -> Beta {
@@ -1122,7 +1124,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
 
     /// The three vertices of face `f`.
     pub fn face(&self, f: usize) -> [u32; 3] {
-        self.faces[f].map(I::load)
+        [0, 1, 2].map(|k| self.faces[3 * f + k].load())
     }
     /// The tag of vertex `v`.
     pub fn tag(&self, v: u32) -> VertexTag {
@@ -1147,7 +1149,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     }
     /// The vertex half-edge `h` starts from.
     pub fn origin(&self, h: u32) -> u32 {
-        self.faces[h as usize / 3][h as usize % 3].load()
+        self.faces[h as usize].load()
     }
     /// The vertex half-edge `h` points to.
     pub fn target(&self, h: u32) -> u32 {
