@@ -470,6 +470,9 @@ pub struct HeightFlow<'a, 'c, 'b, T: Scalar, I: MeshIndex> {
     converged: bool,
     /// `+1` or `-1`: the `xy` projection's orientation (0 before the first assembly).
     orientation: T,
+    /// The matrix assembled: `n_z^2` weights the stiffness by `mu + (1 - mu) n_z^2`, so 0
+    /// is Newton's Hessian and 1 the Laplace-Beltrami stiffness (a descent direction too).
+    mu: T,
 }
 
 /// A face's element: its distinct control vertices, their positions relative to the
@@ -556,13 +559,17 @@ struct PointGeometry<T> {
 
 fn point_geometry<T: Scalar>(xu: Vec3<T>, xv: Vec3<T>, wq: T) -> Option<PointGeometry<T>> {
     let (g11, g12, g22) = (dot(xu, xu), dot(xu, xv), dot(xv, xv));
-    let det = g11 * g22 - g12 * g12;
+    // det g = |x_u x x_v|^2 (Lagrange's identity), from the cross product: the difference
+    // g11 g22 - g12^2 cancels on steep surfaces (in f32 it reaches zero at slopes of a
+    // few hundred).
+    let c = cross(xu, xv);
+    let sq = norm(c);
+    let det = sq * sq;
     if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) || !det.is_finite() {
         return None;
     }
-    let sq = det.sqrt();
     let ws = wq * sq;
-    let cz = cross(xu, xv)[2];
+    let cz = c[2];
     let nz = cz / sq;
     let s = ws / det;
     Some(PointGeometry {
@@ -722,6 +729,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             halvings: 0,
             converged: false,
             orientation: T::ZERO,
+            mu: T::ZERO,
         })
     }
 
@@ -767,8 +775,12 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                 if self.halvings > MAX_HALVINGS {
                     return Err(HeightError::NoDescent { step });
                 }
-                // Back from `z + t dz` to `z + (t / 2) dz`.
-                let t = t * T::from_f64(0.5);
+                // A step with some of Newton's Hessian in it that did not lower the area is
+                // taken back whole, and the next direction is the Laplace-Beltrami one from
+                // where it started (on a steep surface the Hessian's n_z^2 makes Newton's
+                // steps far too long); a Laplace-Beltrami step is halved.
+                let retreat = self.mu < T::ONE;
+                let back = if retreat { t } else { t * T::from_f64(0.5) };
                 let mut max_change = T::ZERO;
                 let nv = self.layout.vertices;
                 let pos = self.mesh.positions_mut();
@@ -777,13 +789,18 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                     if r == NONE {
                         continue;
                     }
-                    let d = t * self.delta[r as usize];
+                    let d = back * self.delta[r as usize];
                     pos[v][2] -= d;
                     if d.abs() > max_change {
                         max_change = d.abs();
                     }
                 }
-                self.last = Some((t, area_before, slope));
+                if retreat {
+                    self.mu = T::ONE;
+                    self.last = None;
+                } else {
+                    self.last = Some((t - back, area_before, slope));
+                }
                 self.converged = false;
                 return Ok(HeightStep {
                     step,
@@ -843,7 +860,19 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
         }
         self.last = Some((T::ONE, area, slope));
-        self.converged = max_change <= T::from_f64(self.opts.tol) * self.boundary_size;
+        // Converged after a short pure Newton step: Newton's error after it is about the
+        // square of its length (a blended step converges only linearly).
+        self.converged =
+            self.mu == T::ZERO && max_change <= T::from_f64(self.opts.tol) * self.boundary_size;
+        // After an accepted step the blend moves a quarter of the way toward Newton's
+        // Hessian (a Levenberg-Marquardt-like schedule; a rejected step sets it back to
+        // the Laplace-Beltrami end), and is Newton's below 1/64.
+        if self.mu > T::ZERO {
+            self.mu *= T::from_f64(0.25);
+            if self.mu < T::from_f64(1.0 / 64.0) {
+                self.mu = T::ZERO;
+            }
+        }
         Ok(HeightStep {
             step,
             area,
@@ -893,7 +922,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             for (pt, point) in points.iter_mut().enumerate() {
                 let w = &self.block[pt * 24..pt * 24 + 24];
                 let wq = self.block[7 * 24 + pt];
-                *point = add_lattice_point(&mut k, &mut g, &x, w, wq);
+                *point = add_lattice_point(&mut k, &mut g, &x, w, wq, self.mu);
             }
             for point in points {
                 area += self.checked(f, point)?;
@@ -923,7 +952,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
             for k in 0..pts.len() {
                 let (wq, local, w) = pts.point(k);
-                area += self.checked(f, add_point(el, local, w, wq))?;
+                area += self.checked(f, add_point(el, local, w, wq, self.mu))?;
             }
             let (n, verts) = (el.n, el.verts);
             self.scatter(&verts[..n], &el.h, &el.g);
@@ -941,7 +970,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                     None => return Err(HeightError::Eval(EvalError::RegionOverflow)),
                 }
             }
-            area += self.checked(f, add_point(el, &map[..local.len()], w, wq))?;
+            area += self.checked(f, add_point(el, &map[..local.len()], w, wq, self.mu))?;
             let (n, verts) = (el.n, el.verts);
             self.scatter(&verts[..n], &el.h, &el.g);
         }
@@ -1098,6 +1127,16 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
     }
 }
 
+/// The Hessian's weight at a point: `mu + (1 - mu) n_z^2` (see [`HeightFlow`]'s `mu`).
+#[inline]
+fn hessian_weight<T: Scalar>(nz2: T, mu: T) -> T {
+    if mu == T::ZERO {
+        nz2
+    } else {
+        mu + (T::ONE - mu) * nz2
+    }
+}
+
 /// Entries of a packed upper triangle of order 12 (a lattice face's element).
 const LATTICE_PACKED: usize = 12 * 13 / 2;
 
@@ -1110,6 +1149,7 @@ fn add_lattice_point<T: Scalar>(
     x: &[Vec3<T>; 12],
     w: &[T],
     wq: T,
+    mu: T,
 ) -> Option<(T, T)> {
     let mut xu = [T::ZERO; 3];
     let mut xv = [T::ZERO; 3];
@@ -1122,12 +1162,13 @@ fn add_lattice_point<T: Scalar>(
     }
     let geo = point_geometry(xu, xv, wq)?;
     let (a, b, c) = geo.inv;
+    let weight = hessian_weight(geo.nz2, mu);
     let mut h = [[T::ZERO; 2]; 12];
     for i in 0..12 {
         let (pu, pv) = (w[2 * i], w[2 * i + 1]);
         let ga = [a * pu + b * pv, b * pu + c * pv];
         g[i] += ga[0] * geo.zu + ga[1] * geo.zv;
-        h[i] = [geo.nz2 * ga[0], geo.nz2 * ga[1]];
+        h[i] = [weight * ga[0], weight * ga[1]];
     }
     let mut at = 0;
     for j in 0..12 {
@@ -1200,9 +1241,16 @@ fn fold_lattice<T: Scalar>(
 /// Adds one quadrature point to the element: entries `local` (element-local vertices)
 /// with weights `w` (`phi_u, phi_v`). Returns the point's area and `(x_u x x_v)_z`,
 /// `None` where the metric degenerates.
-fn add_point<T: Scalar>(el: &mut Element<T>, local: &[u8], w: &[[T; 2]], wq: T) -> Option<(T, T)> {
+fn add_point<T: Scalar>(
+    el: &mut Element<T>,
+    local: &[u8],
+    w: &[[T; 2]],
+    wq: T,
+    mu: T,
+) -> Option<(T, T)> {
     let (xu, xv) = tangents(&el.x, local, w);
     let g = point_geometry(xu, xv, wq)?;
+    let weight = hessian_weight(g.nz2, mu);
     let (a, b, c) = g.inv;
     let mut ga = [[T::ZERO; 2]; ELEMENT_VERTICES];
     for (e, &l) in local.iter().enumerate() {
@@ -1211,7 +1259,7 @@ fn add_point<T: Scalar>(el: &mut Element<T>, local: &[u8], w: &[[T; 2]], wq: T) 
         el.g[l as usize] += ga[e][0] * g.zu + ga[e][1] * g.zv;
     }
     for (e, &le) in local.iter().enumerate() {
-        let h = [g.nz2 * ga[e][0], g.nz2 * ga[e][1]];
+        let h = [weight * ga[e][0], weight * ga[e][1]];
         for (k, &lk) in local.iter().enumerate().skip(e) {
             let x = h[0] * w[k][0] + h[1] * w[k][1];
             let (lo, hi) = if le <= lk { (le, lk) } else { (lk, le) };
@@ -1716,6 +1764,50 @@ mod tests {
                 assert!(d < 1e-9, "{d:e}");
             },
         );
+    }
+
+    #[test]
+    fn a_steep_saddle_takes_laplace_beltrami_steps_then_newton_s() {
+        // Corners at heights 0 and 10 on a unit panel: Newton's first step overshoots by
+        // far (n_z^2 is small on the steep walls), is taken back, and the solve goes on
+        // with Laplace-Beltrami steps blended back toward Newton's.
+        // (Halving the Newton step instead took 29 steps here.)
+        let steep = |x: f64, y: f64| {
+            let sag = |s: f64| 12.0 * s * (1.0 - s);
+            let edge = if y == 0.0 || y == 1.0 { sag(x) } else { sag(y) };
+            10.0 * (x + y - 2.0 * x * y) - edge
+        };
+        let z64 = panel::<f64, _>(
+            16,
+            16,
+            steep,
+            |_, _| 0.0,
+            |mesh, classes| {
+                let steps = solve(mesh, classes, HeightOptions::default()).unwrap();
+                assert!(steps.iter().any(|s| s.halved), "{steps:?}");
+                assert!(steps.len() <= 16, "{} steps", steps.len());
+                mesh.positions().iter().map(|p| p[2]).collect::<Vec<f64>>()
+            },
+        );
+        let z32 = panel::<f32, _>(
+            16,
+            16,
+            steep,
+            |_, _| 0.0,
+            |mesh, classes| {
+                solve(mesh, classes, HeightOptions::default()).unwrap();
+                mesh.positions()
+                    .iter()
+                    .map(|p| p[2] as f64)
+                    .collect::<Vec<f64>>()
+            },
+        );
+        let d = z64
+            .iter()
+            .zip(&z32)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(d < 1e-4, "f32 {d:e} from f64 (heights up to 10)");
     }
 
     #[test]

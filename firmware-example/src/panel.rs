@@ -23,7 +23,7 @@ include!(concat!(env!("OUT_DIR"), "/classes.rs"));
 /// that), conjugate gradients to `1e-4` of the gradient.
 pub const HEIGHT_OPTIONS: HeightOptions = HeightOptions {
     tol: 1e-5,
-    max_steps: 30,
+    max_steps: 60,
     cg_tol: 1e-4,
     cg_max_iter: 1000,
     quadrature: QuadratureOptions { grading: 2 },

@@ -5,8 +5,8 @@
 // `cargo run --release -p soapfilm-tests --example firmware_job` (its summary line).
 
 /// `positions_hash` of the solved control points of `RoofJob::builtin(6)`.
-pub const BUILTIN_6_HASH: u64 = 0x2e6d_1a3a_ce5d_9b0f;
+pub const BUILTIN_6_HASH: u64 = 0xf5bd_4751_1414_b44f;
 /// `pins_hash` of its 8x8 pin bed.
-pub const BUILTIN_6_PINS_HASH: u64 = 0xc5a7_ca52_514e_5318;
+pub const BUILTIN_6_PINS_HASH: u64 = 0xdfb6_963f_238a_626b;
 /// Steps it takes.
 pub const BUILTIN_6_STEPS: u32 = 3;
