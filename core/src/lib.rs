@@ -26,6 +26,7 @@
 //! | [`flow`] | mass/stiffness assembly on the limit surface, the semi-implicit step, CG | — |
 //! | [`height`] | minimal graphs: Newton's method on the heights of the control points | — |
 //! | [`panel`] | a panel job end to end in four `const`-sized caller arrays | — |
+//! | [`work`] | work budgets: computations that stop after so much work and resume | — |
 //!
 //! ## Exactness
 //!
@@ -60,6 +61,7 @@ pub mod rules;
 pub mod scalar;
 pub mod sparse;
 pub mod tables;
+pub mod work;
 
 pub use eval::{evaluate, vertex_limit, EvalError, LimitPoint};
 pub use mesh::{ControlMesh, LatticePoint, MeshError, MeshIndex, MeshLayout, TagOptions};

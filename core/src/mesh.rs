@@ -6,6 +6,7 @@ use crate::rules::{
     VertexTag, MAX_VALENCE, REGULAR_GAMMA,
 };
 use crate::scalar::{add, cross, dot, norm, sub, Scalar, Vec3};
+use crate::work::Budget;
 
 /// Marks "no half-edge" (a mesh-boundary edge has no twin).
 pub const NONE: u32 = u32::MAX;
@@ -162,6 +163,8 @@ pub enum MeshError {
         /// Vertex number.
         vertex: u32,
     },
+    /// A [`MeshBuild`] was finished before its last stage.
+    Unfinished,
 }
 
 impl core::fmt::Display for MeshError {
@@ -211,6 +214,7 @@ impl core::fmt::Display for MeshError {
                 f,
                 "a corner angle is given for vertex {vertex}, which is not a corner (tag it as one)"
             ),
+            MeshError::Unfinished => write!(f, "the mesh is not built yet"),
         }
     }
 }
@@ -394,7 +398,8 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     ///
     /// `words`, `bytes` and `scalars` must be at least as long as [`MeshLayout`] says
     /// for this mesh; `faces` is borrowed for the mesh's life, not copied. Nothing is
-    /// allocated; errors name the element at fault.
+    /// allocated; errors name the element at fault. [`MeshBuild`] does the same work in
+    /// steps of bounded size.
     pub fn new(
         positions: &'a mut [Vec3<T>],
         faces: &'a [[I; 3]],
@@ -403,18 +408,13 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         scalars: &'a mut [T],
         tags: &TagOptions<'_>,
     ) -> Result<Self, MeshError> {
-        let mut mesh = Self::build_topology(positions, faces, words, bytes, scalars, tags.beta)?;
-        mesh.concave_flatness = tags.concave_flatness;
-        mesh.tag_automatically(tags)?;
-        Ok(mesh)
+        let mut build = MeshBuild::start(positions, faces, words, bytes, scalars, tags)?;
+        build.advance(&mut Budget::unlimited(), tags)?;
+        build.finish()
     }
 
-    /// Validation and adjacency, without tags.
-    ///
-    /// Twins come from per-vertex lists of outgoing half-edges threaded through the twin
-    /// array itself (heads in the vertex array): each half-edge `a -> b` is matched with
-    /// `b -> a` in `b`'s list, which is then unlinked, so no scratch beyond the mesh's
-    /// own buffers is needed and the work is `O(F * valence)`.
+    /// Validation and adjacency, without tags (for a refined mesh, whose tags follow its
+    /// parent's).
     pub(crate) fn build_topology(
         positions: &'a mut [Vec3<T>],
         faces: &'a [[I; 3]],
@@ -423,197 +423,14 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         scalars: &'a mut [T],
         beta: Beta,
     ) -> Result<Self, MeshError> {
-        let nv = positions.len();
-        let nf = faces.len();
-        if nf == 0 {
-            return Err(MeshError::Empty);
-        }
-        let layout = MeshLayout::new(nv, nf);
-        if !layout.fits::<I>() {
-            return Err(MeshError::TooLarge);
-        }
-        if words.len() < layout.words() {
-            return Err(MeshError::Capacity {
-                buffer: "words",
-                needed: layout.words(),
-                provided: words.len(),
-            });
-        }
-        if bytes.len() < layout.bytes() {
-            return Err(MeshError::Capacity {
-                buffer: "bytes",
-                needed: layout.bytes(),
-                provided: bytes.len(),
-            });
-        }
-        if scalars.len() < layout.scalars() {
-            return Err(MeshError::Capacity {
-                buffer: "scalars",
-                needed: layout.scalars(),
-                provided: scalars.len(),
-            });
-        }
-        for (i, p) in positions.iter().enumerate() {
-            if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
-                return Err(MeshError::NonFinite { vertex: i as u32 });
-            }
-        }
-        let wl = layout.words();
-        let mut w: &mut [I] = words;
-        let twins = take(&mut w, 3 * nf, "words", wl)?;
-        let vertex_edge = take(&mut w, nv, "words", wl)?;
-        let bl = layout.bytes();
-        let mut b: &mut [u8] = bytes;
-        let vtags = take(&mut b, nv, "bytes", bl)?;
-        let flags = take(&mut b, (3 * nf).div_ceil(8), "bytes", bl)?;
-        let face_class = take(&mut b, nf, "bytes", bl)?;
-        let mut s: &mut [T] = scalars;
-        let gammas = take(&mut s, 3 * nf, "scalars", 3 * nf)?;
-
-        for (f, tri) in faces.iter().enumerate() {
-            for &i in tri {
-                if i.load() as usize >= nv {
-                    return Err(MeshError::IndexOutOfRange {
-                        face: f as u32,
-                        index: i.load(),
-                    });
-                }
-            }
-            if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-                return Err(MeshError::RepeatedIndex { face: f as u32 });
-            }
-        }
-        let origin = |h: usize| faces[h / 3][h % 3].load();
-        let target = |h: usize| faces[h / 3][(h % 3 + 1) % 3].load();
-
-        // Face corners per vertex (counted in the vertex array): a vertex in more faces
-        // than a fan can be walked around is rejected before its list is searched.
-        for v in vertex_edge.iter_mut() {
-            *v = I::store(0);
-        }
-        for h in 0..3 * nf {
-            let v = origin(h) as usize;
-            vertex_edge[v] = I::store(vertex_edge[v].load() + 1);
-        }
-        for (v, c) in vertex_edge.iter().enumerate() {
-            if c.load() as usize > FAN_LIMIT {
-                return Err(MeshError::UnsupportedValence {
-                    vertex: v as u32,
-                    valence: c.load(),
-                });
-            }
-        }
-        // Outgoing lists: head in `vertex_edge`, links in `twins`, in half-edge order.
-        for v in vertex_edge.iter_mut() {
-            *v = I::NONE;
-        }
-        for h in (0..3 * nf).rev() {
-            let v = origin(h) as usize;
-            twins[h] = vertex_edge[v];
-            vertex_edge[v] = I::store(h as u32);
-        }
-        for a in 0..nv {
-            let mut h = vertex_edge[a].load();
-            vertex_edge[a] = I::NONE;
-            while h != NONE {
-                let hu = h as usize;
-                let next_h = twins[hu].load();
-                let bb = target(hu);
-                // Other unmatched half-edges `a -> b` of this vertex.
-                let mut same = 0;
-                let mut g = next_h;
-                while g != NONE {
-                    if target(g as usize) == bb {
-                        same += 1;
-                    }
-                    g = twins[g as usize].load();
-                }
-                // Unmatched half-edges `b -> a`: the first becomes the twin, unlinked.
-                let mut found = NONE;
-                let mut reverse = 0;
-                let mut prev_g = NONE;
-                let mut g = vertex_edge[bb as usize].load();
-                // `b`'s list was consumed if `b` came first; its entries left unmatched
-                // then are boundary edges and already final, so only a later `b` is searched.
-                if (bb as usize) < a {
-                    g = NONE;
-                }
-                while g != NONE {
-                    let gu = g as usize;
-                    let after = twins[gu].load();
-                    if target(gu) == a as u32 {
-                        reverse += 1;
-                        if found == NONE {
-                            found = g;
-                            if prev_g == NONE {
-                                vertex_edge[bb as usize] = I::store(after);
-                            } else {
-                                twins[prev_g as usize] = I::store(after);
-                            }
-                            g = after;
-                            continue;
-                        }
-                    }
-                    prev_g = g;
-                    g = after;
-                }
-                let (lo, hi) = (a.min(bb as usize) as u32, a.max(bb as usize) as u32);
-                match (same, reverse) {
-                    (0, 0) | (0, 1) => {}
-                    (1, 0) => return Err(MeshError::InconsistentOrientation { a: lo, b: hi }),
-                    _ => return Err(MeshError::NonManifoldEdge { a: lo, b: hi }),
-                }
-                twins[hu] = I::store(found);
-                if found != NONE {
-                    twins[found as usize] = I::store(h);
-                }
-                h = next_h;
-            }
-        }
-        // A start half-edge per vertex: a boundary vertex starts at its outgoing boundary
-        // half-edge. Face corners per vertex again (in the tag bytes, at most FAN_LIMIT).
-        for t in vtags.iter_mut() {
-            *t = 0;
-        }
-        for h in 0..3 * nf {
-            let v = origin(h) as usize;
-            vtags[v] += 1;
-            if vertex_edge[v] == I::NONE || twins[h] == I::NONE {
-                vertex_edge[v] = I::store(h as u32);
-            }
-        }
-        let mesh = ControlMesh {
-            positions,
-            faces: faces.as_flattened(),
-            twins,
-            vertex_edge,
-            tags: vtags,
-            face_class,
-            flags,
-            gammas,
+        let tags = TagOptions {
             beta,
-            concave_flatness: false,
+            ..TagOptions::default()
         };
-        for v in 0..nv {
-            if mesh.vertex_edge[v] == I::NONE {
-                return Err(MeshError::UnusedVertex { vertex: v as u32 });
-            }
-            let (faces_in_fan, boundary) = mesh.fan_size(v as u32);
-            if faces_in_fan != mesh.tags[v] as usize {
-                return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
-            }
-            let valence = faces_in_fan + usize::from(boundary);
-            if valence > MAX_VALENCE || (!boundary && valence < 3) {
-                return Err(MeshError::UnsupportedValence {
-                    vertex: v as u32,
-                    valence: valence as u32,
-                });
-            }
-        }
-        for t in mesh.tags.iter_mut() {
-            *t = 0;
-        }
-        Ok(mesh)
+        let mut build = MeshBuild::start(positions, faces, words, bytes, scalars, &tags)?;
+        build.untagged = true;
+        build.advance(&mut Budget::unlimited(), &tags)?;
+        build.finish()
     }
 
     /// Sets the tags of a refined mesh: `crease(h)` for each half-edge, `tag(v)` for each
@@ -645,20 +462,32 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// final.
     pub(crate) fn classify_faces(&mut self) {
         for f in 0..self.face_count() {
-            let regular =
-                (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[3 * f + k].load()));
-            self.face_class[f] = if regular {
-                FACE_REGULAR
-            } else if let Some((edge, r)) = self.crease_pattern(f) {
-                let base = if edge {
-                    FACE_CREASE_EDGE
-                } else {
-                    FACE_CREASE_VERTEX
-                };
-                base + r as u8
+            if !self.classify_regular(f) {
+                self.classify_crease(f);
+            }
+        }
+    }
+
+    /// Marks face `f` regular if its three corners are; returns whether it is.
+    fn classify_regular(&mut self, f: usize) -> bool {
+        let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[3 * f + k].load()));
+        self.face_class[f] = if regular {
+            FACE_REGULAR
+        } else {
+            FACE_IRREGULAR
+        };
+        regular
+    }
+
+    /// Marks face `f` (not regular) as a crease lattice if it is one.
+    fn classify_crease(&mut self, f: usize) {
+        if let Some((edge, r)) = self.crease_pattern(f) {
+            let base = if edge {
+                FACE_CREASE_EDGE
             } else {
-                FACE_IRREGULAR
+                FACE_CREASE_VERTEX
             };
+            self.face_class[f] = base + r as u8;
         }
     }
 
@@ -972,97 +801,6 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         self.tags[v as usize] = tag_to_u8(tag);
     }
 
-    /// Boundary edges and the caller's edges become creases; vertex tags and sector
-    /// gammas follow from them and from the geometry.
-    fn tag_automatically(&mut self, tags: &TagOptions<'_>) -> Result<(), MeshError> {
-        let mesh = self;
-        let nv = mesh.vertex_count();
-        let nf = mesh.face_count();
-        // Crease flags: boundary edges, then the caller's.
-        for x in mesh.flags.iter_mut() {
-            *x = 0;
-        }
-        for h in 0..3 * nf {
-            if mesh.twin(h as u32) == NONE {
-                mesh.set_crease(h as u32);
-            }
-        }
-        for &[a, bb] in tags.creases {
-            let h = mesh
-                .find_half_edge(a, bb)
-                .ok_or(MeshError::NotAnEdge { a, b: bb })?;
-            mesh.set_crease(h);
-            let t = mesh.twin(h);
-            if t != NONE {
-                mesh.set_crease(t);
-            }
-        }
-        for &c in tags.corners {
-            if c as usize >= nv {
-                return Err(MeshError::NotAVertex { vertex: c });
-            }
-        }
-        for &(c, ang) in tags.corner_angles {
-            if c as usize >= nv {
-                return Err(MeshError::NotAVertex { vertex: c });
-            }
-            if !(ang > 0.0 && ang < 4.0 * core::f64::consts::PI) {
-                return Err(MeshError::BadCornerAngle { vertex: c });
-            }
-        }
-        // Vertex tags.
-        for v in 0..nv {
-            let (nfaces, boundary) = mesh.fan_size(v as u32);
-            let mut creases = 0usize;
-            mesh.for_each_outgoing(v as u32, |m, h| {
-                if m.is_crease(h) {
-                    creases += 1;
-                }
-                // The incoming boundary edge of the last face is a crease too.
-                let p = prev(h);
-                if m.twin(p) == NONE {
-                    creases += 1;
-                }
-            });
-            let tag = if tags.corners.contains(&(v as u32))
-                || (boundary && nfaces == 1)
-                || creases >= 3
-            {
-                VertexTag::Corner
-            } else if creases == 2 {
-                VertexTag::Crease
-            } else if creases == 1 {
-                VertexTag::Dart
-            } else {
-                VertexTag::Smooth
-            };
-            mesh.tags[v] = tag_to_u8(tag);
-        }
-        // Sector gammas per face corner.
-        for g in mesh.gammas.iter_mut() {
-            *g = T::from_f64(REGULAR_GAMMA);
-        }
-        for &(c, _) in tags.corner_angles {
-            if mesh.tag(c) != VertexTag::Corner {
-                return Err(MeshError::AngleNotAtCorner { vertex: c });
-            }
-        }
-        for v in 0..nv as u32 {
-            let tag = mesh.tag(v);
-            if !tag.is_tagged() {
-                continue;
-            }
-            let override_angle = tags
-                .corner_angles
-                .iter()
-                .find(|(c, _)| *c == v)
-                .map(|(_, a)| *a);
-            mesh.assign_sector_gammas(v, tag, override_angle);
-        }
-        mesh.classify_faces();
-        Ok(())
-    }
-
     /// The same mesh over the same storage, borrowed for a shorter life (to hand to a
     /// solver that owns its mesh while this one stays the caller's).
     pub fn reborrow(&mut self) -> ControlMesh<'_, T, I> {
@@ -1266,15 +1004,23 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         while i < n {
             let j = self.sector_end(&ring[..n], i);
             let k = j - i;
-            let mut alpha = 0.0f64;
-            for &h in &ring[i..j] {
-                alpha += self.corner_angle(h);
-            }
-            let alpha = override_angle.unwrap_or(alpha);
-            // A crease sector of three faces is the regular case: exactly Loop's 3/8.
+            // A crease sector of three faces is the regular case: exactly Loop's 3/8. A
+            // crease sector's angle parameter is pi / k; only a corner without a given
+            // angle needs the one measured on the control mesh.
             let gamma = if tag == VertexTag::Crease && k == 3 {
                 T::from_f64(REGULAR_GAMMA)
             } else {
+                let alpha = match (tag, override_angle) {
+                    (VertexTag::Corner, Some(a)) => a,
+                    (VertexTag::Corner, None) => {
+                        let mut alpha = 0.0f64;
+                        for &h in &ring[i..j] {
+                            alpha += self.corner_angle(h);
+                        }
+                        alpha
+                    }
+                    _ => 0.0,
+                };
                 T::from_f64(gamma_of_theta(sector_theta(tag, k, alpha)))
             };
             for &h in &ring[i..j] {
@@ -1382,6 +1128,473 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let e1 = sub(p(self.target(h)), o);
         let e2 = sub(p(self.origin(prev(h))), o);
         libm::atan2(norm(cross(e1, e2)), dot(e1, e2))
+    }
+}
+
+/// A control mesh being built: validation, adjacency, tags and face classes, in steps of
+/// bounded work ([`Self::advance`]); [`ControlMesh::new`] runs them all in one call.
+///
+/// The stages, each a loop over vertices, faces or half-edges that can stop after any
+/// item: coordinates checked; faces checked; face corners counted per vertex; outgoing
+/// lists threaded; twins matched (per vertex); start half-edges; fans checked; crease
+/// flags; vertex tags; sector gammas (per vertex); face classes (per face). The same
+/// [`TagOptions`] must be given to every call.
+pub struct MeshBuild<'a, T: Scalar, I: MeshIndex> {
+    mesh: ControlMesh<'a, T, I>,
+    stage: BuildStage,
+    cursor: usize,
+    /// Topology only (a refined mesh takes its tags from its parent).
+    untagged: bool,
+}
+
+/// Where a [`MeshBuild`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum BuildStage {
+    Positions,
+    Faces,
+    CountReset,
+    Count,
+    CountCheck,
+    HeadsReset,
+    Lists,
+    Match,
+    StartReset,
+    Start,
+    Fans,
+    TagsReset,
+    FlagsReset,
+    BoundaryCreases,
+    CallerCreases,
+    Corners,
+    Angles,
+    VertexTags,
+    GammasReset,
+    AnglesAtCorners,
+    SectorGammas,
+    ClassifyRegular,
+    ClassifyCrease,
+    Done,
+}
+
+/// Estimated Cortex-M4F instructions per item of each stage (conservative: a call's
+/// real work stays below its budget).
+mod cost {
+    /// A cheap pass over one element (a reset, a check, a count).
+    pub const CHEAP: u32 = 24;
+    /// Matching one vertex's outgoing half-edges with their twins.
+    pub const MATCH: u32 = 4000;
+    /// Walking one vertex's fan.
+    pub const FAN: u32 = 1500;
+    /// Finding one of the caller's creases.
+    pub const CREASE: u32 = 1500;
+    /// One vertex's tag.
+    pub const TAG: u32 = 2000;
+    /// One tagged vertex's sector gammas (soft-float `f64` trigonometry on the device).
+    pub const GAMMAS: u32 = 40_000;
+    /// Whether one face is regular (its corners' fans).
+    pub const REGULAR: u32 = 6000;
+    /// Whether a face that is not regular is a crease lattice.
+    pub const CREASE_LATTICE: u32 = 60_000;
+}
+
+impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
+    /// Checks the buffers' sizes and lays the mesh out in them; no other work.
+    pub fn start(
+        positions: &'a mut [Vec3<T>],
+        faces: &'a [[I; 3]],
+        words: &'a mut [I],
+        bytes: &'a mut [u8],
+        scalars: &'a mut [T],
+        tags: &TagOptions<'_>,
+    ) -> Result<Self, MeshError> {
+        let nv = positions.len();
+        let nf = faces.len();
+        if nf == 0 {
+            return Err(MeshError::Empty);
+        }
+        let layout = MeshLayout::new(nv, nf);
+        if !layout.fits::<I>() {
+            return Err(MeshError::TooLarge);
+        }
+        if words.len() < layout.words() {
+            return Err(MeshError::Capacity {
+                buffer: "words",
+                needed: layout.words(),
+                provided: words.len(),
+            });
+        }
+        if bytes.len() < layout.bytes() {
+            return Err(MeshError::Capacity {
+                buffer: "bytes",
+                needed: layout.bytes(),
+                provided: bytes.len(),
+            });
+        }
+        if scalars.len() < layout.scalars() {
+            return Err(MeshError::Capacity {
+                buffer: "scalars",
+                needed: layout.scalars(),
+                provided: scalars.len(),
+            });
+        }
+        let wl = layout.words();
+        let mut w: &mut [I] = words;
+        let twins = take(&mut w, 3 * nf, "words", wl)?;
+        let vertex_edge = take(&mut w, nv, "words", wl)?;
+        let bl = layout.bytes();
+        let mut b: &mut [u8] = bytes;
+        let vtags = take(&mut b, nv, "bytes", bl)?;
+        let flags = take(&mut b, (3 * nf).div_ceil(8), "bytes", bl)?;
+        let face_class = take(&mut b, nf, "bytes", bl)?;
+        let mut s: &mut [T] = scalars;
+        let gammas = take(&mut s, 3 * nf, "scalars", 3 * nf)?;
+        Ok(MeshBuild {
+            mesh: ControlMesh {
+                positions,
+                faces: faces.as_flattened(),
+                twins,
+                vertex_edge,
+                tags: vtags,
+                face_class,
+                flags,
+                gammas,
+                beta: tags.beta,
+                concave_flatness: tags.concave_flatness,
+            },
+            stage: BuildStage::Positions,
+            cursor: 0,
+            untagged: false,
+        })
+    }
+
+    /// Whether the mesh is complete ([`Self::finish`] gives it).
+    pub fn is_done(&self) -> bool {
+        self.stage == BuildStage::Done
+    }
+
+    /// The built mesh, or [`MeshError::Unfinished`] before [`Self::is_done`].
+    pub fn finish(self) -> Result<ControlMesh<'a, T, I>, MeshError> {
+        if self.stage != BuildStage::Done {
+            return Err(MeshError::Unfinished);
+        }
+        Ok(self.mesh)
+    }
+
+    /// Goes on with the build within `budget`; returns whether it is done.
+    pub fn advance(
+        &mut self,
+        budget: &mut Budget,
+        tags: &TagOptions<'_>,
+    ) -> Result<bool, MeshError> {
+        use BuildStage::*;
+        let nv = self.mesh.vertex_count();
+        let nh = self.mesh.faces.len();
+        while self.stage != Done {
+            // How many items the stage has, and what each costs.
+            let (items, each) = match self.stage {
+                Positions | CountReset | CountCheck | HeadsReset | StartReset | TagsReset => {
+                    (nv, cost::CHEAP)
+                }
+                Faces => (nh / 3, cost::CHEAP),
+                Count | Lists | Start | BoundaryCreases => (nh, cost::CHEAP),
+                Match => (nv, cost::MATCH),
+                Fans => (nv, cost::FAN),
+                FlagsReset => (self.mesh.flags.len(), cost::CHEAP),
+                CallerCreases => (tags.creases.len(), cost::CREASE),
+                Corners => (tags.corners.len(), cost::CHEAP),
+                Angles | AnglesAtCorners => (tags.corner_angles.len(), cost::CHEAP),
+                VertexTags => (nv, cost::TAG + cost::CHEAP * tags.corners.len() as u32),
+                GammasReset => (nh, cost::CHEAP),
+                SectorGammas => (nv, cost::GAMMAS),
+                ClassifyRegular => (nh / 3, cost::REGULAR),
+                ClassifyCrease => (nh / 3, cost::CREASE_LATTICE),
+                Done => (0, 0),
+            };
+            while self.cursor < items {
+                // Items that do nothing cost next to nothing.
+                let idle = match self.stage {
+                    SectorGammas => !self.mesh.tag(self.cursor as u32).is_tagged(),
+                    ClassifyCrease => self.mesh.face_class[self.cursor] != FACE_IRREGULAR,
+                    _ => false,
+                };
+                if !budget.take(if idle { cost::CHEAP } else { each }) {
+                    return Ok(false);
+                }
+                self.item(self.cursor, tags)?;
+                self.cursor += 1;
+            }
+            self.cursor = 0;
+            self.stage = match self.stage {
+                Positions => Faces,
+                Faces => CountReset,
+                CountReset => Count,
+                Count => CountCheck,
+                CountCheck => HeadsReset,
+                HeadsReset => Lists,
+                Lists => Match,
+                Match => StartReset,
+                StartReset => Start,
+                Start => Fans,
+                Fans => TagsReset,
+                TagsReset if self.untagged => Done,
+                TagsReset => FlagsReset,
+                FlagsReset => BoundaryCreases,
+                BoundaryCreases => CallerCreases,
+                CallerCreases => Corners,
+                Corners => Angles,
+                Angles => VertexTags,
+                VertexTags => GammasReset,
+                GammasReset => AnglesAtCorners,
+                AnglesAtCorners => SectorGammas,
+                SectorGammas => ClassifyRegular,
+                ClassifyRegular => ClassifyCrease,
+                ClassifyCrease | Done => Done,
+            };
+        }
+        Ok(true)
+    }
+
+    /// Item `i` of the current stage.
+    fn item(&mut self, i: usize, tags: &TagOptions<'_>) -> Result<(), MeshError> {
+        use BuildStage::*;
+        let mesh = &mut self.mesh;
+        let nv = mesh.vertex_count();
+        let faces = mesh.faces;
+        let origin = |h: usize| faces[h].load();
+        let target = |h: usize| faces[next(h as u32) as usize].load();
+        match self.stage {
+            Positions => {
+                let p = mesh.positions[i];
+                if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
+                    return Err(MeshError::NonFinite { vertex: i as u32 });
+                }
+            }
+            Faces => {
+                let tri = [faces[3 * i], faces[3 * i + 1], faces[3 * i + 2]];
+                for x in tri {
+                    if x.load() as usize >= nv {
+                        return Err(MeshError::IndexOutOfRange {
+                            face: i as u32,
+                            index: x.load(),
+                        });
+                    }
+                }
+                if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                    return Err(MeshError::RepeatedIndex { face: i as u32 });
+                }
+            }
+            // Face corners per vertex (counted in the vertex array): a vertex in more
+            // faces than a fan can be walked around is rejected before its list is
+            // searched.
+            CountReset => mesh.vertex_edge[i] = I::store(0),
+            Count => {
+                let v = origin(i) as usize;
+                mesh.vertex_edge[v] = I::store(mesh.vertex_edge[v].load() + 1);
+            }
+            CountCheck => {
+                let c = mesh.vertex_edge[i].load();
+                if c as usize > FAN_LIMIT {
+                    return Err(MeshError::UnsupportedValence {
+                        vertex: i as u32,
+                        valence: c,
+                    });
+                }
+            }
+            // Outgoing lists: head in `vertex_edge`, links in `twins`, in half-edge order
+            // (threaded from the last half-edge back).
+            HeadsReset => mesh.vertex_edge[i] = I::NONE,
+            Lists => {
+                let h = mesh.faces.len() - 1 - i;
+                let v = origin(h) as usize;
+                mesh.twins[h] = mesh.vertex_edge[v];
+                mesh.vertex_edge[v] = I::store(h as u32);
+            }
+            Match => {
+                let a = i;
+                let twins = &mut *mesh.twins;
+                let vertex_edge = &mut *mesh.vertex_edge;
+                let mut h = vertex_edge[a].load();
+                vertex_edge[a] = I::NONE;
+                while h != NONE {
+                    let hu = h as usize;
+                    let next_h = twins[hu].load();
+                    let bb = target(hu);
+                    // Other unmatched half-edges `a -> b` of this vertex.
+                    let mut same = 0;
+                    let mut g = next_h;
+                    while g != NONE {
+                        if target(g as usize) == bb {
+                            same += 1;
+                        }
+                        g = twins[g as usize].load();
+                    }
+                    // Unmatched half-edges `b -> a`: the first becomes the twin, unlinked.
+                    // `b`'s list was consumed if `b` came first; its entries left
+                    // unmatched then are boundary edges and already final, so only a
+                    // later `b` is searched.
+                    let mut found = NONE;
+                    let mut reverse = 0;
+                    let mut prev_g = NONE;
+                    let mut g = if (bb as usize) < a {
+                        NONE
+                    } else {
+                        vertex_edge[bb as usize].load()
+                    };
+                    while g != NONE {
+                        let gu = g as usize;
+                        let after = twins[gu].load();
+                        if target(gu) == a as u32 {
+                            reverse += 1;
+                            if found == NONE {
+                                found = g;
+                                if prev_g == NONE {
+                                    vertex_edge[bb as usize] = I::store(after);
+                                } else {
+                                    twins[prev_g as usize] = I::store(after);
+                                }
+                                g = after;
+                                continue;
+                            }
+                        }
+                        prev_g = g;
+                        g = after;
+                    }
+                    let (lo, hi) = (a.min(bb as usize) as u32, a.max(bb as usize) as u32);
+                    match (same, reverse) {
+                        (0, 0) | (0, 1) => {}
+                        (1, 0) => return Err(MeshError::InconsistentOrientation { a: lo, b: hi }),
+                        _ => return Err(MeshError::NonManifoldEdge { a: lo, b: hi }),
+                    }
+                    twins[hu] = I::store(found);
+                    if found != NONE {
+                        twins[found as usize] = I::store(h);
+                    }
+                    h = next_h;
+                }
+            }
+            // A start half-edge per vertex: a boundary vertex starts at its outgoing
+            // boundary half-edge. Face corners per vertex again (in the tag bytes, at most
+            // FAN_LIMIT).
+            StartReset => mesh.tags[i] = 0,
+            Start => {
+                let v = origin(i) as usize;
+                mesh.tags[v] += 1;
+                if mesh.vertex_edge[v] == I::NONE || mesh.twins[i] == I::NONE {
+                    mesh.vertex_edge[v] = I::store(i as u32);
+                }
+            }
+            Fans => {
+                let v = i;
+                if mesh.vertex_edge[v] == I::NONE {
+                    return Err(MeshError::UnusedVertex { vertex: v as u32 });
+                }
+                let (faces_in_fan, boundary) = mesh.fan_size(v as u32);
+                if faces_in_fan != mesh.tags[v] as usize {
+                    return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
+                }
+                let valence = faces_in_fan + usize::from(boundary);
+                if valence > MAX_VALENCE || (!boundary && valence < 3) {
+                    return Err(MeshError::UnsupportedValence {
+                        vertex: v as u32,
+                        valence: valence as u32,
+                    });
+                }
+            }
+            TagsReset => mesh.tags[i] = 0,
+            // Crease flags: boundary edges, then the caller's.
+            FlagsReset => mesh.flags[i] = 0,
+            BoundaryCreases => {
+                if mesh.twin(i as u32) == NONE {
+                    mesh.set_crease(i as u32);
+                }
+            }
+            CallerCreases => {
+                let [a, bb] = tags.creases[i];
+                let h = mesh
+                    .find_half_edge(a, bb)
+                    .ok_or(MeshError::NotAnEdge { a, b: bb })?;
+                mesh.set_crease(h);
+                let t = mesh.twin(h);
+                if t != NONE {
+                    mesh.set_crease(t);
+                }
+            }
+            Corners => {
+                let c = tags.corners[i];
+                if c as usize >= nv {
+                    return Err(MeshError::NotAVertex { vertex: c });
+                }
+            }
+            Angles => {
+                let (c, ang) = tags.corner_angles[i];
+                if c as usize >= nv {
+                    return Err(MeshError::NotAVertex { vertex: c });
+                }
+                if !(ang > 0.0 && ang < 4.0 * core::f64::consts::PI) {
+                    return Err(MeshError::BadCornerAngle { vertex: c });
+                }
+            }
+            VertexTags => {
+                let v = i;
+                let (nfaces, boundary) = mesh.fan_size(v as u32);
+                let mut creases = 0usize;
+                mesh.for_each_outgoing(v as u32, |m, h| {
+                    if m.is_crease(h) {
+                        creases += 1;
+                    }
+                    // The incoming boundary edge of the last face is a crease too.
+                    let p = prev(h);
+                    if m.twin(p) == NONE {
+                        creases += 1;
+                    }
+                });
+                let tag = if tags.corners.contains(&(v as u32))
+                    || (boundary && nfaces == 1)
+                    || creases >= 3
+                {
+                    VertexTag::Corner
+                } else if creases == 2 {
+                    VertexTag::Crease
+                } else if creases == 1 {
+                    VertexTag::Dart
+                } else {
+                    VertexTag::Smooth
+                };
+                mesh.tags[v] = tag_to_u8(tag);
+            }
+            // Sector gammas per face corner.
+            GammasReset => mesh.gammas[i] = T::from_f64(REGULAR_GAMMA),
+            AnglesAtCorners => {
+                let (c, _) = tags.corner_angles[i];
+                if mesh.tag(c) != VertexTag::Corner {
+                    return Err(MeshError::AngleNotAtCorner { vertex: c });
+                }
+            }
+            SectorGammas => {
+                let v = i as u32;
+                let tag = mesh.tag(v);
+                if tag.is_tagged() {
+                    let override_angle = tags
+                        .corner_angles
+                        .iter()
+                        .find(|(c, _)| *c == v)
+                        .map(|(_, a)| *a);
+                    mesh.assign_sector_gammas(v, tag, override_angle);
+                }
+            }
+            ClassifyRegular => {
+                if !mesh.classify_regular(i) {
+                    mesh.face_class[i] = FACE_IRREGULAR;
+                }
+            }
+            ClassifyCrease => {
+                if mesh.face_class[i] == FACE_IRREGULAR {
+                    mesh.classify_crease(i);
+                }
+            }
+            Done => {}
+        }
+        Ok(())
     }
 }
 

@@ -331,3 +331,92 @@ fn validation_names_the_problem() {
         })
     ));
 }
+
+/// A mesh built in slices (one item per call, or a few thousand instructions' worth) is
+/// the one-shot mesh to the bit: the same words, bytes and scalars in every buffer.
+#[test]
+fn a_mesh_built_in_slices_is_the_one_shot_mesh() {
+    use crate::grid::{grid_from, Grid};
+    use crate::mesh::MeshBuild;
+    use crate::work::Budget;
+    let g = Grid::new(5, 4);
+    let l = g.mesh_layout();
+    let point = |k: usize| {
+        let (i, j) = g.boundary_coordinates(k);
+        let (x, y) = (i as f64 / 5.0, j as f64 / 4.0);
+        [x, y, 0.3 * x * x - 0.2 * y + 0.1 * x * y]
+    };
+    let mut positions = vec![[0.0f64; 3]; g.vertices()];
+    let mut faces = vec![[0u16; 3]; g.faces()];
+    grid_from(g, point, &mut positions, &mut faces).unwrap();
+    let corners = g.corners();
+    // Two corners at right angles (no trigonometry), two measured from the mesh.
+    let angles = [
+        (corners[0], core::f64::consts::FRAC_PI_2),
+        (corners[2], 1.2),
+    ];
+    let creases = [[g.vertex(2, 0), g.vertex(2, 1)]];
+    let tags = TagOptions {
+        corners: &corners,
+        corner_angles: &angles,
+        creases: &creases,
+        ..TagOptions::default()
+    };
+    let build = |units: Option<u32>| {
+        let mut p = positions.clone();
+        let mut words = vec![0u16; l.words()];
+        let mut bytes = vec![0u8; l.bytes()];
+        let mut scalars = vec![0.0f64; l.scalars()];
+        let mut calls = 0;
+        {
+            let mut b =
+                MeshBuild::start(&mut p, &faces, &mut words, &mut bytes, &mut scalars, &tags)
+                    .unwrap();
+            loop {
+                calls += 1;
+                let mut budget = units.map_or(Budget::unlimited(), Budget::units);
+                if b.advance(&mut budget, &tags).unwrap() {
+                    break;
+                }
+                assert!(!b.is_done());
+            }
+            assert!(b.is_done());
+            b.finish().unwrap();
+        }
+        (
+            words,
+            bytes,
+            scalars.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            calls,
+        )
+    };
+    let (w, b, s, one) = build(None);
+    assert_eq!(one, 1);
+    let direct = {
+        let mut p = positions.clone();
+        let mut words = vec![0u16; l.words()];
+        let mut bytes = vec![0u8; l.bytes()];
+        let mut scalars = vec![0.0f64; l.scalars()];
+        ControlMesh::new(&mut p, &faces, &mut words, &mut bytes, &mut scalars, &tags).unwrap();
+        (
+            words,
+            bytes,
+            scalars.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        )
+    };
+    assert_eq!((&w, &b, &s), (&direct.0, &direct.1, &direct.2));
+    for units in [0, 1, 7, 100] {
+        let (w2, b2, s2, calls) = build(Some(units));
+        assert_eq!((&w2, &b2, &s2), (&w, &b, &s), "{units} units per call");
+        assert!(calls > 1, "{units} units: {calls} calls");
+    }
+    // An unfinished build is not a mesh.
+    let mut p = positions.clone();
+    let mut words = vec![0u16; l.words()];
+    let mut bytes = vec![0u8; l.bytes()];
+    let mut scalars = vec![0.0f64; l.scalars()];
+    let mut b =
+        MeshBuild::start(&mut p, &faces, &mut words, &mut bytes, &mut scalars, &tags).unwrap();
+    assert_eq!(b.advance(&mut Budget::units(0), &tags), Ok(false));
+    assert_eq!(b.finish().err(), Some(MeshError::Unfinished));
+}
