@@ -33,7 +33,8 @@ use crate::mesh::{ControlMesh, LatticePoint, MeshIndex, NONE};
 use crate::quadrature::{QuadratureOptions, RULE7};
 use crate::region::{Region, REGION_VERTICES};
 use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
-use crate::sparse::{conjugate_gradients, CgError, CgWork, SymmetricMatrix};
+use crate::sparse::{Cg, CgError, CgWork, SymmetricMatrix};
+use crate::work::Budget;
 
 /// How far from the fixed control points (relative to the boundary's size) a point must
 /// be to count for [`HeightMeasures::max_abs_h_interior`] (as the flow's measure).
@@ -130,6 +131,8 @@ pub enum HeightError {
         /// The step.
         step: u32,
     },
+    /// [`HeightSetup::finish`] before the setup was done.
+    Unfinished,
 }
 
 impl From<EvalError> for HeightError {
@@ -184,6 +187,7 @@ impl core::fmt::Display for HeightError {
             HeightError::NoDescent { step } => {
                 write!(f, "step {step}: halving the step does not lower the area")
             }
+            HeightError::Unfinished => write!(f, "the solve's setup is not finished"),
         }
     }
 }
@@ -444,6 +448,40 @@ pub struct HeightMeasures<T> {
     pub max_abs_h_interior: T,
 }
 
+/// Measures being taken over many calls ([`HeightFlow::measure`]): the face and knot
+/// reached, the sums so far.
+#[derive(Clone, Copy, Debug)]
+pub struct HeightMeasuring<T> {
+    face: usize,
+    /// 0: the face's area next; `k` in `1..=7`: knot `k - 1`'s curvature next.
+    knot: usize,
+    sum: HeightMeasures<T>,
+    /// The face's lattice, found with its area.
+    stencil: Option<[LatticePoint; 12]>,
+}
+
+impl<T: Scalar> HeightMeasuring<T> {
+    /// From the first face.
+    pub fn new() -> Self {
+        HeightMeasuring {
+            face: 0,
+            knot: 0,
+            sum: HeightMeasures {
+                area: T::ZERO,
+                max_abs_h: T::ZERO,
+                max_abs_h_interior: T::ZERO,
+            },
+            stencil: None,
+        }
+    }
+}
+
+impl<T: Scalar> Default for HeightMeasuring<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// A minimal-graph solve over a mesh (owned for the solve: [`Self::into_mesh`] gives it
 /// back), its stencil classes and three caller arenas.
 pub struct HeightFlow<'a, 'c, 'b, T: Scalar, I: MeshIndex> {
@@ -473,6 +511,8 @@ pub struct HeightFlow<'a, 'c, 'b, T: Scalar, I: MeshIndex> {
     /// The matrix assembled: `n_z^2` weights the stiffness by `mu + (1 - mu) n_z^2`, so 0
     /// is Newton's Hessian and 1 the Laplace-Beltrami stiffness (a descent direction too).
     mu: T,
+    /// Where the current step is.
+    phase: StepPhase<T>,
 }
 
 /// A face's element: its distinct control vertices, their positions relative to the
@@ -582,11 +622,57 @@ fn point_geometry<T: Scalar>(xu: Vec3<T>, xv: Vec3<T>, wq: T) -> Option<PointGeo
     })
 }
 
-impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
-    /// Lays out the solve in `storage` and builds the Hessian's pattern. `classes` must
-    /// hold the neighbourhoods of the mesh's faces that are not one box-spline patch
-    /// (checked as each is assembled), made with `opts.quadrature`.
-    pub fn new(
+/// Estimated Cortex-M4F instructions of the solve's items of work (see [`Budget`];
+/// conservative, so a call's real work stays below its budget).
+pub mod cost {
+    /// A cheap pass over one element (a reset, a count, a copy).
+    pub const CHEAP: u32 = 24;
+    /// One row of the Hessian's pattern (a 3-ring of the mesh, sorted).
+    pub const ROW: u32 = 60_000;
+    /// Assembling a box-spline face (seven points, folded once).
+    pub const LATTICE_FACE: u32 = 40_000;
+    /// Assembling one other face (its class stencils, graded points).
+    pub const CLASS_FACE: u32 = 250_000;
+    /// Per nonzero of the Hessian's upper triangle, one conjugate-gradient iteration.
+    pub const CG_NONZERO: u32 = 16;
+    /// Per unknown, one conjugate-gradient iteration (diagonal, four vector passes).
+    pub const CG_UNKNOWN: u32 = 80;
+    /// Measuring the area of a box-spline face.
+    pub const LATTICE_AREA: u32 = 20_000;
+    /// Measuring the area of one other face.
+    pub const CLASS_AREA: u32 = 150_000;
+    /// One curvature knot of a box-spline face, with the interior test over `V` vertices
+    /// at [`CHEAP`] each on top.
+    pub const LATTICE_KNOT: u32 = 8_000;
+    /// One curvature knot of another face (evaluated exactly: refined to a box-spline
+    /// sub-patch).
+    pub const CLASS_KNOT: u32 = 200_000;
+}
+
+/// A solve being set up: the Hessian's pattern is built one row per item of work, so a
+/// call of [`Self::advance`] stays within its [`Budget`]; [`HeightFlow::new`] runs it to
+/// its end.
+pub struct HeightSetup<'a, 'c, 'b, T: Scalar, I: MeshIndex> {
+    mesh: ControlMesh<'a, T, I>,
+    classes: &'c StencilClasses<'c, T>,
+    opts: HeightOptions,
+    unknown_of: &'b mut [I],
+    cols_all: &'b mut [I],
+    offsets: &'b mut [u32],
+    scalars: &'b mut [T],
+    unknowns: usize,
+    /// The next vertex whose row is built, the rows built, the columns found.
+    vertex: usize,
+    row: usize,
+    at: usize,
+}
+
+impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
+    /// Checks the options and the storage's index arenas, numbers the free control
+    /// vertices; the pattern follows in [`Self::advance`]. `classes` must hold the
+    /// neighbourhoods of the mesh's faces that are not one box-spline patch (checked as
+    /// each is assembled), made with `opts.quadrature`.
+    pub fn start(
         mesh: ControlMesh<'a, T, I>,
         classes: &'c StencilClasses<'c, T>,
         opts: HeightOptions,
@@ -608,17 +694,6 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             offsets,
             scalars,
         } = storage;
-        let need = |buffer, needed, provided| {
-            if needed > provided {
-                Err(HeightError::Capacity {
-                    buffer,
-                    needed,
-                    provided,
-                })
-            } else {
-                Ok(())
-            }
-        };
         need("offsets", n + 1, offsets.len())?;
         need("indices", nv, indices.len())?;
         let (unknown_of, cols_all) = indices.split_at_mut(nv);
@@ -631,31 +706,84 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                 I::NONE
             };
         }
-        // The pattern, row by row: a row's columns are written if they fit, counted
-        // regardless, so a capacity error names the whole need.
-        let mut at = 0usize;
         offsets[0] = 0;
-        let mut row = 0;
+        Ok(HeightSetup {
+            mesh,
+            classes,
+            opts,
+            unknown_of,
+            cols_all,
+            offsets,
+            scalars,
+            unknowns: n,
+            vertex: 0,
+            row: 0,
+            at: 0,
+        })
+    }
+
+    /// Builds rows of the Hessian's pattern while `budget` lasts; true once all are built.
+    /// A row's columns are written if they fit, counted regardless, so a capacity error
+    /// ([`Self::finish`]) names the whole need.
+    pub fn advance(&mut self, budget: &mut Budget) -> Result<bool, HeightError> {
+        let nv = self.mesh.vertex_count();
         let mut buf = [0u32; ROW_CAPACITY];
-        let unknown = |w: u32| unknown_of[w as usize].load();
-        for v in 0..nv as u32 {
+        while self.vertex < nv {
+            let v = self.vertex as u32;
+            let unknown_of = &*self.unknown_of;
+            let unknown = |w: u32| unknown_of[w as usize].load();
             let r = unknown(v);
             if r == NONE {
+                if !budget.take(cost::CHEAP) {
+                    return Ok(false);
+                }
+                self.vertex += 1;
                 continue;
             }
-            let c = upper_columns(&mesh, v, &mut buf, |w| {
+            if !budget.take(cost::ROW) {
+                return Ok(false);
+            }
+            let c = upper_columns(&self.mesh, v, &mut buf, |w| {
                 let u = unknown(w);
                 u != NONE && u > r
             })?;
             for &w in &buf[..c] {
-                if at < cols_all.len() {
-                    cols_all[at] = I::store(unknown(w));
+                if self.at < self.cols_all.len() {
+                    self.cols_all[self.at] = I::store(unknown(w));
                 }
-                at += 1;
+                self.at += 1;
             }
-            row += 1;
-            offsets[row] = at.min(u32::MAX as usize) as u32;
+            self.row += 1;
+            self.offsets[self.row] = self.at.min(u32::MAX as usize) as u32;
+            self.vertex += 1;
         }
+        Ok(true)
+    }
+
+    /// Whether the pattern is built ([`Self::finish`] gives the solve).
+    pub fn is_done(&self) -> bool {
+        self.vertex == self.mesh.vertex_count()
+    }
+
+    /// Lays out the solve's vectors and the shared box-spline block (one pass over the
+    /// vertices); [`HeightError::Unfinished`] before [`Self::is_done`].
+    pub fn finish(self) -> Result<HeightFlow<'a, 'c, 'b, T, I>, HeightError> {
+        if !self.is_done() {
+            return Err(HeightError::Unfinished);
+        }
+        let HeightSetup {
+            mesh,
+            classes,
+            opts,
+            unknown_of,
+            cols_all,
+            offsets,
+            scalars,
+            unknowns: n,
+            at,
+            ..
+        } = self;
+        let nv = mesh.vertex_count();
         need("indices", nv + at, nv + cols_all.len())?;
         let layout = HeightLayout {
             vertices: nv,
@@ -730,7 +858,47 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             converged: false,
             orientation: T::ZERO,
             mu: T::ZERO,
+            phase: StepPhase::Start,
         })
+    }
+}
+
+/// A capacity check: `needed` elements of `buffer`, `provided` there.
+fn need(buffer: &'static str, needed: usize, provided: usize) -> Result<(), HeightError> {
+    if needed > provided {
+        Err(HeightError::Capacity {
+            buffer,
+            needed,
+            provided,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// Where a step is between calls of [`HeightFlow::advance`].
+#[derive(Clone, Copy, Debug)]
+enum StepPhase<T> {
+    /// The next call clears the Hessian and the gradient.
+    Start,
+    /// Faces before `face` are assembled, their area summed.
+    Assemble { face: usize, area: T },
+    /// Conjugate gradients on the assembled system (the area before the step).
+    Solve { area: T, cg: Cg<T> },
+}
+
+impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
+    /// Lays out the solve in `storage` and builds the Hessian's pattern: a
+    /// [`HeightSetup`] to its end.
+    pub fn new(
+        mesh: ControlMesh<'a, T, I>,
+        classes: &'c StencilClasses<'c, T>,
+        opts: HeightOptions,
+        storage: HeightStorage<'b, T, I>,
+    ) -> Result<Self, HeightError> {
+        let mut setup = HeightSetup::start(mesh, classes, opts, storage)?;
+        setup.advance(&mut Budget::unlimited())?;
+        setup.finish()
     }
 
     /// The counts the storage was laid out for.
@@ -760,9 +928,99 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
 
     /// One step: assemble the area's gradient and Hessian on the current surface, then
     /// either halve the previous step (if the area did not fall enough) or take the
-    /// Newton step.
+    /// Newton step. [`Self::advance`] to the step's end in one call.
     pub fn step(&mut self) -> Result<HeightStep<T>, HeightError> {
-        let area = self.assemble()?;
+        loop {
+            if let Some(step) = self.advance(&mut Budget::unlimited())? {
+                return Ok(step);
+            }
+        }
+    }
+
+    /// Works on the current step while `budget` lasts: the faces' assembly one face per
+    /// item, the decision (halve or solve), conjugate gradients one iteration per item,
+    /// the update. Returns the step once it has ended (then the next call starts the
+    /// next), `None` when the budget ran out first; the next call resumes where this one
+    /// stopped, and a step spread over many calls ends on the bits of [`Self::step`].
+    pub fn advance(&mut self, budget: &mut Budget) -> Result<Option<HeightStep<T>>, HeightError> {
+        loop {
+            match self.phase {
+                StepPhase::Start => {
+                    let n = self.layout.unknowns + self.layout.nonzeros;
+                    if !budget.take(cost::CHEAP.saturating_mul(n as u32)) {
+                        return Ok(None);
+                    }
+                    for x in self.diag.iter_mut() {
+                        *x = T::ZERO;
+                    }
+                    for x in self.upper.iter_mut() {
+                        *x = T::ZERO;
+                    }
+                    for x in self.grad.iter_mut() {
+                        *x = T::ZERO;
+                    }
+                    self.phase = StepPhase::Assemble {
+                        face: 0,
+                        area: T::ZERO,
+                    };
+                }
+                StepPhase::Assemble { face, area } => {
+                    let nf = self.mesh.face_count();
+                    let (mut f, mut area) = (face, area);
+                    let mut el = Element::<T>::new();
+                    while f < nf {
+                        let each = if self.mesh.is_lattice_face(f) {
+                            cost::LATTICE_FACE
+                        } else {
+                            cost::CLASS_FACE
+                        };
+                        if !budget.take(each) {
+                            self.phase = StepPhase::Assemble { face: f, area };
+                            return Ok(None);
+                        }
+                        area += self.assemble_face(f, &mut el)?;
+                        f += 1;
+                    }
+                    let vertices = self.layout.vertices + self.layout.unknowns;
+                    if !budget.take(cost::CHEAP.saturating_mul(vertices as u32)) {
+                        self.phase = StepPhase::Assemble { face: f, area };
+                        return Ok(None);
+                    }
+                    self.phase = StepPhase::Start;
+                    if let Some(halved) = self.decide(area)? {
+                        return Ok(Some(halved));
+                    }
+                }
+                StepPhase::Solve { area, mut cg } => {
+                    let n = self.layout.unknowns as u32;
+                    let nz = self.layout.nonzeros as u32;
+                    let each = cost::CG_NONZERO
+                        .saturating_mul(nz)
+                        .saturating_add(cost::CG_UNKNOWN.saturating_mul(n));
+                    while !cg.finished() {
+                        if !budget.take(each) {
+                            self.phase = StepPhase::Solve { area, cg };
+                            return Ok(None);
+                        }
+                        let (matrix, _, delta, work) = self.system();
+                        cg.iterate(&matrix, delta, work)
+                            .map_err(HeightError::Solver)?;
+                    }
+                    if !budget.take(cost::CHEAP.saturating_mul(self.layout.vertices as u32)) {
+                        self.phase = StepPhase::Solve { area, cg };
+                        return Ok(None);
+                    }
+                    self.phase = StepPhase::Start;
+                    return self.update(area, cg.report().iterations).map(Some);
+                }
+            }
+        }
+    }
+
+    /// After the assembly (`area` before the step): either the previous step halved
+    /// (returned), or the right-hand side and conjugate gradients set up for the Newton
+    /// step (`None`; the phase is then [`StepPhase::Solve`]).
+    fn decide(&mut self, area: T) -> Result<Option<HeightStep<T>>, HeightError> {
         self.steps += 1;
         let step = self.steps;
         if let Some((t, area_before, slope)) = self.last {
@@ -802,13 +1060,13 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                     self.last = Some((t - back, area_before, slope));
                 }
                 self.converged = false;
-                return Ok(HeightStep {
+                return Ok(Some(HeightStep {
                     step,
                     area,
                     max_change,
                     cg_iterations: 0,
                     halved: true,
-                });
+                }));
             }
         }
         self.halvings = 0;
@@ -817,23 +1075,29 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         for i in 0..n {
             self.grad[i] = -self.grad[i];
         }
-        let report = {
-            let matrix = SymmetricMatrix::new(self.offsets, self.cols, self.diag, self.upper);
-            let work = CgWork {
-                r: self.r,
-                p: self.p,
-                q: self.q,
-            };
-            conjugate_gradients(
-                &matrix,
-                self.grad,
-                self.delta,
-                work,
-                T::from_f64(self.opts.cg_tol),
-                self.opts.cg_max_iter,
-            )
-            .map_err(HeightError::Solver)?
+        let (tol, max_iter) = (T::from_f64(self.opts.cg_tol), self.opts.cg_max_iter);
+        let (matrix, b, delta, work) = self.system();
+        let cg = Cg::start(&matrix, b, delta, work, tol, max_iter).map_err(HeightError::Solver)?;
+        self.phase = StepPhase::Solve { area, cg };
+        Ok(None)
+    }
+
+    /// The Newton system: the Hessian, the right-hand side (in `grad`), the step (in
+    /// `delta`) and conjugate gradients' vectors.
+    fn system(&mut self) -> (SymmetricMatrix<'_, T, I>, &[T], &mut [T], CgWork<'_, T>) {
+        let matrix = SymmetricMatrix::new(self.offsets, self.cols, self.diag, self.upper);
+        let work = CgWork {
+            r: self.r,
+            p: self.p,
+            q: self.q,
         };
+        (matrix, self.grad, self.delta, work)
+    }
+
+    /// The Newton step solved: moves the heights, decides convergence, moves the blend.
+    fn update(&mut self, area: T, cg_iterations: u32) -> Result<HeightStep<T>, HeightError> {
+        let n = self.layout.unknowns;
+        let step = self.steps;
         // g . dz = -(b . dz).
         let mut slope = T::ZERO;
         for i in 0..n {
@@ -877,29 +1141,36 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             step,
             area,
             max_change,
-            cg_iterations: report.iterations,
+            cg_iterations,
             halved: false,
         })
     }
 
     /// Assembles the Hessian (into `diag`, `upper`) and the gradient (into `grad`) on the
-    /// current surface; returns its area.
+    /// current surface in one call; returns its area (the tests' view of the assembly).
+    #[cfg(test)]
     fn assemble(&mut self) -> Result<T, HeightError> {
-        for x in self.diag.iter_mut() {
-            *x = T::ZERO;
+        self.phase = StepPhase::Start;
+        loop {
+            match self.phase {
+                StepPhase::Assemble { face, area } if face == self.mesh.face_count() => {
+                    self.phase = StepPhase::Start;
+                    return Ok(area);
+                }
+                _ => {}
+            }
+            // One item at a time: the phase shows when the last face is assembled.
+            if let StepPhase::Assemble { face, area } = self.phase {
+                let mut el = Element::<T>::new();
+                let area = area + self.assemble_face(face, &mut el)?;
+                self.phase = StepPhase::Assemble {
+                    face: face + 1,
+                    area,
+                };
+            } else {
+                self.advance(&mut Budget::units(0))?;
+            }
         }
-        for x in self.upper.iter_mut() {
-            *x = T::ZERO;
-        }
-        for x in self.grad.iter_mut() {
-            *x = T::ZERO;
-        }
-        let mut area = T::ZERO;
-        let mut el = Element::<T>::new();
-        for f in 0..self.mesh.face_count() {
-            area += self.assemble_face(f, &mut el)?;
-        }
-        Ok(area)
     }
 
     /// Assembles face `f` (as one element, or point by point when its stencils hold more
@@ -1031,52 +1302,86 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
     }
 
     /// Area and `max |H|` of the current limit surface: the area by the assembly's
-    /// quadrature, curvature at the seven degree-5 points of every face.
+    /// quadrature, curvature at the seven degree-5 points of every face. A
+    /// [`HeightMeasuring`] to its end in one call.
     pub fn measures(&self) -> Result<HeightMeasures<T>, HeightError> {
+        let mut m = HeightMeasuring::new();
+        loop {
+            if let Some(r) = self.measure(&mut m, &mut Budget::unlimited())? {
+                return Ok(r);
+            }
+        }
+    }
+
+    /// Works on the measures of `m` while `budget` lasts, one face's area or one knot's
+    /// curvature per item; the measures once all faces are done, `None` before.
+    pub fn measure(
+        &self,
+        m: &mut HeightMeasuring<T>,
+        budget: &mut Budget,
+    ) -> Result<Option<HeightMeasures<T>>, HeightError> {
         let mesh = &self.mesh;
         let pos = mesh.positions();
         let min_d = T::from_f64(INTERIOR_DISTANCE) * self.boundary_size;
         let min_d2 = min_d * min_d;
-        let (mut area, mut hmax, mut hmax_in) = (T::ZERO, T::ZERO, T::ZERO);
         let mut el = Element::<T>::new();
-        // The twelve basis functions with their derivatives at the seven knots.
+        let nv = pos.len() as u32;
+        // The twelve basis functions with their derivatives at the seven knots (on the
+        // stack: a call's own).
         let mut knots = [[[T::ZERO; 6]; 12]; 7];
         for (pt, (b, _)) in RULE7.iter().enumerate() {
             knots[pt] = boxspline::basis(T::from_f64(b[1]), T::from_f64(b[2]));
         }
-        for f in 0..mesh.face_count() {
-            area += self.face_area(f, &mut el)?;
-            let st = mesh.lattice_stencil(f);
-            for (pt, (b, _)) in RULE7.iter().enumerate() {
-                let lp = match &st {
-                    Some(st) => lattice_point(pos, st, &knots[pt]),
-                    None => evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))?,
-                };
-                let h = lp
-                    .mean_curvature()
-                    .ok_or(HeightError::Collapsed { face: f as u32 })?
-                    .abs();
-                if h > hmax {
-                    hmax = h;
-                }
-                if h > hmax_in {
-                    let far = (0..pos.len()).all(|w| {
-                        self.unknown_of[w] != I::NONE || {
-                            let e = sub(pos[w], lp.position);
-                            dot(e, e) >= min_d2
-                        }
-                    });
-                    if far {
-                        hmax_in = h;
+        while m.face < mesh.face_count() {
+            let f = m.face;
+            let lattice = mesh.is_lattice_face(f);
+            let each = match (m.knot, lattice) {
+                (0, true) => cost::LATTICE_AREA,
+                (0, false) => cost::CLASS_AREA,
+                (_, true) => cost::LATTICE_KNOT.saturating_add(cost::CHEAP.saturating_mul(nv)),
+                (_, false) => cost::CLASS_KNOT.saturating_add(cost::CHEAP.saturating_mul(nv)),
+            };
+            if !budget.take(each) {
+                return Ok(None);
+            }
+            if m.knot == 0 {
+                m.sum.area += self.face_area(f, &mut el)?;
+                m.stencil = mesh.lattice_stencil(f);
+                m.knot = 1;
+                continue;
+            }
+            let pt = m.knot - 1;
+            let (b, _) = RULE7[pt];
+            let lp = match &m.stencil {
+                Some(st) => lattice_point(pos, st, &knots[pt]),
+                None => evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))?,
+            };
+            let h = lp
+                .mean_curvature()
+                .ok_or(HeightError::Collapsed { face: f as u32 })?
+                .abs();
+            if h > m.sum.max_abs_h {
+                m.sum.max_abs_h = h;
+            }
+            if h > m.sum.max_abs_h_interior {
+                let far = (0..pos.len()).all(|w| {
+                    self.unknown_of[w] != I::NONE || {
+                        let e = sub(pos[w], lp.position);
+                        dot(e, e) >= min_d2
                     }
+                });
+                if far {
+                    m.sum.max_abs_h_interior = h;
                 }
             }
+            if m.knot == RULE7.len() {
+                m.knot = 0;
+                m.face += 1;
+            } else {
+                m.knot += 1;
+            }
         }
-        Ok(HeightMeasures {
-            area,
-            max_abs_h: hmax,
-            max_abs_h_interior: hmax_in,
-        })
+        Ok(Some(m.sum))
     }
 
     /// The area of face `f` by the assembly's quadrature.

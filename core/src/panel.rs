@@ -23,11 +23,13 @@ use crate::classes::{ClassBuilder, ClassCounts, ClassError, StencilClasses};
 use crate::eval::{evaluate, EvalError};
 use crate::grid::{grid_from, Grid, GridError, MIN_SQUARES};
 use crate::height::{
-    HeightError, HeightFlow, HeightLayout, HeightMeasures, HeightOptions, HeightStep, HeightStorage,
+    HeightError, HeightFlow, HeightLayout, HeightMeasures, HeightMeasuring, HeightOptions,
+    HeightSetup, HeightStep, HeightStorage,
 };
-use crate::mesh::{ControlMesh, MeshError, MeshLayout, TagOptions};
+use crate::mesh::{ControlMesh, MeshBuild, MeshError, MeshLayout, TagOptions};
 use crate::scalar::{Scalar, Vec3};
 use crate::tables::StencilWorkspace;
+use crate::work::Budget;
 
 /// The sector angle of a panel's corners: the rectangle's right angle (what the class
 /// tables of [`add_panel_classes`] are made for).
@@ -168,7 +170,7 @@ impl<'a, T: Scalar> Panel<'a, T> {
     /// order of [`Grid::boundary_coordinates`]), in `storage`: the grid (interior: the
     /// Coons patch of the loop), the mesh with its corners tagged at right angles, and
     /// the solve with `classes` (which must hold the corners' neighbourhoods, made with
-    /// `opts.quadrature`).
+    /// `opts.quadrature`). A [`PanelJob`] run to the end of its setup in one call.
     pub fn new(
         grid: Grid,
         boundary: impl Fn(usize) -> Vec3<T>,
@@ -176,72 +178,13 @@ impl<'a, T: Scalar> Panel<'a, T> {
         opts: HeightOptions,
         storage: PanelStorage<'a, T>,
     ) -> Result<Self, PanelError> {
-        if grid.m < MIN_SQUARES || grid.n < MIN_SQUARES {
-            return Err(PanelError::Grid(GridError::TooSmall));
+        let mut job = PanelJob::start(grid, boundary, classes, opts, storage)?;
+        job.run(&mut Budget::unlimited(), JobPhase::Solve)?;
+        match job.state {
+            JobState::Solve(panel) => Ok(panel),
+            // Unreachable: the setup ran to its end or failed (returned above).
+            _ => Err(PanelError::Height(HeightError::Unfinished)),
         }
-        if !grid.mesh_layout().fits::<u16>() {
-            return Err(PanelError::Grid(GridError::TooLarge));
-        }
-        let l = PanelLayout::new(grid);
-        let PanelStorage {
-            u16s,
-            u8s,
-            u32s,
-            scalars,
-        } = storage;
-        for (buffer, needed, provided) in [
-            ("u16s", l.u16s(), u16s.len()),
-            ("u8s", l.u8s(), u8s.len()),
-            ("u32s", l.u32s(), u32s.len()),
-            ("scalars", l.scalars(), scalars.len()),
-        ] {
-            if provided < needed {
-                return Err(PanelError::Capacity {
-                    buffer,
-                    needed,
-                    provided,
-                });
-            }
-        }
-        let mut w: &mut [u16] = u16s;
-        let faces = split(&mut w, 3 * grid.faces());
-        let mesh_words = split(&mut w, l.mesh.words());
-        let height_indices = split(&mut w, l.height.indices());
-        let mut b: &mut [u8] = u8s;
-        let mesh_bytes = split(&mut b, l.mesh.bytes());
-        let mut o: &mut [u32] = u32s;
-        let height_offsets = split(&mut o, l.height.offsets());
-        let mut s: &mut [T] = scalars;
-        let positions = split(&mut s, 3 * grid.vertices());
-        let mesh_scalars = split(&mut s, l.mesh.scalars());
-        let height_scalars = split(&mut s, l.height.scalars());
-        let (positions, _) = positions.as_chunks_mut::<3>();
-        let (faces, _) = faces.as_chunks_mut::<3>();
-        grid_from(grid, boundary, positions, faces).map_err(PanelError::Grid)?;
-        let faces: &'a [[u16; 3]] = faces;
-        let corners = grid.corners();
-        let angles = corners.map(|c| (c, RIGHT_ANGLE));
-        let tags = TagOptions {
-            corners: &corners,
-            corner_angles: &angles,
-            ..TagOptions::default()
-        };
-        let mesh = ControlMesh::new(
-            positions,
-            faces,
-            mesh_words,
-            mesh_bytes,
-            mesh_scalars,
-            &tags,
-        )
-        .map_err(PanelError::Mesh)?;
-        let storage = HeightStorage {
-            indices: height_indices,
-            offsets: height_offsets,
-            scalars: height_scalars,
-        };
-        let flow = HeightFlow::new(mesh, classes, opts, storage)?;
-        Ok(Panel { grid, flow })
     }
 
     /// The grid.
@@ -350,6 +293,310 @@ impl<'a, T: Scalar> Panel<'a, T> {
             t = clamp(t + (ps[0] * ry - rx * ps[1]) / det, n);
         }
         Err(PanelError::NoPoint)
+    }
+}
+
+/// The phases of a [`PanelJob`], in order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum JobPhase {
+    /// Validating, linking and tagging the control mesh.
+    Mesh,
+    /// Building the Hessian's pattern.
+    Pattern,
+    /// Newton's steps.
+    Solve,
+    /// Area and curvature of the solved surface.
+    Measures,
+    /// Solved and measured.
+    Done,
+    /// Stopped by an error (every later call returns it again).
+    Failed,
+}
+
+/// What a call of [`PanelJob::advance`] left.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JobStatus {
+    /// More work remains: call again.
+    Running,
+    /// The panel is solved and measured.
+    Done,
+}
+
+enum JobState<'a, T: Scalar> {
+    Mesh {
+        build: MeshBuild<'a, T, u16>,
+        classes: &'a StencilClasses<'a, T>,
+        opts: HeightOptions,
+        storage: HeightStorage<'a, T, u16>,
+    },
+    Pattern(HeightSetup<'a, 'a, 'a, T, u16>),
+    Solve(Panel<'a, T>),
+    Measures(Panel<'a, T>, HeightMeasuring<T>),
+    Done(Panel<'a, T>, HeightMeasures<T>),
+    Failed(Option<Panel<'a, T>>, PanelError),
+}
+
+/// A panel job that runs in slices: each call of [`Self::advance`] does about as much
+/// work as its [`Budget`] allows (every phase is sliced: the mesh's tagging, the
+/// Hessian's pattern, each face's assembly, each conjugate-gradient iteration, each
+/// measured face and knot) and the next call resumes where it stopped. However the work
+/// is sliced, the job ends on the bits of one unlimited call, which are those of
+/// [`Panel::new`], [`Panel::solve`] and [`Panel::measures`].
+pub struct PanelJob<'a, T: Scalar> {
+    grid: Grid,
+    state: JobState<'a, T>,
+    max_steps: u32,
+    last: Option<HeightStep<T>>,
+}
+
+impl<'a, T: Scalar> PanelJob<'a, T> {
+    /// Checks the storage, lays the job out in it and builds the grid's control points
+    /// (the Coons patch of `boundary`, as [`Panel::new`]); the rest is
+    /// [`Self::advance`]'s. The solve takes at most `opts.max_steps` steps.
+    pub fn start(
+        grid: Grid,
+        boundary: impl Fn(usize) -> Vec3<T>,
+        classes: &'a StencilClasses<'a, T>,
+        opts: HeightOptions,
+        storage: PanelStorage<'a, T>,
+    ) -> Result<Self, PanelError> {
+        if grid.m < MIN_SQUARES || grid.n < MIN_SQUARES {
+            return Err(PanelError::Grid(GridError::TooSmall));
+        }
+        if !grid.mesh_layout().fits::<u16>() {
+            return Err(PanelError::Grid(GridError::TooLarge));
+        }
+        let l = PanelLayout::new(grid);
+        let PanelStorage {
+            u16s,
+            u8s,
+            u32s,
+            scalars,
+        } = storage;
+        for (buffer, needed, provided) in [
+            ("u16s", l.u16s(), u16s.len()),
+            ("u8s", l.u8s(), u8s.len()),
+            ("u32s", l.u32s(), u32s.len()),
+            ("scalars", l.scalars(), scalars.len()),
+        ] {
+            if provided < needed {
+                return Err(PanelError::Capacity {
+                    buffer,
+                    needed,
+                    provided,
+                });
+            }
+        }
+        let mut w: &mut [u16] = u16s;
+        let faces = split(&mut w, 3 * grid.faces());
+        let mesh_words = split(&mut w, l.mesh.words());
+        let height_indices = split(&mut w, l.height.indices());
+        let mut b: &mut [u8] = u8s;
+        let mesh_bytes = split(&mut b, l.mesh.bytes());
+        let mut o: &mut [u32] = u32s;
+        let height_offsets = split(&mut o, l.height.offsets());
+        let mut s: &mut [T] = scalars;
+        let positions = split(&mut s, 3 * grid.vertices());
+        let mesh_scalars = split(&mut s, l.mesh.scalars());
+        let height_scalars = split(&mut s, l.height.scalars());
+        let (positions, _) = positions.as_chunks_mut::<3>();
+        let (faces, _) = faces.as_chunks_mut::<3>();
+        grid_from(grid, boundary, positions, faces).map_err(PanelError::Grid)?;
+        let faces: &'a [[u16; 3]] = faces;
+        let build = MeshBuild::start(
+            positions,
+            faces,
+            mesh_words,
+            mesh_bytes,
+            mesh_scalars,
+            &corner_tags(grid, &mut [0; 4], &mut [(0, 0.0); 4]),
+        )
+        .map_err(PanelError::Mesh)?;
+        let storage = HeightStorage {
+            indices: height_indices,
+            offsets: height_offsets,
+            scalars: height_scalars,
+        };
+        Ok(PanelJob {
+            grid,
+            state: JobState::Mesh {
+                build,
+                classes,
+                opts,
+                storage,
+            },
+            max_steps: opts.max_steps,
+            last: None,
+        })
+    }
+
+    /// Works on the job while `budget` lasts: [`JobStatus::Done`] once the panel is
+    /// solved and measured (later calls do nothing). An error stops the job for good:
+    /// this call and every later one return it.
+    pub fn advance(&mut self, budget: &mut Budget) -> Result<JobStatus, PanelError> {
+        self.run(budget, JobPhase::Done)?;
+        Ok(if self.phase() == JobPhase::Done {
+            JobStatus::Done
+        } else {
+            JobStatus::Running
+        })
+    }
+
+    /// Works until the job reaches phase `stop` or `budget` runs out.
+    fn run(&mut self, budget: &mut Budget, stop: JobPhase) -> Result<(), PanelError> {
+        while self.phase() < stop {
+            let state = core::mem::replace(
+                &mut self.state,
+                JobState::Failed(None, PanelError::Height(HeightError::Unfinished)),
+            );
+            let (state, more) = self.next(state, budget);
+            self.state = state;
+            if let JobState::Failed(_, e) = &self.state {
+                return Err(*e);
+            }
+            if !more {
+                break;
+            }
+        }
+        if let JobState::Failed(_, e) = &self.state {
+            return Err(*e);
+        }
+        Ok(())
+    }
+
+    /// One phase's work from `state` within `budget`: the state after it, and whether
+    /// the phase ended (so the next may start in this call).
+    fn next(&mut self, state: JobState<'a, T>, budget: &mut Budget) -> (JobState<'a, T>, bool) {
+        let fail = |panel, e| (JobState::Failed(panel, e), false);
+        match state {
+            JobState::Mesh {
+                mut build,
+                classes,
+                opts,
+                storage,
+            } => {
+                let (mut corners, mut angles) = ([0; 4], [(0, 0.0); 4]);
+                let tags = corner_tags(self.grid, &mut corners, &mut angles);
+                match build.advance(budget, &tags) {
+                    Ok(false) => (
+                        JobState::Mesh {
+                            build,
+                            classes,
+                            opts,
+                            storage,
+                        },
+                        false,
+                    ),
+                    Ok(true) => match build.finish() {
+                        Ok(mesh) => match HeightSetup::start(mesh, classes, opts, storage) {
+                            Ok(setup) => (JobState::Pattern(setup), true),
+                            Err(e) => fail(None, e.into()),
+                        },
+                        Err(e) => fail(None, PanelError::Mesh(e)),
+                    },
+                    Err(e) => fail(None, PanelError::Mesh(e)),
+                }
+            }
+            JobState::Pattern(mut setup) => match setup.advance(budget) {
+                Ok(false) => (JobState::Pattern(setup), false),
+                Ok(true) => match setup.finish() {
+                    Ok(flow) => (
+                        JobState::Solve(Panel {
+                            grid: self.grid,
+                            flow,
+                        }),
+                        true,
+                    ),
+                    Err(e) => fail(None, e.into()),
+                },
+                Err(e) => fail(None, e.into()),
+            },
+            JobState::Solve(mut panel) => match panel.flow.advance(budget) {
+                Ok(None) => (JobState::Solve(panel), false),
+                Ok(Some(step)) => {
+                    self.last = Some(step);
+                    if panel.converged() {
+                        (JobState::Measures(panel, HeightMeasuring::new()), true)
+                    } else if panel.flow.steps() >= self.max_steps {
+                        let steps = panel.flow.steps();
+                        fail(Some(panel), PanelError::NotConverged { steps })
+                    } else {
+                        (JobState::Solve(panel), true)
+                    }
+                }
+                Err(e) => fail(Some(panel), e.into()),
+            },
+            JobState::Measures(panel, mut m) => match panel.flow.measure(&mut m, budget) {
+                Ok(None) => (JobState::Measures(panel, m), false),
+                Ok(Some(measures)) => (JobState::Done(panel, measures), true),
+                Err(e) => fail(Some(panel), e.into()),
+            },
+            done @ (JobState::Done(..) | JobState::Failed(..)) => (done, false),
+        }
+    }
+
+    /// The phase the job is in.
+    pub fn phase(&self) -> JobPhase {
+        match self.state {
+            JobState::Mesh { .. } => JobPhase::Mesh,
+            JobState::Pattern(_) => JobPhase::Pattern,
+            JobState::Solve(_) => JobPhase::Solve,
+            JobState::Measures(..) => JobPhase::Measures,
+            JobState::Done(..) => JobPhase::Done,
+            JobState::Failed(..) => JobPhase::Failed,
+        }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+
+    /// The panel, once its setup is done (from [`JobPhase::Solve`] on; after a failure of
+    /// the solve too, as the solve left it).
+    pub fn panel(&self) -> Option<&Panel<'a, T>> {
+        match &self.state {
+            JobState::Solve(p) | JobState::Measures(p, _) | JobState::Done(p, _) => Some(p),
+            JobState::Failed(p, _) => p.as_ref(),
+            _ => None,
+        }
+    }
+
+    /// Area and curvature of the solved surface, once [`JobPhase::Done`].
+    pub fn measures(&self) -> Option<HeightMeasures<T>> {
+        match &self.state {
+            JobState::Done(_, m) => Some(*m),
+            _ => None,
+        }
+    }
+
+    /// The last step taken, if any.
+    pub fn last_step(&self) -> Option<HeightStep<T>> {
+        self.last
+    }
+
+    /// The error that stopped the job, if one did.
+    pub fn error(&self) -> Option<PanelError> {
+        match &self.state {
+            JobState::Failed(_, e) => Some(*e),
+            _ => None,
+        }
+    }
+}
+
+/// The tags of a panel: its four corners, at right angles (the arrays are the caller's,
+/// for the options to borrow).
+fn corner_tags<'t>(
+    grid: Grid,
+    corners: &'t mut [u32; 4],
+    angles: &'t mut [(u32, f64); 4],
+) -> TagOptions<'t> {
+    *corners = grid.corners();
+    *angles = corners.map(|c| (c, RIGHT_ANGLE));
+    TagOptions {
+        corners: &corners[..],
+        corner_angles: &angles[..],
+        ..TagOptions::default()
     }
 }
 
@@ -515,6 +762,29 @@ mod tests {
         }
     }
 
+    /// The four arenas of a panel job on a grid, owned.
+    struct Arenas<T>(Vec<u16>, Vec<u8>, Vec<u32>, Vec<T>);
+
+    impl<T: Scalar> Arenas<T> {
+        fn new(g: Grid) -> Self {
+            let l = PanelLayout::new(g);
+            Arenas(
+                vec![0; l.u16s()],
+                vec![0; l.u8s()],
+                vec![0; l.u32s()],
+                vec![T::ZERO; l.scalars()],
+            )
+        }
+        fn storage(&mut self) -> PanelStorage<'_, T> {
+            PanelStorage {
+                u16s: &mut self.0,
+                u8s: &mut self.1,
+                u32s: &mut self.2,
+                scalars: &mut self.3,
+            }
+        }
+    }
+
     /// Whether `table` holds every corner neighbourhood of the `m x n` panel.
     fn covers(table: &StencilClasses<'_, f32>, m: usize, n: usize) -> bool {
         let g = Grid::new(m, n);
@@ -582,19 +852,8 @@ mod tests {
     }
 
     fn run<T: Scalar>(g: Grid, table: &StencilClasses<'_, T>) -> (Vec<[f64; 3]>, Vec<f64>) {
-        let l = PanelLayout::new(g);
-        let (mut a, mut b, mut c, mut d) = (
-            vec![0u16; l.u16s()],
-            vec![0u8; l.u8s()],
-            vec![0u32; l.u32s()],
-            vec![T::ZERO; l.scalars()],
-        );
-        let storage = PanelStorage {
-            u16s: &mut a,
-            u8s: &mut b,
-            u32s: &mut c,
-            scalars: &mut d,
-        };
+        let mut arenas = Arenas::<T>::new(g);
+        let storage = arenas.storage();
         let mut panel = Panel::new(
             g,
             |k| roof(k, g).map(T::from_f64),
@@ -668,19 +927,9 @@ mod tests {
     fn short_storage_is_a_capacity_error() {
         let t = Table::<f64>::new();
         let g = Grid::new(5, 5);
-        let l = PanelLayout::new(g);
-        let (mut a, mut b, mut c, mut d) = (
-            vec![0u16; l.u16s()],
-            vec![0u8; l.u8s()],
-            vec![0u32; l.u32s()],
-            vec![0.0f64; l.scalars() - 1],
-        );
-        let storage = PanelStorage {
-            u16s: &mut a,
-            u8s: &mut b,
-            u32s: &mut c,
-            scalars: &mut d,
-        };
+        let mut arenas = Arenas::<f64>::new(g);
+        arenas.3.pop();
+        let storage = arenas.storage();
         let table = t.table();
         let r = Panel::new(g, |k| roof(k, g), &table, HeightOptions::default(), storage);
         assert!(matches!(
@@ -690,5 +939,132 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    /// A job's end: control points, measures and steps, as bits.
+    type Ends = (Vec<u64>, [u64; 3], u32);
+
+    fn ends<T: Scalar>(positions: &[Vec3<T>], m: HeightMeasures<T>, steps: u32) -> Ends {
+        let bits = |x: T| x.to_f64().to_bits();
+        (
+            positions.iter().flatten().map(|&x| bits(x)).collect(),
+            [bits(m.area), bits(m.max_abs_h), bits(m.max_abs_h_interior)],
+            steps,
+        )
+    }
+
+    /// The roof `scale` times as steep, solved in one go (`units` `None`) or with `units`
+    /// per call; the ends, the calls taken, and the steps seen end (as bits).
+    fn sliced<T: Scalar>(
+        g: Grid,
+        table: &StencilClasses<'_, T>,
+        scale: f64,
+        units: Option<u32>,
+    ) -> (Ends, usize, Vec<[u64; 5]>) {
+        let bits = |s: &HeightStep<T>| {
+            [
+                u64::from(s.step),
+                s.area.to_f64().to_bits(),
+                s.max_change.to_f64().to_bits(),
+                u64::from(s.cg_iterations),
+                u64::from(s.halved),
+            ]
+        };
+        let mut arenas = Arenas::<T>::new(g);
+        let storage = arenas.storage();
+        let boundary = |k: usize| {
+            let p = roof(k, g);
+            [p[0], p[1], scale * p[2]].map(T::from_f64)
+        };
+        let opts = HeightOptions::default();
+        let Some(units) = units else {
+            let mut panel = Panel::new(g, boundary, table, opts, storage).unwrap();
+            let mut seen = Vec::new();
+            let steps = panel.solve(opts.max_steps, |s| seen.push(bits(s))).unwrap();
+            let m = panel.measures().unwrap();
+            return (ends(panel.mesh().positions(), m, steps), 1, seen);
+        };
+        let mut job = PanelJob::start(g, boundary, table, opts, storage).unwrap();
+        let (mut calls, mut seen, mut last) = (0, Vec::new(), None);
+        let mut phases = Vec::new();
+        loop {
+            calls += 1;
+            let status = job.advance(&mut Budget::units(units)).unwrap();
+            if job.last_step() != last {
+                last = job.last_step();
+                seen.push(bits(&last.unwrap()));
+            }
+            if phases.last() != Some(&job.phase()) {
+                phases.push(job.phase());
+            }
+            if status == JobStatus::Done {
+                break;
+            }
+            assert!(calls < 1_000_000);
+        }
+        // Done is for good.
+        assert_eq!(job.advance(&mut Budget::units(units)), Ok(JobStatus::Done));
+        let panel = job.panel().unwrap();
+        let steps = panel.flow().steps();
+        assert!(phases.windows(2).all(|w| w[0] < w[1]), "{phases:?}");
+        (
+            ends(panel.mesh().positions(), job.measures().unwrap(), steps),
+            calls,
+            seen,
+        )
+    }
+
+    #[test]
+    fn a_job_in_slices_ends_on_the_one_shot_bits() {
+        let (t32, t64) = (Table::<f32>::new(), Table::<f64>::new());
+        let (a, b) = (t32.table(), t64.table());
+        // The roof, and one steep enough to halve steps (the Armijo path resumes too).
+        for (g, scale) in [(Grid::new(6, 6), 1.0), (Grid::new(8, 8), 40.0)] {
+            let (one32, _, steps32) = sliced::<f32>(g, &a, scale, None);
+            let (one64, _, steps64) = sliced::<f64>(g, &b, scale, None);
+            for steps in [&steps32, &steps64] {
+                let halved = steps.iter().any(|s| s[4] == 1);
+                assert_eq!(halved, scale > 1.0, "scale {scale}: {steps:?}");
+            }
+            let mut calls = Vec::new();
+            for units in [0, 3, 40, 400, u32::MAX / 1000] {
+                let (e32, c32, h32) = sliced::<f32>(g, &a, scale, Some(units));
+                assert!(e32 == one32, "f32, {units} units: other bits");
+                let (e64, _, h64) = sliced::<f64>(g, &b, scale, Some(units));
+                assert!(e64 == one64, "f64, {units} units: other bits");
+                // A call short of a step's work sees every step end.
+                if units <= 400 {
+                    assert!(
+                        h32 == steps32 && h64 == steps64,
+                        "{units} units: other steps"
+                    );
+                }
+                calls.push(c32);
+            }
+            // Smaller slices, more calls; the largest budget does it all in one.
+            assert!(calls.windows(2).all(|w| w[0] > w[1]), "{calls:?}");
+            assert_eq!(calls.last(), Some(&1));
+        }
+    }
+
+    #[test]
+    fn a_failed_job_stays_failed() {
+        let t = Table::<f64>::new();
+        let table = t.table();
+        let g = Grid::new(4, 4);
+        let mut arenas = Arenas::<f64>::new(g);
+        let storage = arenas.storage();
+        let opts = HeightOptions {
+            max_steps: 1,
+            ..HeightOptions::default()
+        };
+        let mut job = PanelJob::start(g, |k| roof(k, g), &table, opts, storage).unwrap();
+        let e = Err(PanelError::NotConverged { steps: 1 });
+        assert_eq!(job.advance(&mut Budget::unlimited()), e);
+        assert_eq!(job.phase(), JobPhase::Failed);
+        assert_eq!(job.advance(&mut Budget::unlimited()), e);
+        // The solve's state is still there to inspect.
+        assert_eq!(job.panel().map(|p| p.flow().steps()), Some(1));
+        assert_eq!(job.measures(), None);
     }
 }

@@ -144,53 +144,88 @@ fn precondition<T: Scalar>(r: T, d: T) -> T {
     }
 }
 
-/// Solves `A x = b` from `x = 0` by Jacobi-preconditioned conjugate gradients until the
-/// residual is at most `tol` times `|b|` or `max_iter` iterations are done (then `x` is
-/// the last iterate, which for positive definite `A` still lowers `x^T A x / 2 - b^T x`).
-pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
-    a: &SymmetricMatrix<'_, T, I>,
-    b: &[T],
-    x: &mut [T],
-    work: CgWork<'_, T>,
-    tol: T,
+/// A conjugate-gradient solve between iterations: what [`Cg::start`] set up and each
+/// [`Cg::iterate`] carries to the next (the vectors live in the caller's [`CgWork`] and
+/// `x`), so a solve can be spread over many calls and still end on the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cg<T> {
+    bnorm: T,
+    goal: T,
+    rz: T,
+    rnorm: T,
+    iterations: u32,
     max_iter: u32,
-) -> Result<CgReport<T>, CgError> {
-    let n = a.order();
-    let CgWork { r, p, q } = work;
-    let diag = a.diagonal();
-    for i in 0..n {
-        x[i] = T::ZERO;
-        r[i] = b[i];
-    }
-    let bnorm = dot(b, b).sqrt();
-    if !bnorm.is_finite() {
-        return Err(CgError::NonFinite);
-    }
-    if bnorm == T::ZERO {
-        return Ok(CgReport {
+}
+
+impl<T: Scalar> Cg<T> {
+    /// Starts solving `A x = b` from `x = 0` by Jacobi-preconditioned conjugate gradients,
+    /// to a residual of at most `tol` times `|b|` or `max_iter` iterations.
+    pub fn start<I: MeshIndex>(
+        a: &SymmetricMatrix<'_, T, I>,
+        b: &[T],
+        x: &mut [T],
+        work: CgWork<'_, T>,
+        tol: T,
+        max_iter: u32,
+    ) -> Result<Self, CgError> {
+        let n = a.order();
+        let CgWork { r, p, .. } = work;
+        let diag = a.diagonal();
+        for i in 0..n {
+            x[i] = T::ZERO;
+            r[i] = b[i];
+        }
+        let bnorm = dot(b, b).sqrt();
+        if !bnorm.is_finite() {
+            return Err(CgError::NonFinite);
+        }
+        let mut rz = T::ZERO;
+        if bnorm != T::ZERO {
+            for i in 0..n {
+                p[i] = precondition(r[i], diag[i]);
+                rz += r[i] * p[i];
+            }
+        }
+        Ok(Cg {
+            bnorm,
+            goal: tol * bnorm,
+            rz,
+            rnorm: bnorm,
             iterations: 0,
-            relative_residual: T::ZERO,
-            converged: true,
-        });
+            max_iter,
+        })
     }
-    let goal = tol * bnorm;
-    let mut rz = T::ZERO;
-    for i in 0..n {
-        p[i] = precondition(r[i], diag[i]);
-        rz += r[i] * p[i];
+
+    /// Whether the solve has ended: the residual is small enough (or `b = 0`), or the
+    /// iterations are used up.
+    pub fn finished(&self) -> bool {
+        self.bnorm == T::ZERO || !(self.rnorm > self.goal && self.iterations < self.max_iter)
     }
-    let mut rnorm = bnorm;
-    let mut it = 0;
-    while rnorm > goal && it < max_iter {
+
+    /// One iteration (nothing once [`Self::finished`]).
+    pub fn iterate<I: MeshIndex>(
+        &mut self,
+        a: &SymmetricMatrix<'_, T, I>,
+        x: &mut [T],
+        work: CgWork<'_, T>,
+    ) -> Result<(), CgError> {
+        if self.finished() {
+            return Ok(());
+        }
+        let n = a.order();
+        let CgWork { r, p, q } = work;
+        let diag = a.diagonal();
         a.apply(p, q);
         let pq = dot(p, q);
         if pq.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
             if !pq.is_finite() {
                 return Err(CgError::NonFinite);
             }
-            return Err(CgError::NotPositiveDefinite { iteration: it });
+            return Err(CgError::NotPositiveDefinite {
+                iteration: self.iterations,
+            });
         }
-        let alpha = rz / pq;
+        let alpha = self.rz / pq;
         for i in 0..n {
             x[i] += alpha * p[i];
             r[i] -= alpha * q[i];
@@ -199,22 +234,54 @@ pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
         for i in 0..n {
             rz_new += r[i] * precondition(r[i], diag[i]);
         }
-        let beta = rz_new / rz;
-        rz = rz_new;
+        let beta = rz_new / self.rz;
+        self.rz = rz_new;
         for i in 0..n {
             p[i] = precondition(r[i], diag[i]) + beta * p[i];
         }
-        rnorm = dot(r, r).sqrt();
-        it += 1;
-        if !rnorm.is_finite() {
+        self.rnorm = dot(r, r).sqrt();
+        self.iterations += 1;
+        if !self.rnorm.is_finite() {
             return Err(CgError::NonFinite);
         }
+        Ok(())
     }
-    Ok(CgReport {
-        iterations: it,
-        relative_residual: rnorm / bnorm,
-        converged: rnorm <= goal,
-    })
+
+    /// How the solve stands (ended, once [`Self::finished`]).
+    pub fn report(&self) -> CgReport<T> {
+        if self.bnorm == T::ZERO {
+            return CgReport {
+                iterations: 0,
+                relative_residual: T::ZERO,
+                converged: true,
+            };
+        }
+        CgReport {
+            iterations: self.iterations,
+            relative_residual: self.rnorm / self.bnorm,
+            converged: self.rnorm <= self.goal,
+        }
+    }
+}
+
+/// Solves `A x = b` from `x = 0` by Jacobi-preconditioned conjugate gradients until the
+/// residual is at most `tol` times `|b|` or `max_iter` iterations are done (then `x` is
+/// the last iterate, which for positive definite `A` still lowers `x^T A x / 2 - b^T x`):
+/// [`Cg`] to its end in one call.
+pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
+    a: &SymmetricMatrix<'_, T, I>,
+    b: &[T],
+    x: &mut [T],
+    work: CgWork<'_, T>,
+    tol: T,
+    max_iter: u32,
+) -> Result<CgReport<T>, CgError> {
+    let CgWork { r, p, q } = work;
+    let mut cg = Cg::start(a, b, x, CgWork { r, p, q }, tol, max_iter)?;
+    while !cg.finished() {
+        cg.iterate(a, x, CgWork { r, p, q })?;
+    }
+    Ok(cg.report())
 }
 
 /// `a . b` in index order.
