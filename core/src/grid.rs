@@ -165,6 +165,53 @@ impl Grid {
     }
 }
 
+/// One cubic B-spline subdivision of a panel's boundary loop, side by side: `boundary`
+/// (the `2 (m + n)` control points of grid `g`, in the order of
+/// [`Grid::boundary_coordinates`]) becomes the loop of the grid with twice the squares
+/// per side, written into `out`, whose limit curve is the same (each side is a cubic
+/// B-spline with its ends interpolated, as Loop refinement treats a crease; corners
+/// stay). A new vertex point is `(l + 6 c + r) / 8` of its neighbours, an edge point the
+/// middle of its edge. Returns the refined grid.
+pub fn refine_loop<T: Scalar>(
+    g: Grid,
+    boundary: &[Vec3<T>],
+    out: &mut [Vec3<T>],
+) -> Result<Grid, GridError> {
+    let total = g.boundary_points();
+    if boundary.len() != total {
+        return Err(GridError::LoopLength {
+            needed: total,
+            given: boundary.len(),
+        });
+    }
+    if out.len() < 2 * total {
+        return Err(GridError::Capacity {
+            buffer: "loop",
+            needed: 2 * total,
+            provided: out.len(),
+        });
+    }
+    let corners = [0, g.m, g.m + g.n, 2 * g.m + g.n, total];
+    let (six, eighth, half) = (T::from_f64(6.0), T::from_f64(0.125), T::from_f64(0.5));
+    let mut at = 0;
+    for side in 0..4 {
+        let (a, b) = (corners[side], corners[side + 1]);
+        let p = |i: usize| boundary[(a + i) % total];
+        for i in 0..b - a {
+            out[at] = if i == 0 {
+                p(0)
+            } else {
+                let (l, c, r) = (p(i - 1), p(i), p(i + 1));
+                [0, 1, 2].map(|d| (l[d] + six * c[d] + r[d]) * eighth)
+            };
+            let (c, r) = (p(i), p(i + 1));
+            out[at + 1] = [0, 1, 2].map(|d| (c[d] + r[d]) * half);
+            at += 2;
+        }
+    }
+    Ok(Grid::new(2 * g.m, 2 * g.n))
+}
+
 /// Writes the grid spanning `boundary` (its `2 (m + n)` control points in the order of
 /// [`Grid::boundary_coordinates`]) into `positions` and `faces` (at least
 /// [`Grid::vertices`] and [`Grid::faces`] long; the first that many are written).
@@ -392,5 +439,57 @@ mod tests {
             grid(big, &rectangle(big, 1.0, 1.0), &mut p, &mut f16),
             Err(GridError::TooLarge)
         );
+    }
+
+    #[test]
+    fn a_refined_loop_keeps_its_limit_curve() {
+        // A wavy loop: each side's limit points (l + 4 c + r) / 6 at its control points,
+        // and the corners, are the refined loop's at the even points.
+        let g = Grid::new(5, 3);
+        let boundary: Vec<[f64; 3]> = (0..g.boundary_points())
+            .map(|k| {
+                let (i, j) = g.boundary_coordinates(k);
+                let (x, y) = (i as f64 / 5.0, j as f64 / 3.0);
+                [
+                    x + 0.03 * (7.0 * y).sin(),
+                    y,
+                    (3.0 * x).sin() * (2.0 * y).cos(),
+                ]
+            })
+            .collect();
+        let mut fine = vec![[0.0; 3]; 2 * boundary.len()];
+        let f = refine_loop(g, &boundary, &mut fine).unwrap();
+        assert_eq!(f, Grid::new(10, 6));
+        assert_eq!(fine.len(), f.boundary_points());
+        let corners = |g: Grid| [0, g.m, g.m + g.n, 2 * g.m + g.n];
+        let limit = |pts: &[[f64; 3]], g: Grid, k: usize| {
+            if corners(g).contains(&k) {
+                return pts[k];
+            }
+            let n = pts.len();
+            let (l, c, r) = (pts[(k + n - 1) % n], pts[k], pts[(k + 1) % n]);
+            [0, 1, 2].map(|d| (l[d] + 4.0 * c[d] + r[d]) / 6.0)
+        };
+        for k in 0..boundary.len() {
+            let (a, b) = (limit(&boundary, g, k), limit(&fine, f, 2 * k));
+            for d in 0..3 {
+                assert!((a[d] - b[d]).abs() < 1e-15, "point {k}: {a:?} {b:?}");
+            }
+        }
+        // The grid of the refined loop is the grid with twice the squares.
+        let (i, j) = f.boundary_coordinates(2 * (g.m + 1));
+        assert_eq!((i, j), (10, 2));
+        // Errors.
+        assert_eq!(
+            refine_loop(g, &boundary[1..], &mut fine),
+            Err(GridError::LoopLength {
+                needed: 16,
+                given: 15
+            })
+        );
+        assert!(matches!(
+            refine_loop(g, &boundary, &mut fine[1..]),
+            Err(GridError::Capacity { buffer: "loop", .. })
+        ));
     }
 }

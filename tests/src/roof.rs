@@ -171,30 +171,13 @@ pub fn job_loop(job: &RoofJob) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// One cubic B-spline subdivision of a panel's boundary loop, side by side (corners kept:
-/// what Loop refinement does to the boundary), so the limit curve is the same: the loop
-/// of the grid with twice the squares.
+/// One cubic B-spline subdivision of a panel's boundary loop (the core's
+/// [`soapfilm_core::grid::refine_loop`]), so the limit curve is the same: the loop of the
+/// grid with twice the squares.
 pub fn refine_loop(g: Grid, boundary: &[[f64; 3]]) -> (Grid, Vec<[f64; 3]>) {
-    let corners = [0, g.m, g.m + g.n, 2 * g.m + g.n];
-    let total = boundary.len();
-    let mut out = Vec::with_capacity(2 * total);
-    for s in 0..4 {
-        let (a, b) = (corners[s], if s == 3 { total } else { corners[s + 1] });
-        let p = |i: usize| boundary[(a + i) % total];
-        let k = b - a;
-        for i in 0..k {
-            let vertex = if i == 0 {
-                p(0)
-            } else {
-                let (l, c, r) = (p(i - 1), p(i), p(i + 1));
-                [0, 1, 2].map(|d| (l[d] + 6.0 * c[d] + r[d]) / 8.0)
-            };
-            let (c, r) = (p(i), p(i + 1));
-            out.push(vertex);
-            out.push([0, 1, 2].map(|d| (c[d] + r[d]) / 2.0));
-        }
-    }
-    (Grid::new(2 * g.m, 2 * g.n), out)
+    let mut out = vec![[0.0; 3]; 2 * boundary.len()];
+    let fine = soapfilm_core::grid::refine_loop(g, boundary, &mut out).expect("a panel's loop");
+    (fine, out)
 }
 
 /// Largest difference over two lists.
