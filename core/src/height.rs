@@ -458,6 +458,8 @@ pub struct HeightMeasuring<T> {
     sum: HeightMeasures<T>,
     /// The face's lattice, found with its area.
     stencil: Option<[LatticePoint; 12]>,
+    /// The knots' basis functions are in the flow's Hessian storage.
+    knots_stored: bool,
 }
 
 impl<T: Scalar> HeightMeasuring<T> {
@@ -472,6 +474,7 @@ impl<T: Scalar> HeightMeasuring<T> {
                 max_abs_h_interior: T::ZERO,
             },
             stencil: None,
+            knots_stored: false,
         }
     }
 }
@@ -622,31 +625,36 @@ fn point_geometry<T: Scalar>(xu: Vec3<T>, xv: Vec3<T>, wq: T) -> Option<PointGeo
     })
 }
 
-/// Estimated Cortex-M4F instructions of the solve's items of work (see [`Budget`];
-/// conservative, so a call's real work stays below its budget).
+/// Estimated Cortex-M4F instructions of the solve's items of work (see [`Budget`]): the
+/// largest item of each kind measured on QEMU's mps2-an386, rounded up
+/// (docs/experiments/time-slicing.md).
 pub mod cost {
-    /// A cheap pass over one element (a reset, a count, a copy).
+    /// A cheap pass over one element (a check, a count, an update).
     pub const CHEAP: u32 = 24;
+    /// Zeroing one element.
+    pub const ZERO: u32 = 4;
     /// One row of the Hessian's pattern (a 3-ring of the mesh, sorted).
-    pub const ROW: u32 = 60_000;
+    pub const ROW: u32 = 40_000;
     /// Assembling a box-spline face (seven points, folded once).
-    pub const LATTICE_FACE: u32 = 40_000;
+    pub const LATTICE_FACE: u32 = 25_000;
     /// Assembling one other face (its class stencils, graded points).
-    pub const CLASS_FACE: u32 = 250_000;
+    pub const CLASS_FACE: u32 = 120_000;
     /// Per nonzero of the Hessian's upper triangle, one conjugate-gradient iteration.
-    pub const CG_NONZERO: u32 = 16;
+    pub const CG_NONZERO: u32 = 28;
     /// Per unknown, one conjugate-gradient iteration (diagonal, four vector passes).
-    pub const CG_UNKNOWN: u32 = 80;
+    pub const CG_UNKNOWN: u32 = 100;
     /// Measuring the area of a box-spline face.
-    pub const LATTICE_AREA: u32 = 20_000;
+    pub const LATTICE_AREA: u32 = 8_000;
     /// Measuring the area of one other face.
-    pub const CLASS_AREA: u32 = 150_000;
-    /// One curvature knot of a box-spline face, with the interior test over `V` vertices
-    /// at [`CHEAP`] each on top.
-    pub const LATTICE_KNOT: u32 = 8_000;
+    pub const CLASS_AREA: u32 = 30_000;
+    /// One curvature knot of a box-spline face (the interior test, [`FAR`] per vertex, on
+    /// top).
+    pub const LATTICE_KNOT: u32 = 5_000;
     /// One curvature knot of another face (evaluated exactly: refined to a box-spline
     /// sub-patch).
     pub const CLASS_KNOT: u32 = 200_000;
+    /// Per control vertex, the interior test of a knot.
+    pub const FAR: u32 = 10;
 }
 
 /// A solve being set up: the Hessian's pattern is built one row per item of work, so a
@@ -947,7 +955,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             match self.phase {
                 StepPhase::Start => {
                     let n = self.layout.unknowns + self.layout.nonzeros;
-                    if !budget.take(cost::CHEAP.saturating_mul(n as u32)) {
+                    if !budget.take(cost::ZERO.saturating_mul(n as u32)) {
                         return Ok(None);
                     }
                     for x in self.diag.iter_mut() {
@@ -1006,7 +1014,8 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                         cg.iterate(&matrix, delta, work)
                             .map_err(HeightError::Solver)?;
                     }
-                    if !budget.take(cost::CHEAP.saturating_mul(self.layout.vertices as u32)) {
+                    let update = self.layout.vertices + 2 * self.layout.unknowns;
+                    if !budget.take(cost::CHEAP.saturating_mul(update as u32)) {
                         self.phase = StepPhase::Solve { area, cg };
                         return Ok(None);
                     }
@@ -1306,19 +1315,47 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
     /// [`HeightMeasuring`] to its end in one call.
     pub fn measures(&self) -> Result<HeightMeasures<T>, HeightError> {
         let mut m = HeightMeasuring::new();
+        let knots = knot_basis::<T>();
         loop {
-            if let Some(r) = self.measure(&mut m, &mut Budget::unlimited())? {
+            if let Some(r) = self.measure_with(&mut m, &mut Budget::unlimited(), &knots)? {
                 return Ok(r);
             }
         }
     }
 
     /// Works on the measures of `m` while `budget` lasts, one face's area or one knot's
-    /// curvature per item; the measures once all faces are done, `None` before.
+    /// curvature per item; the measures once all faces are done, `None` before. The
+    /// basis functions at the seven knots are kept in the Hessian's storage, which the
+    /// solve no longer needs (where it is large enough; else each call computes them),
+    /// so a call costs little beyond its items (a later step assembles it anew).
     pub fn measure(
+        &mut self,
+        m: &mut HeightMeasuring<T>,
+        budget: &mut Budget,
+    ) -> Result<Option<HeightMeasures<T>>, HeightError> {
+        const LEN: usize = 7 * 12 * 6;
+        if self.upper.len() < LEN {
+            let knots = knot_basis::<T>();
+            return self.measure_with(m, budget, &knots);
+        }
+        if !m.knots_stored {
+            let knots = knot_basis::<T>();
+            for (to, from) in self.upper.iter_mut().zip(knots.iter().flatten().flatten()) {
+                *to = *from;
+            }
+            m.knots_stored = true;
+        }
+        let (rows, _) = self.upper[..LEN].as_chunks::<6>();
+        let (knots, _) = rows.as_chunks::<12>();
+        self.measure_with(m, budget, knots)
+    }
+
+    /// [`Self::measure`] with the basis functions at the knots given.
+    fn measure_with(
         &self,
         m: &mut HeightMeasuring<T>,
         budget: &mut Budget,
+        knots: &[[[T; 6]; 12]],
     ) -> Result<Option<HeightMeasures<T>>, HeightError> {
         let mesh = &self.mesh;
         let pos = mesh.positions();
@@ -1326,20 +1363,14 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         let min_d2 = min_d * min_d;
         let mut el = Element::<T>::new();
         let nv = pos.len() as u32;
-        // The twelve basis functions with their derivatives at the seven knots (on the
-        // stack: a call's own).
-        let mut knots = [[[T::ZERO; 6]; 12]; 7];
-        for (pt, (b, _)) in RULE7.iter().enumerate() {
-            knots[pt] = boxspline::basis(T::from_f64(b[1]), T::from_f64(b[2]));
-        }
         while m.face < mesh.face_count() {
             let f = m.face;
             let lattice = mesh.is_lattice_face(f);
             let each = match (m.knot, lattice) {
                 (0, true) => cost::LATTICE_AREA,
                 (0, false) => cost::CLASS_AREA,
-                (_, true) => cost::LATTICE_KNOT.saturating_add(cost::CHEAP.saturating_mul(nv)),
-                (_, false) => cost::CLASS_KNOT.saturating_add(cost::CHEAP.saturating_mul(nv)),
+                (_, true) => cost::LATTICE_KNOT.saturating_add(cost::FAR.saturating_mul(nv)),
+                (_, false) => cost::CLASS_KNOT.saturating_add(cost::FAR.saturating_mul(nv)),
             };
             if !budget.take(each) {
                 return Ok(None);
@@ -1430,6 +1461,16 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         }
         Ok(area)
     }
+}
+
+/// The twelve box-spline basis functions with their derivatives at the seven knots of
+/// the degree-5 rule.
+fn knot_basis<T: Scalar>() -> [[[T; 6]; 12]; 7] {
+    let mut knots = [[[T::ZERO; 6]; 12]; 7];
+    for (pt, (b, _)) in RULE7.iter().enumerate() {
+        knots[pt] = boxspline::basis(T::from_f64(b[1]), T::from_f64(b[2]));
+    }
+    knots
 }
 
 /// The Hessian's weight at a point: `mu + (1 - mu) n_z^2` (see [`HeightFlow`]'s `mu`).

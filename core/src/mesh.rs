@@ -1176,25 +1176,25 @@ enum BuildStage {
     Done,
 }
 
-/// Estimated Cortex-M4F instructions per item of each stage (conservative: a call's
-/// real work stays below its budget).
+/// Estimated Cortex-M4F instructions per item of each stage: the largest item of each
+/// kind measured on QEMU's mps2-an386, rounded up (docs/experiments/time-slicing.md).
 mod cost {
     /// A cheap pass over one element (a reset, a check, a count).
-    pub const CHEAP: u32 = 24;
+    pub const CHEAP: u32 = 32;
     /// Matching one vertex's outgoing half-edges with their twins.
-    pub const MATCH: u32 = 4000;
+    pub const MATCH: u32 = 3000;
     /// Walking one vertex's fan.
     pub const FAN: u32 = 1500;
     /// Finding one of the caller's creases.
     pub const CREASE: u32 = 1500;
     /// One vertex's tag.
-    pub const TAG: u32 = 2000;
+    pub const TAG: u32 = 1000;
     /// One tagged vertex's sector gammas (soft-float `f64` trigonometry on the device).
     pub const GAMMAS: u32 = 40_000;
     /// Whether one face is regular (its corners' fans).
-    pub const REGULAR: u32 = 6000;
+    pub const REGULAR: u32 = 1500;
     /// Whether a face that is not regular is a crease lattice.
-    pub const CREASE_LATTICE: u32 = 60_000;
+    pub const CREASE_LATTICE: u32 = 15_000;
 }
 
 impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {

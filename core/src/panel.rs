@@ -526,7 +526,7 @@ impl<'a, T: Scalar> PanelJob<'a, T> {
                 }
                 Err(e) => fail(Some(panel), e.into()),
             },
-            JobState::Measures(panel, mut m) => match panel.flow.measure(&mut m, budget) {
+            JobState::Measures(mut panel, mut m) => match panel.flow.measure(&mut m, budget) {
                 Ok(None) => (JobState::Measures(panel, m), false),
                 Ok(Some(measures)) => (JobState::Done(panel, measures), true),
                 Err(e) => fail(Some(panel), e.into()),
