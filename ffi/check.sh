@@ -3,7 +3,7 @@
 #  1. include/soapfilm.h is what cbindgen makes of ffi/ now;
 #  2. the host C program (ffi/c/host.c) against the static library: the roof job's
 #     bits, sliced and in one call, an analytic plane in f64, every error code;
-#     prints "c-host: ok";
+#     prints "c-host: ok"; and the README's C example builds and runs;
 #  3. the C firmware (ffi/firmware) for the Cortex-M4F under QEMU's mps2-an386: the Rust
 #     firmware's roof job in a PLC-style loop, one bounded step per scan cycle; prints
 #     "c-firmware: grid G hash H cycles N max_cycle_instructions M", checks that H and
@@ -35,6 +35,14 @@ cc -std=c11 -O2 -Wall -Wextra -Werror -ffp-contract=off -Iinclude -Iffi/c ffi/c/
     "$target/release/libsoapfilm_ffi.a" -lm -lpthread -ldl -o "$out/host"
 "$out/host" | tee "$out/host.txt"
 grep -qx 'c-host: ok' "$out/host.txt" || fail "the host C program did not pass"
+# The README's complete example must build and run as printed.
+awk '/^## Using soapfilm from C/{f=1} f&&/^```c$/{c=1;next} c&&/^```$/{exit} c{print}' README.md \
+    >"$out/readme.c"
+[ -s "$out/readme.c" ] || fail "no C example in the README's 'Using soapfilm from C'"
+cc -std=c11 -O2 -Wall -Wextra -Werror -Iinclude "$out/readme.c" "$target/release/libsoapfilm_ffi.a" \
+    -lm -lpthread -ldl -o "$out/readme"
+"$out/readme" >"$out/readme.txt" || fail "the README's C example failed"
+grep -q '^steps [0-9]* area ' "$out/readme.txt" || fail "the README's C example printed no result"
 
 # The firmware against the Cortex-M4F static library (the staticlib alone: no cdylib
 # for bare metal).

@@ -18,6 +18,11 @@
 //! | [`Panel::solve`] | steps until converged | the above, [`PanelError::NotConverged`] |
 //! | [`Panel::measures`] | area and `max |H|` | [`PanelError::Height`] |
 //! | [`Panel::height_at`] | the surface's height over `(x, y)` | [`PanelError::Eval`], [`PanelError::NoPoint`] |
+//! | [`PanelJob::start`] | the storage checked and laid out, the grid built | as [`Panel::new`] |
+//! | [`PanelJob::advance`] | about a [`Budget`]'s work of the rest: mesh, pattern, steps, measures | as [`Panel::new`], [`Panel::solve`], [`Panel::measures`] |
+//!
+//! [`PanelJob`] is the same job in slices of bounded work, for a PLC scan or a
+//! low-priority task (the C interface's `step`); it ends on the same bits.
 
 use crate::classes::{ClassBuilder, ClassCounts, ClassError, StencilClasses};
 use crate::eval::{evaluate, EvalError};

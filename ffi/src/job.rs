@@ -49,6 +49,11 @@ impl Real for f64 {
     }
 }
 
+/// The f64 panel classes (for tests that run the core directly).
+pub fn f64_table() -> &'static StencilClasses<'static, f64> {
+    f64::classes()
+}
+
 /// Most refinements of a job's grid (`soapfilm_job_f32.level`).
 pub const SOAPFILM_MAX_LEVEL: u32 = 6;
 /// Most points of a job's loop.
