@@ -6,10 +6,10 @@
 //! atomically.
 
 use crate::progress::StepRow;
-use crate::solve::write_atomically;
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use soapfilm_io::atomic::write_atomically;
 use std::path::Path;
 use std::sync::Once;
 

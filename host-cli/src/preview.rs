@@ -6,16 +6,16 @@
 //! with a margin. Triangles are sorted by depth and painted back to front (painter's
 //! algorithm), each filled and outlined in its own colour, anti-aliased. Lighting is
 //! two-sided (a surface is seen from either side): `0.3 + 0.7 |n . l|` with the light
-//! above and to the left of the viewer. The colour is [`crate::surface`]'s diverging map
+//! above and to the left of the viewer. The colour is [`soapfilm_io::surface`]'s diverging map
 //! (blue negative, white zero, red positive) on a fixed physical scale: it saturates at
 //! `|H| = 1 / D`, with `D` the diagonal of the bounding box, so a minimal surface looks
 //! white and a deviation shows in proportion to its size, whatever the model's units.
 
-use crate::solve::write_atomically;
-use crate::surface::{curvature_colour_srgb, tessellate, Tessellation};
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::mesh::ControlMesh;
 use soapfilm_core::Scalar;
+use soapfilm_io::atomic::write_atomically;
+use soapfilm_io::surface::{curvature_colour_srgb, tessellate, Tessellation};
 use std::path::Path;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 

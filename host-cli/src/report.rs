@@ -9,8 +9,7 @@
 //! absolute and relative to the boundary's size (the `f64` run's), with each run's steps
 //! and convergence: what decides whether a device's `f32` result can be trusted.
 
-use crate::solve::{self, Job, Outcome};
-use crate::Precision;
+use crate::solve::{self, Job, Outcome, Precision};
 use anyhow::{anyhow, bail, Result};
 use serde_json::{json, Value};
 use soapfilm_core::mesh::ControlMesh;
@@ -378,26 +377,7 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
     job.quiet |= ex.quiet;
     let preview = ex.preview.as_deref().map(|p| (p, ex.preview_size));
     // The other precision's job: the same, without files and per-step output.
-    let other_job = ex.compare.then(|| Job {
-        model: job.model.clone(),
-        mesh: crate::obj::ObjMesh {
-            positions: job.mesh.positions.clone(),
-            faces: job.mesh.faces.clone(),
-        },
-        creases: job.creases.clone(),
-        corners: job.corners.clone(),
-        corner_angles: job.corner_angles.clone(),
-        concave_flatness: job.concave_flatness,
-        level: job.level,
-        coarse_to_fine: job.coarse_to_fine,
-        flow: job.flow,
-        tessellate: job.tessellate,
-        output: None,
-        control_mesh: None,
-        json: false,
-        quiet: true,
-        exact: None,
-    });
+    let other_job = ex.compare.then(|| job.quiet_copy());
     let main = run_precision(&job, precision, preview, other_job.as_ref())?;
     if !ex.compare_only {
         if json_out {
@@ -455,7 +435,7 @@ pub fn table_plot(path: &Path, rows: &[Value]) -> Result<()> {
         match series.iter_mut().find(|s| s.model == model) {
             Some(s) => s.ours.push((level, h)),
             None => {
-                let paper = crate::models::model(&model, 16)?.paper.to_vec();
+                let paper = soapfilm_models::paper::model(&model, 16)?.paper.to_vec();
                 series.push(crate::plot::TableSeries {
                     model,
                     ours: vec![(level, h)],

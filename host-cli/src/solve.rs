@@ -2,27 +2,27 @@
 //! core's flow, report in human text (stderr) or JSON Lines (stdout), write the surface.
 
 use crate::exit;
-use crate::obj::ObjMesh;
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use serde_json::json;
 use soapfilm_core::flow::{Flow, FlowLayout, FlowOptions};
 use soapfilm_core::mesh::{ControlMesh, MeshLayout, TagOptions};
 use soapfilm_core::refine::{refine, refined_size, Refinement};
 use soapfilm_core::tables::StencilWorkspace;
 use soapfilm_core::{evaluate, Scalar};
+use soapfilm_io::obj::ObjMesh;
+use soapfilm_models::initial::Initial;
+use soapfilm_models::Exact;
 use std::fmt::Display;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
-/// An analytic reference surface.
-pub struct Exact {
-    /// Distance from a point to the exact minimal surface.
-    pub distance: Box<dyn Fn([f64; 3]) -> f64>,
-    /// Distance of a point of the limit boundary to the exact boundary curve.
-    pub boundary_distance: Box<dyn Fn([f64; 3]) -> f64>,
-    /// Exact area.
-    pub area: f64,
+/// The scalar type a job runs in.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Precision {
+    /// Single precision, as on the devices.
+    F32,
+    /// Double precision: the host's reference.
+    F64,
 }
 
 /// What to solve and how.
@@ -59,6 +59,55 @@ pub struct Job {
     pub quiet: bool,
     /// Analytic reference, for the paper's analytic models.
     pub exact: Option<Exact>,
+}
+
+impl Job {
+    /// A job spanning `init`: level 0, the flow's default options, no files, no per-step
+    /// text. Every job starts here; the command line's `args` set the rest.
+    pub fn new(model: String, init: Initial, exact: Option<Exact>) -> Job {
+        Job {
+            model,
+            mesh: init.mesh,
+            creases: vec![],
+            corners: init.corners,
+            corner_angles: init.corner_angles,
+            concave_flatness: init.concave_flatness,
+            level: 0,
+            coarse_to_fine: false,
+            flow: FlowOptions::default(),
+            tessellate: 0,
+            output: None,
+            control_mesh: None,
+            json: false,
+            quiet: true,
+            exact,
+        }
+    }
+
+    /// The same surface and settings, without files, per-step output or the exact
+    /// reference: the job run again in the other precision by `--compare`.
+    pub fn quiet_copy(&self) -> Job {
+        Job {
+            model: self.model.clone(),
+            mesh: ObjMesh {
+                positions: self.mesh.positions.clone(),
+                faces: self.mesh.faces.clone(),
+            },
+            creases: self.creases.clone(),
+            corners: self.corners.clone(),
+            corner_angles: self.corner_angles.clone(),
+            concave_flatness: self.concave_flatness,
+            level: self.level,
+            coarse_to_fine: self.coarse_to_fine,
+            flow: self.flow,
+            tessellate: self.tessellate,
+            output: None,
+            control_mesh: None,
+            json: false,
+            quiet: true,
+            exact: None,
+        }
+    }
 }
 
 /// Refines `mesh` `level` times (extended Loop, tags kept) and hands the result to `f`;
@@ -279,10 +328,10 @@ pub fn run_with<T: Scalar + Display, R>(
         // the output files, so a failed run leaves none.
         let extra = finish(mesh)?;
         if let Some(out) = &job.output {
-            crate::output::write_surface_file(mesh, job.tessellate, out)?;
+            soapfilm_io::output::write_surface_file(mesh, job.tessellate, out)?;
         }
         if let Some(out) = &job.control_mesh {
-            crate::output::write_control_file(mesh, out)?;
+            soapfilm_io::output::write_control_file(mesh, out)?;
         }
         Ok(Outcome {
             summary,
@@ -412,40 +461,4 @@ fn distances<T: Scalar>(mesh: &ControlMesh<'_, T>, ex: &Exact) -> Result<(f64, f
         }
     }
     Ok((d, bd))
-}
-
-/// Writes the limit surface as OBJ: the welded tessellation (`n` samples per control
-/// edge, see [`crate::surface::tessellate`]) as `v`, `vn` and `f a//a` records; written
-/// to a temporary file and renamed, so a failure leaves nothing.
-pub fn write_obj<T: Scalar>(mesh: &ControlMesh<'_, T>, n: usize, path: &Path) -> Result<()> {
-    let t = crate::surface::tessellate(mesh, n)?;
-    write_atomically(path, crate::surface::obj_text(&t).as_bytes())
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> Result<()> {
-        let mut f = std::fs::File::create(&tmp)
-            .with_context(|| format!("{}: cannot create", tmp.display()))?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }

@@ -1,12 +1,12 @@
 //! `soapfilm table`: the paper's Table 4.1 — for each of the nine models and each level,
 //! our `max |H|` beside the paper's printed value, with steps and time.
 
-use crate::initial;
-use crate::models;
 use crate::solve::{self, Job};
 use anyhow::{anyhow, Result};
 use serde_json::json;
 use soapfilm_core::flow::FlowOptions;
+use soapfilm_models::initial;
+use soapfilm_models::paper;
 
 /// The table's default boundary control spacing: the catenoid's rings (radius 1) at 64
 /// control points.
@@ -17,7 +17,7 @@ pub const DEFAULT_SPACING: f64 = 2.0 * std::f64::consts::PI / 64.0;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Resolution {
     /// The same boundary control spacing for every analytic model: each gets
-    /// [`models::segments_for_spacing`] points per loop.
+    /// [`paper::segments_for_spacing`] points per loop.
     Spacing(f64),
     /// The same number of boundary control points per loop for every analytic model.
     Segments(usize),
@@ -26,13 +26,13 @@ pub enum Resolution {
 impl Resolution {
     /// `--segments` for model `name` (`None` for the data-file models).
     pub fn segments(self, name: &str) -> Result<Option<usize>> {
-        if models::boundary_loop_length(name).is_none() {
+        if paper::boundary_loop_length(name).is_none() {
             return Ok(None);
         }
         match self {
             Resolution::Segments(n) => Ok(Some(n)),
             Resolution::Spacing(h) => {
-                models::segments_for_spacing(name, h)
+                paper::segments_for_spacing(name, h)
                     .map(Some)
                     .ok_or_else(|| {
                         anyhow!(
@@ -55,7 +55,7 @@ pub fn run(
     json_out: bool,
 ) -> Result<Vec<serde_json::Value>> {
     let list: Vec<String> = if names.is_empty() {
-        models::NAMES.iter().map(|s| s.to_string()).collect()
+        paper::NAMES.iter().map(|s| s.to_string()).collect()
     } else {
         names.to_vec()
     };
@@ -79,25 +79,12 @@ pub fn run(
     for name in &list {
         let segments = resolution.segments(name).map_err(crate::exit::usage)?;
         for level in 0..=max_level {
-            let m = models::model(name, segments.unwrap_or(0)).map_err(crate::exit::usage)?;
+            let m = paper::model(name, segments.unwrap_or(0)).map_err(crate::exit::usage)?;
             let init = initial::build(&m.file, 40.0, name)?;
-            let job = Job {
-                model: name.clone(),
-                mesh: init.mesh,
-                creases: vec![],
-                corners: init.corners,
-                corner_angles: init.corner_angles,
-                concave_flatness: init.concave_flatness,
-                level,
-                coarse_to_fine,
-                flow,
-                tessellate: 0,
-                output: None,
-                control_mesh: None,
-                json: false,
-                quiet: true,
-                exact: m.exact,
-            };
+            let mut job = Job::new(name.clone(), init, m.exact);
+            job.level = level;
+            job.coarse_to_fine = coarse_to_fine;
+            job.flow = flow;
             let s = solve::run::<f64>(&job, "f64")?;
             let paper = m.paper.get(level as usize).copied();
             let row = json!({

@@ -1,40 +1,14 @@
 //! The `soapfilm` command from outside: output formats, options, and one clear error with
 //! a non-zero exit code (and nothing on stdout) for every bad input.
 
+mod common;
+
+use common::{bin, data, run, scratch, stdout_of, write_file};
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_soapfilm"))
-}
-
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../data")
-        .join(name)
-}
+use std::process::Output;
 
 fn tmp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("soapfilm-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().unwrap()
-}
-
-/// The stdout of a run that must have succeeded.
-fn stdout_of(args: &[&str]) -> String {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    write_file(&scratch("cli"), name, text)
 }
 
 /// The summary (last JSON line) of a run that must have succeeded; `what` names it in

@@ -2,20 +2,19 @@
 //! `host-cli/src/exit.rs` and the README); every failure is one `soapfilm: error:` line
 //! (clap's usage messages aside), nothing on stdout, and no output file.
 
+mod common;
+
+use common::{scratch, write_file};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::process::Command;
 
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("soapfilm-exit-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    scratch("exit")
 }
 
 fn file(name: &str, text: &str) -> PathBuf {
-    let p = dir().join(name);
-    std::fs::write(&p, text).unwrap();
-    p
+    write_file(&dir(), name, text)
 }
 
 /// Two boundary loops of `n` control points, radius 1, at `z = +-h`.

@@ -1,37 +1,15 @@
 //! File formats from outside: OBJ and glTF in and out, round trips of topology and tags,
 //! a second (Python) glTF reader, and one clear error per class of bad input file.
 
+mod common;
+
+use common::{fresh_scratch, ok, run, s};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_soapfilm"))
-}
+use std::process::Command;
 
 fn dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("soapfilm-formats-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().unwrap()
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "soapfilm {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    fresh_scratch(&format!("formats-{test}"))
 }
 
 /// The JSON summary (last stdout line) of `solve FILE --max-steps 0 --json`: what soapfilm

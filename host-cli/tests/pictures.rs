@@ -3,37 +3,18 @@
 //! f32 against f64 and flags non-convergence, `--quiet` and `--json` keep their streams,
 //! and `--points on-curve` makes the limit boundary pass through the given points.
 
+mod common;
+
+use common::{data, run, scratch, text, write_file};
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_soapfilm"))
-}
-
-fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../data")
-        .join(name)
-}
+use std::process::Output;
 
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("soapfilm-pictures-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    scratch("pictures")
 }
 
 fn tmp(name: &str, text: &str) -> PathBuf {
-    let p = dir().join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().unwrap()
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8(b.to_vec()).unwrap()
+    write_file(&dir(), name, text)
 }
 
 /// A closed loop of `n` points on a saddle-shaped curve, as OBJ `v` and `l` records.

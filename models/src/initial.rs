@@ -1,11 +1,11 @@
 //! Initial control meshes: a user's mesh as given, or one built from boundary loops (one
 //! loop: a disk, two loops: an annulus), with corners where the boundary has kinks.
 
-use crate::obj::{ObjFile, ObjMesh};
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
     annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size, SectorInterior,
 };
+use soapfilm_io::obj::{ObjFile, ObjMesh};
 
 /// A control mesh ready for tagging.
 pub struct Initial {

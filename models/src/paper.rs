@@ -14,11 +14,20 @@
 //! `O(kappa h^2)` in its first and last intervals (the helicoid's helix arcs on a uniform
 //! grid: 4.9e-3 at 32 segments, 1.2e-3 at 64; hence its grid graded toward the corners).
 
-use crate::obj::{ObjFile, ObjMesh};
-use crate::solve::Exact;
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{annulus, annulus_size};
+use soapfilm_io::obj::{ObjFile, ObjMesh};
 use std::f64::consts::PI;
+
+/// An analytic reference surface.
+pub struct Exact {
+    /// Distance from a point to the exact minimal surface.
+    pub distance: Box<dyn Fn([f64; 3]) -> f64>,
+    /// Distance of a point of the limit boundary to the exact boundary curve.
+    pub boundary_distance: Box<dyn Fn([f64; 3]) -> f64>,
+    /// Exact area.
+    pub area: f64,
+}
 
 /// One of the paper's models.
 pub struct Model {
@@ -113,7 +122,7 @@ fn data_file(name: &str) -> Result<ObjFile> {
         "palace" => include_str!("../../data/palace.obj"),
         other => bail!("no data file for model `{other}`"),
     };
-    crate::obj::parse_any(text).map_err(|e| anyhow!("data/{name}.obj: {e:#}"))
+    soapfilm_io::obj::parse_any(text).map_err(|e| anyhow!("data/{name}.obj: {e:#}"))
 }
 
 fn mesh_file(mesh: ObjMesh, corners: Vec<u32>) -> ObjFile {
@@ -143,8 +152,8 @@ fn norm(a: [f64; 3]) -> f64 {
 // ---------------------------------------------------------------------------------------
 // Fitting B-spline control points to curve points.
 
-// `crate::points::fit_open` / `fit_closed`: the core's `soapfilm_core::fit`, host-side.
-use crate::points::{fit_closed, fit_open};
+// `crate::on_curve::fit_open` / `fit_closed`: the core's `soapfilm_core::fit`, host-side.
+use crate::on_curve::{fit_closed, fit_open};
 
 // ---------------------------------------------------------------------------------------
 // Catenoid.

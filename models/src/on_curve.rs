@@ -6,20 +6,9 @@
 //! B-spline. Corners come from `# corners:` lines and from kinks of the polyline through
 //! the points (`--kink`).
 
-use crate::obj::ObjFile;
 use anyhow::{anyhow, Result};
 use soapfilm_core::fit::{self, FitError};
-
-/// What the points of `l` loops are.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum PointsMeaning {
-    /// Cubic B-spline control points of the boundary (the limit boundary passes near
-    /// them, through the corners only).
-    Control,
-    /// Points on the wanted boundary curve: control points are fitted so that the limit
-    /// boundary passes through every point.
-    OnCurve,
-}
+use soapfilm_io::obj::ObjFile;
 
 /// Control points of a closed loop whose limit passes through `curve`.
 pub fn fit_closed(curve: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, FitError> {
@@ -127,7 +116,7 @@ mod tests {
     fn fitted_file_interpolates_its_points_and_keeps_corners() {
         let text = "v 0 0 0\nv 1 0 0\nv 2 0.2 0\nv 2 1 0\nv 1 1.1 0\nv 0 1 0\nv -0.1 0.5 0\n\
                     # corners: 1\nl 1 2 3 4 5 6 7 1\n";
-        let file = crate::obj::parse_any(text).unwrap();
+        let file = soapfilm_io::obj::parse_any(text).unwrap();
         let out = fit_file(&file, 40.0, "t.obj").unwrap();
         assert_eq!(out.loops, vec![(0..7).collect::<Vec<u32>>()]);
         // Vertex 1 by directive (and a kink); the polyline turns by more than 40 degrees
@@ -150,7 +139,7 @@ mod tests {
     #[test]
     fn errors_name_file_loop_and_vertex() {
         let text = "v 0 0 0\nv 1 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3 4\n";
-        let file = crate::obj::parse_any(text).unwrap();
+        let file = soapfilm_io::obj::parse_any(text).unwrap();
         let e = match fit_file(&file, 0.0, "t.obj") {
             Err(e) => e.to_string(),
             Ok(_) => panic!("a repeated point must be an error"),
@@ -159,7 +148,7 @@ mod tests {
             e.contains("t.obj") && e.contains("loop 1") && e.contains("vertex 3"),
             "{e}"
         );
-        let faces = crate::obj::parse_any("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        let faces = soapfilm_io::obj::parse_any("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
         assert!(fit_file(&faces, 0.0, "m.obj").is_err());
     }
 }

@@ -1,6 +1,8 @@
 //! glTF 2.0 output: the limit surface (positions, normals, mean curvature, its colour map)
 //! and the control mesh with its tags, as `.glb` or as `.gltf` with a `.bin` side file.
 
+use crate::atomic::{write_atomically, write_pair};
+use crate::extension;
 use crate::surface::{curvature_colour_linear, curvature_scale, Tessellation};
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
@@ -329,12 +331,6 @@ fn glb(doc: &Value, bin: &[u8]) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// The lower-case extension of `path`.
-pub fn extension(path: &Path) -> Option<String> {
-    path.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-}
-
 /// The `.bin` side file written next to a `.gltf`.
 pub fn side_file(path: &Path) -> PathBuf {
     path.with_extension("bin")
@@ -358,7 +354,7 @@ fn uri_of(name: &str) -> String {
 /// complete, so a failure leaves neither.
 fn write(path: &Path, doc: Value, bin: Vec<u8>) -> Result<()> {
     match extension(path).as_deref() {
-        Some("glb") => crate::solve::write_atomically(path, &glb(&doc, &bin)?),
+        Some("glb") => write_atomically(path, &glb(&doc, &bin)?),
         Some("gltf") => {
             let side = side_file(path);
             let name = side
@@ -373,46 +369,6 @@ fn write(path: &Path, doc: Value, bin: Vec<u8>) -> Result<()> {
         }
         _ => bail!("{}: a glTF file must end in .glb or .gltf", path.display()),
     }
-}
-
-fn temp_of(path: &Path) -> Result<PathBuf> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    Ok(dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    )))
-}
-
-/// Writes two files so that either both appear (complete) or neither changes.
-fn write_pair(first: &Path, a: &[u8], second: &Path, b: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let (ta, tb) = (temp_of(first)?, temp_of(second)?);
-    let result = (|| -> Result<()> {
-        for (tmp, bytes) in [(&ta, a), (&tb, b)] {
-            let mut f = std::fs::File::create(tmp)
-                .with_context(|| format!("{}: cannot create", tmp.display()))?;
-            f.write_all(bytes)
-                .with_context(|| format!("{}: cannot write", tmp.display()))?;
-            f.sync_all()?;
-        }
-        std::fs::rename(&ta, first)
-            .with_context(|| format!("{}: cannot write", first.display()))?;
-        std::fs::rename(&tb, second)
-            .with_context(|| format!("{}: cannot write", second.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&ta);
-        let _ = std::fs::remove_file(&tb);
-    }
-    result
 }
 
 /// Writes the limit surface and the control mesh to `path` (`.glb` or `.gltf`).

@@ -1,5 +1,5 @@
-//! Reading the `solve` input by extension: OBJ control meshes (faces through tobj, with
-//! `l` crease chains and `# corners:` tags) or boundary loops, and glTF 2.0 meshes with tags.
+//! Reading the `solve` input by extension: OBJ control meshes (one line-numbered pass,
+//! with `l` crease chains and `# corners:` tags) or boundary loops, and glTF 2.0 meshes.
 
 use crate::obj::{self, ObjFile};
 use anyhow::{anyhow, bail, Context, Result};
@@ -23,7 +23,7 @@ pub struct Input {
 
 /// Reads `path` as glTF (`.gltf`, `.glb`) or OBJ (anything else).
 pub fn read_input(path: &Path) -> Result<Input> {
-    match crate::gltf_out::extension(path).as_deref() {
+    match crate::extension(path).as_deref() {
         Some("gltf" | "glb") => read_gltf(path),
         _ => read_obj(path),
     }
@@ -152,8 +152,8 @@ fn resolve_index(tok: &str, nv: usize, line: usize) -> Result<usize> {
     Ok(idx as usize)
 }
 
-/// The line-numbered pass over an OBJ face file: vertices, face records (to check and to
-/// name), crease chains, corners; and the text handed to tobj (comments and `l` removed).
+/// The line-numbered pass over an OBJ face file: vertices, face records, crease chains,
+/// corners and corner angles, in file numbering.
 struct ObjScan {
     positions: Vec<[f64; 3]>,
     /// Per `f` record: its line and file vertex indices.
@@ -166,8 +166,6 @@ struct ObjScan {
     corner_angles: Vec<(usize, usize, f64)>,
     /// The last `# concave-flatness:` line's value.
     concave_flatness: bool,
-    /// The text for tobj.
-    clean: String,
 }
 
 fn scan_obj(text: &str) -> Result<ObjScan> {
@@ -178,7 +176,6 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
         corners: vec![],
         corner_angles: vec![],
         concave_flatness: false,
-        clean: String::with_capacity(text.len()),
     };
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
@@ -200,13 +197,12 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
             if let Some(value) = rest.trim().strip_prefix("concave-flatness:") {
                 s.concave_flatness = crate::obj::parse_switch(value, line)?;
             }
-            s.clean.push('\n');
             continue;
         }
         let l = raw.split('#').next().unwrap_or("").trim();
         let mut it = l.split_whitespace();
-        let keep = match it.next() {
-            None => false,
+        match it.next() {
+            None => {}
             Some("v") => {
                 let toks: Vec<&str> = it.collect();
                 let mut x = [0.0f64; 4];
@@ -232,7 +228,6 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
                     bail!("line {line}: coordinate {} is not finite", k + 1);
                 }
                 s.positions.push(p);
-                true
             }
             Some("f") => {
                 let toks: Vec<&str> = it.collect();
@@ -247,7 +242,6 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
                     .map(|t| resolve_index(t, s.positions.len(), line))
                     .collect::<Result<Vec<_>>>()?;
                 s.faces.push((line, idx));
-                true
             }
             Some("l") => {
                 let idx = it
@@ -257,21 +251,16 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
                     bail!("line {line}: a crease chain needs at least 2 vertices");
                 }
                 s.chains.push((line, idx));
-                false
             }
-            Some("vt" | "vn" | "vp" | "o" | "g" | "s" | "usemtl" | "mtllib") => true,
+            Some("vt" | "vn" | "vp" | "o" | "g" | "s" | "usemtl" | "mtllib") => {}
             Some(other) => bail!("line {line}: unknown OBJ record `{other}`"),
-        };
-        if keep {
-            s.clean.push_str(l);
         }
-        s.clean.push('\n');
     }
     Ok(s)
 }
 
-/// A polygon of more than three vertices is fan-triangulated from its first vertex (as
-/// tobj does); that is only right when every fan triangle turns like the polygon.
+/// A polygon of more than three vertices is fan-triangulated from its first vertex; that
+/// is only right when every fan triangle turns like the polygon.
 fn check_fan(p: &[[f64; 3]], line: usize) -> Result<()> {
     let n = p.len();
     if n <= 3 {
@@ -315,52 +304,15 @@ fn read_obj(path: &Path) -> Result<Input> {
         let p: Vec<[f64; 3]> = idx.iter().map(|&i| scan.positions[i]).collect();
         check_fan(&p, *line).with_context(|| format!("{name}"))?;
     }
-    // Faces through tobj, fan-triangulated, in file order.
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: false,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    let (models, _) =
-        tobj::load_obj_buf(
-            &mut scan.clean.as_bytes(),
-            &opts,
-            |_| Ok(Default::default()),
-        )
-        .map_err(|e| anyhow!("{name}: {e}"))?;
-    // tobj numbers each model's vertices by first use; map its positions back to the
-    // file's vertex numbers (the first file vertex with those exact coordinates).
-    let mut by_position: HashMap<[u64; 3], u32> = HashMap::new();
-    for (i, &p) in scan.positions.iter().enumerate() {
-        by_position.entry(weld_key(p)).or_insert(i as u32);
-    }
+    // Faces fan-triangulated from their first vertex, in file order, each triangle
+    // remembering its `f` record's line.
     let mut faces: Vec<[u32; 3]> = vec![];
-    for m in &models {
-        let mp = &m.mesh.positions;
-        let to_file = |k: u32| -> Result<u32> {
-            let k = k as usize;
-            let p = [mp[3 * k], mp[3 * k + 1], mp[3 * k + 2]];
-            by_position
-                .get(&weld_key(p))
-                .copied()
-                .ok_or_else(|| anyhow!("{name}: tobj returned a vertex {p:?} not in the file"))
-        };
-        for t in m.mesh.indices.chunks_exact(3) {
-            faces.push([to_file(t[0])?, to_file(t[1])?, to_file(t[2])?]);
-        }
-    }
-    // Which `f` record (line) each triangle came from.
     let mut lines = vec![];
     for (line, idx) in &scan.faces {
-        lines.extend(std::iter::repeat_n(*line, idx.len() - 2));
-    }
-    if lines.len() != faces.len() {
-        bail!(
-            "{name}: tobj read {} triangles, the file's faces make {}",
-            faces.len(),
-            lines.len()
-        );
+        for k in 1..idx.len() - 1 {
+            faces.push([idx[0], idx[k], idx[k + 1]].map(|i| i as u32));
+            lines.push(*line);
+        }
     }
     let w = weld(&scan.positions, &faces);
     check_faces(&w.positions, &w.faces, |k| {
@@ -810,6 +762,38 @@ fn read_gltf(path: &Path) -> Result<Input> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn read_text(name: &str, text: &str) -> Result<Input> {
+        let path = std::env::temp_dir().join(format!("soapfilm-io-{}-{name}", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let r = read_obj(&path);
+        let _ = std::fs::remove_file(&path);
+        r
+    }
+
+    #[test]
+    fn obj_faces_are_read_in_the_one_pass_with_their_records_meaning() {
+        // Weights divide, `v/vt/vn` and negative indices resolve, a pentagon is a fan from
+        // its first vertex in file order, and a duplicate vertex welds into the first.
+        let text = "v 0 0 0\nv 2 0 0 2\nv 2 1 0\nv 1 2 0\nv 0 1 0\nv 1 0 0\nvt 0 0\nvn 0 0 1\n\
+                    o a\nf 1/1/1 2/1/1 3 4 -2\n";
+        let r = read_text("fan.obj", text)
+            .map_err(|e| format!("{e:#}"))
+            .unwrap();
+        assert_eq!(r.file.positions[1], [1.0, 0.0, 0.0]);
+        assert_eq!(r.file.faces, vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]);
+        // Vertex 6 equals vertex 2 once divided by its weight, and is on no face.
+        assert_eq!(r.dropped_vertices, 1);
+        // A face's line is the `f` record's, whichever fan triangle fails.
+        let bad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 2 2 0\n\nf 1 2 3\nf 1 3 4\n";
+        let e = read_text("bad.obj", bad)
+            .err()
+            .expect("a collinear face is an error");
+        assert!(
+            format!("{e:#}").contains("line 7: face 1: zero area"),
+            "{e:#}"
+        );
+    }
 
     #[test]
     fn welding_merges_equal_positions_and_drops_unused() {

@@ -1,7 +1,9 @@
 //! Output files chosen by extension (`.obj`, `.glb`, `.gltf`): the limit surface and the
 //! solved control mesh with its tags, and the check that no output overwrites an input.
 
-use crate::gltf_out::{self, extension, ControlOut};
+use crate::atomic::write_atomically;
+use crate::extension;
+use crate::gltf_out::{self, ControlOut};
 use crate::surface::tessellate;
 use anyhow::{bail, Result};
 use soapfilm_core::mesh::ControlMesh;
@@ -23,10 +25,18 @@ pub fn write_surface_file<T: Scalar>(
     path: &Path,
 ) -> Result<()> {
     match extension(path).as_deref() {
-        Some("obj") => crate::solve::write_obj(mesh, n, path),
+        Some("obj") => write_obj(mesh, n, path),
         Some("glb" | "gltf") => gltf_out::write_surface(&tessellate(mesh, n)?, path),
         _ => Err(unsupported(path)),
     }
+}
+
+/// Writes the limit surface as OBJ: the welded tessellation (`n` samples per control
+/// edge, see [`tessellate`]) as `v`, `vn` and `f a//a` records; written
+/// to a temporary file and renamed, so a failure leaves nothing.
+pub fn write_obj<T: Scalar>(mesh: &ControlMesh<'_, T>, n: usize, path: &Path) -> Result<()> {
+    let t = tessellate(mesh, n)?;
+    write_atomically(path, crate::surface::obj_text(&t).as_bytes())
 }
 
 /// Writes the control mesh of `mesh` with its tags (corners with their sector angles,
@@ -49,7 +59,7 @@ pub fn write_control_file<T: Scalar>(mesh: &ControlMesh<'_, T>, path: &Path) -> 
         );
     }
     match extension(path).as_deref() {
-        Some("obj") => crate::solve::write_atomically(path, control_obj_text(&c).as_bytes()),
+        Some("obj") => write_atomically(path, control_obj_text(&c).as_bytes()),
         Some("glb" | "gltf") => gltf_out::write_control(&c, path),
         _ => Err(unsupported(path)),
     }

@@ -1,7 +1,7 @@
 //! The strict Wavefront OBJ pass: boundary-loop files (`l` loops) and the models' own
 //! files, in file order with line-numbered errors; and the tag lines every OBJ reader shares
 //! (`# corners:`, `# corner-angles:`, `# concave-flatness:`). Face files from users go
-//! through `input` (tobj, welding).
+//! through [`crate::input`] (checks, welding).
 
 use anyhow::{bail, Context, Result};
 
@@ -34,10 +34,10 @@ pub struct ObjFile {
 /// Corner angles are accepted in `(0, MAX_CORNER_DEGREES)` degrees, in every format and
 /// on the command line: a boundary corner spans less than 360, a corner inside the mesh
 /// about 360 (the core takes `(0, 4 pi)`).
-pub(crate) const MAX_CORNER_DEGREES: f64 = 720.0;
+pub const MAX_CORNER_DEGREES: f64 = 720.0;
 
 /// Whether `d` degrees is an angle a corner can be given.
-pub(crate) fn is_corner_degrees(d: f64) -> bool {
+pub fn is_corner_degrees(d: f64) -> bool {
     d > 0.0 && d < MAX_CORNER_DEGREES
 }
 
