@@ -7,6 +7,7 @@ use soapfilm_core::mesh::TagOptions;
 use soapfilm_core::refine::Refinement;
 use soapfilm_core::tables::StencilWorkspace;
 use soapfilm_core::{evaluate, ControlMesh, Scalar};
+use soapfilm_models::paper::catenoid_a;
 use soapfilm_tests::*;
 
 /// A triangulated cylinder band: `n` points per ring, `rings` interior rings, every
@@ -117,22 +118,6 @@ fn area_never_increases() {
     }
 }
 
-/// The catenoid `r = a cosh(z / a)` through rings of radius `r0` at `z = +-h`.
-fn catenoid_a(r0: f64, h: f64) -> f64 {
-    // Larger root of a cosh(h / a) = r0 by bisection on [h / 1.2, r0].
-    let f = |a: f64| a * (h / a).cosh() - r0;
-    let (mut lo, mut hi) = (0.55 * r0, r0);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid) > 0.0 {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 /// Largest radial distance of the limit surface from the catenoid, at 7 points per face.
 fn catenoid_error(mesh: &ControlMesh<'_, f64>, a: f64) -> f64 {
     let mut worst: f64 = 0.0;
@@ -163,7 +148,7 @@ fn catenoid_error_shrinks_with_level() {
     let data = band(n, 3, rho, 0.5);
     let mut store = Store::<f64>::new(&data);
     let base = store.mesh(&TagOptions::default()).unwrap();
-    let a = catenoid_a(1.0, 0.5);
+    let a = catenoid_a();
     let mut errors = vec![];
     for level in 0..=2 {
         let e = with_refined(&base, Refinement::Loop, level, |m| {
@@ -324,7 +309,7 @@ fn conjugate_rows_remove_the_boundary_layer() {
     let rings = 5;
     let rho = 3.0 / (2.0 + (2.0 * std::f64::consts::PI / n as f64).cos());
     let rise = (1.0 / (rings + 1) as f64) / (2.0 * std::f64::consts::PI * rho / n as f64);
-    let a = catenoid_a(1.0, 0.5);
+    let a = catenoid_a();
     let mut errors = vec![];
     for turn in [0.5, soapfilm_core::boundary::conjugate_row_shift(rise)] {
         let data = band_turned(n, rings, rho, 0.5, turn);
@@ -358,7 +343,7 @@ fn anderson_acceleration_reaches_the_minimum_faster() {
     let n = 32;
     let rho = 3.0 / (2.0 + (2.0 * std::f64::consts::PI / n as f64).cos());
     let data = band(n, 3, rho, 0.5);
-    let a = catenoid_a(1.0, 0.5);
+    let a = catenoid_a();
     let mut results = vec![];
     for anderson in [0u8, 3] {
         let mut store = Store::<f64>::new(&data);
