@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Makes the pictures of README's "Pictures" section: a `--preview` of each of the paper's
-# nine models solved at level 2 (docs/pictures/<model>.png, 480x360), the convergence
-# plot of one run and the table plot of max |H| against level (docs/pictures/*.svg).
+# Makes the pictures of docs/results.md's "Pictures" section (the README shows one): a
+# `--preview` of each of the paper's nine models solved at level 2
+# (docs/pictures/<model>.png, 480x360), the convergence plot of one run and the table
+# plot of max |H| against level (docs/pictures/*.svg).
 # Run from anywhere: bash docs/make_pictures.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
