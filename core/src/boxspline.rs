@@ -1,5 +1,5 @@
 //! The quartic box spline: the twelve basis functions of a regular Loop patch and their
-//! first and second derivatives (MATH.md section 4, Stam 1998).
+//! first and second derivatives (`docs/design.md`, Box-spline patches; Stam 1998).
 
 use crate::scalar::Scalar;
 

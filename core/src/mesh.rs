@@ -268,10 +268,10 @@ impl MeshIndex for u16 {
 ///
 /// The three buffers handed to [`ControlMesh::new`] must hold at least [`Self::words`]
 /// indices (of the mesh's [`MeshIndex`] type), [`Self::bytes`] bytes and
-/// [`Self::scalars`] scalars. In bytes that is `I (3 F + V) + (V + 4 F) + T 3 F` for
-/// index size `I` and scalar size `T`, besides the caller's own positions (`3 V`
-/// scalars) and faces (`3 F` indices, borrowed, not copied): 40 bytes per face in `f64`
-/// with `u32` indices, 22 in `f32` with `u16`.
+/// [`Self::scalars`] scalars. In bytes that is `I (3 F + V) + (V + F + ceil(3 F / 8)) +
+/// T 3 F` for index size `I` and scalar size `T`, besides the caller's own positions
+/// (`3 V` scalars) and faces (`3 F` indices, borrowed, not copied): with `V` about
+/// `F / 2`, 40 bytes per face in `f64` with `u32` indices, 21 in `f32` with `u16`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MeshLayout {
     /// Number of vertices.
@@ -333,8 +333,8 @@ pub struct TagOptions<'t> {
     pub beta: Beta,
     /// Biermann's flatness modification at concave corners (corner sectors wider than
     /// [`crate::rules::CONCAVE_MIN_ANGLE`]): gives their limit a tangent plane, at the
-    /// price of signed basis functions there. Off by default; see the README's
-    /// "Concave corners" for what it does to the flow.
+    /// price of signed basis functions there. Off by default; see `docs/design.md`
+    /// (Concave corners) for what it does, `docs/results.md` for its effect on the flow.
     pub concave_flatness: bool,
 }
 
@@ -772,8 +772,8 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         out
     }
 
-    /// The 12 control vertices of regular face `f` in box-spline order (MATH.md §4:
-    /// the face is the lattice triangle `(4, 5, 8)`).
+    /// The 12 control vertices of regular face `f` in box-spline order
+    /// (`docs/design.md`, Box-spline patches: the face is the lattice triangle `(4, 5, 8)`).
     pub fn regular_stencil(&self, f: usize) -> [u32; 12] {
         let h0 = 3 * f as u32;
         let h1 = next(h0);

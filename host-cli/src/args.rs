@@ -76,7 +76,7 @@ pub struct FlowArgs {
     /// (concave): their limit gets a tangent plane (the plain rules leave it without one),
     /// at the price of signed basis functions there. Off by default: on the umbrella with
     /// the angles measured on its control mesh it helped from level 2 on and broke levels
-    /// 0 and 1 (see the README).
+    /// 0 and 1 (see docs/results.md, Concave corners).
     #[arg(long)]
     pub concave_flatness: bool,
     /// Refine the initial control mesh this many times (extended Loop) before the flow.

@@ -1,5 +1,5 @@
 //! Exit codes from outside: 0 success, 2 usage, 3 input, 4 solver failure (see
-//! `host-cli/src/exit.rs` and the README); every failure is one `soapfilm: error:` line
+//! `host-cli/src/exit.rs` and `docs/formats.md`, Exit codes); every failure is one `soapfilm: error:` line
 //! (clap's usage messages aside), nothing on stdout, and no output file.
 
 mod common;
