@@ -518,6 +518,46 @@ fn bad_input_files_get_one_clear_error() {
         &[&out],
     );
 
+    // Malformed documents that used to panic inside the gltf crates (exit 101) or be
+    // read as if valid: each is one error line, exit 3, for `solve` and `limit` alike.
+    type Change = fn(&mut Value);
+    let malformed: [(Change, &str); 5] = [
+        (
+            |d| d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(9),
+            "accessors 9 does not exist",
+        ),
+        (
+            |d| d["bufferViews"][0]["byteStride"] = json!(4),
+            "below the element size 12",
+        ),
+        (
+            |d| d["meshes"][0]["primitives"][0]["indices"] = json!(0),
+            "expected SCALAR",
+        ),
+        (
+            |d| d["accessors"][0]["bufferView"] = json!(4294967296u64),
+            "bufferViews 4294967296 does not exist",
+        ),
+        (
+            |d| d["asset"]["version"] = json!("1.0"),
+            "only glTF 2.0 is supported",
+        ),
+    ];
+    for (k, (change, needle)) in malformed.into_iter().enumerate() {
+        let mut doc = doc.clone();
+        change(&mut doc);
+        let file = d.join(format!("malformed-{k}.glb"));
+        std::fs::write(&file, glb_bytes(&doc, &bin)).unwrap();
+        for cmd in ["solve", "limit"] {
+            fails_with(
+                3,
+                &[cmd, s(&file), "-o", o][..if cmd == "solve" { 4 } else { 2 }],
+                &[needle],
+                &[&out],
+            );
+        }
+    }
+
     let bad_json = d.join("bad.gltf");
     std::fs::write(
         &bad_json,

@@ -311,7 +311,7 @@ fn document(surface: Option<&Tessellation>, control: &ControlOut<'_>) -> Result<
 }
 
 /// The binary glTF container: header, JSON chunk (space padded), BIN chunk (zero padded).
-fn glb(doc: &Value, bin: &[u8]) -> Result<Vec<u8>> {
+pub fn glb(doc: &Value, bin: &[u8]) -> Result<Vec<u8>> {
     let mut js = serde_json::to_vec(doc)?;
     while js.len() % 4 != 0 {
         js.push(b' ');

@@ -1,6 +1,7 @@
 //! Reading the `solve` input by extension: OBJ control meshes (one line-numbered pass,
 //! with `l` crease chains and `# corners:` tags) or boundary loops, and glTF 2.0 meshes.
 
+use crate::gltf_in::{det3, Document, IDENTITY};
 use crate::obj::{self, ObjFile};
 use anyhow::{anyhow, bail, Context, Result};
 use serde_json::Value;
@@ -367,179 +368,6 @@ fn read_obj(path: &Path) -> Result<Input> {
 // ---------------------------------------------------------------------------------------
 // glTF
 
-fn percent_decode(s: &str) -> String {
-    let b = s.as_bytes();
-    let hex = |c: u8| (c as char).to_digit(16);
-    let mut out = vec![];
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
-/// The bytes of every buffer, each at least its declared length (cut to it).
-fn load_buffers(path: &Path, g: &gltf::Gltf, sources: &mut Vec<PathBuf>) -> Result<Vec<Vec<u8>>> {
-    use base64::Engine as _;
-    let name = path.display();
-    let mut out = vec![];
-    for b in g.buffers() {
-        let i = b.index();
-        let data = match b.source() {
-            gltf::buffer::Source::Bin => g
-                .blob
-                .clone()
-                .ok_or_else(|| anyhow!("{name}: buffer {i}: the file has no binary chunk"))?,
-            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                let (_, payload) = uri.split_once(";base64,").ok_or_else(|| {
-                    anyhow!("{name}: buffer {i}: only base64 data URIs are supported")
-                })?;
-                base64::engine::general_purpose::STANDARD
-                    .decode(payload)
-                    .map_err(|e| anyhow!("{name}: buffer {i}: bad base64 data: {e}"))?
-            }
-            gltf::buffer::Source::Uri(uri) => {
-                let rel = percent_decode(uri);
-                if rel.contains("://") {
-                    bail!("{name}: buffer {i}: `{uri}` is not a local file");
-                }
-                let file = path.parent().unwrap_or(Path::new("")).join(&rel);
-                let data = std::fs::read(&file).map_err(|e| {
-                    anyhow!("{name}: buffer {i}: cannot read {}: {e}", file.display())
-                })?;
-                sources.push(file);
-                data
-            }
-        };
-        if data.len() < b.length() {
-            bail!(
-                "{name}: buffer {i}: holds {} bytes, the glTF declares {} (truncated?)",
-                data.len(),
-                b.length()
-            );
-        }
-        let mut data = data;
-        data.truncate(b.length());
-        out.push(data);
-    }
-    Ok(out)
-}
-
-type Matrix = [[f64; 4]; 4];
-
-fn mat_mul(a: &Matrix, b: &Matrix) -> Matrix {
-    // Column-major, as glTF: m[column][row].
-    let mut c = [[0.0; 4]; 4];
-    for col in 0..4 {
-        for row in 0..4 {
-            c[col][row] = (0..4).map(|k| a[k][row] * b[col][k]).sum();
-        }
-    }
-    c
-}
-
-const IDENTITY: Matrix = [
-    [1.0, 0.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0, 0.0],
-    [0.0, 0.0, 1.0, 0.0],
-    [0.0, 0.0, 0.0, 1.0],
-];
-
-fn det3(m: &Matrix) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[2][1] * m[1][2])
-        - m[1][0] * (m[0][1] * m[2][2] - m[2][1] * m[0][2])
-        + m[2][0] * (m[0][1] * m[1][2] - m[1][1] * m[0][2])
-}
-
-/// The meshes to read with their world matrices: the default scene's (else the first
-/// scene's, else every root node's) node tree, then meshes no node uses, untransformed.
-fn mesh_instances(g: &gltf::Gltf) -> Vec<(usize, Matrix, String)> {
-    fn visit(n: gltf::Node<'_>, parent: &Matrix, out: &mut Vec<(usize, Matrix, String)>) {
-        let local = n.transform().matrix().map(|c| c.map(f64::from));
-        let m = mat_mul(parent, &local);
-        if let Some(mesh) = n.mesh() {
-            out.push((mesh.index(), m, format!("node {}", n.index())));
-        }
-        for c in n.children() {
-            visit(c, &m, out);
-        }
-    }
-    let mut out = vec![];
-    let scene = g.default_scene().or_else(|| g.scenes().next());
-    match scene {
-        Some(s) => {
-            for n in s.nodes() {
-                visit(n, &IDENTITY, &mut out);
-            }
-        }
-        None => {
-            let children: HashSet<usize> = g
-                .nodes()
-                .flat_map(|n| n.children().map(|c| c.index()).collect::<Vec<_>>())
-                .collect();
-            for n in g.nodes().filter(|n| !children.contains(&n.index())) {
-                visit(n, &IDENTITY, &mut out);
-            }
-        }
-    }
-    let used: HashSet<usize> = out.iter().map(|(m, _, _)| *m).collect();
-    for m in g.meshes() {
-        if !used.contains(&m.index()) {
-            out.push((m.index(), IDENTITY, "no node".to_string()));
-        }
-    }
-    out
-}
-
-/// Checks that accessor `a` lies inside its buffer view and the view inside its buffer.
-fn check_accessor(a: &gltf::Accessor<'_>, buffers: &[Vec<u8>], what: &str) -> Result<()> {
-    if a.count() == 0 {
-        bail!("{what}: accessor {} has no elements", a.index());
-    }
-    let check_view = |v: gltf::buffer::View<'_>, start: usize, elem: usize, count: usize| {
-        let stride = v.stride().unwrap_or(elem);
-        let end = v.offset() + start + stride * (count - 1) + elem;
-        let blen = buffers[v.buffer().index()].len();
-        if v.offset() + v.length() > blen || end > v.offset() + v.length() {
-            bail!(
-                "{what}: accessor {} reads past the end of buffer view {} or buffer {} (truncated?)",
-                a.index(),
-                v.index(),
-                v.buffer().index()
-            );
-        }
-        Ok(())
-    };
-    if let Some(v) = a.view() {
-        check_view(v, a.offset(), a.size(), a.count())?;
-    }
-    if let Some(s) = a.sparse() {
-        let i = s.indices();
-        check_view(i.view(), i.offset(), i.index_type().size(), s.count())?;
-        let v = s.values();
-        check_view(v.view(), v.offset(), a.size(), s.count())?;
-    }
-    Ok(())
-}
-
-/// The `extras.soapfilm` object of a mesh, if any.
-fn soapfilm_extras(m: &gltf::Mesh<'_>, what: &str) -> Result<Option<Value>> {
-    let Some(raw) = m.extras() else {
-        return Ok(None);
-    };
-    let v: Value = serde_json::from_str(raw.get())
-        .map_err(|e| anyhow!("{what}: extras are not valid JSON: {e}"))?;
-    Ok(v.get("soapfilm").cloned())
-}
-
 fn index_list(v: &Value, what: &str) -> Result<Vec<u32>> {
     let arr = v
         .as_array()
@@ -555,19 +383,16 @@ fn index_list(v: &Value, what: &str) -> Result<Vec<u32>> {
 
 fn read_gltf(path: &Path) -> Result<Input> {
     let name = path.display();
-    let bytes = std::fs::read(path).with_context(|| format!("{name}: cannot read"))?;
-    let g = gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| anyhow!("{name}: not a valid glTF 2.0 file: {e}"))?;
     let mut sources = vec![path.to_path_buf()];
-    let buffers = load_buffers(path, &g, &mut sources)?;
+    let g = Document::read(path, &mut sources).map_err(|e| anyhow!("{name}: {e:#}"))?;
     let mut positions: Vec<[f64; 3]> = vec![];
     let mut faces: Vec<[u32; 3]> = vec![];
     let mut face_names: Vec<(String, usize)> = vec![];
     let mut tag_sets: Vec<(String, Value)> = vec![];
-    for (mi, matrix, via) in mesh_instances(&g) {
-        let mesh = g.meshes().nth(mi).expect("mesh index from the document");
+    let instances = g.mesh_instances().map_err(|e| anyhow!("{name}: {e:#}"))?;
+    for (mi, matrix, via) in instances {
         let what_mesh = format!("{name}: mesh {mi} ({via})");
-        let extras = soapfilm_extras(&mesh, &what_mesh)?;
+        let extras = g.soapfilm_extras(mi, &what_mesh)?;
         if extras
             .as_ref()
             .and_then(|e| e.get("role"))
@@ -578,42 +403,11 @@ fn read_gltf(path: &Path) -> Result<Input> {
             continue;
         }
         let mut read_any = false;
-        for prim in mesh.primitives() {
-            let what = format!("{what_mesh} primitive {}", prim.index());
-            use gltf::mesh::Mode;
-            let mode = prim.mode();
-            if !matches!(
-                mode,
-                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-            ) {
-                continue;
-            }
-            let pa = prim
-                .get(&gltf::Semantic::Positions)
-                .ok_or_else(|| anyhow!("{what}: no POSITION attribute"))?;
-            if pa.data_type() != gltf::accessor::DataType::F32
-                || pa.dimensions() != gltf::accessor::Dimensions::Vec3
-            {
-                bail!("{what}: POSITION is not float VEC3 (quantized positions are not supported)");
-            }
-            check_accessor(&pa, &buffers, &what)?;
-            if let Some(ia) = prim.indices() {
-                check_accessor(&ia, &buffers, &what)?;
-            }
-            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
-            let local: Vec<[f32; 3]> = reader
-                .read_positions()
-                .ok_or_else(|| anyhow!("{what}: POSITION cannot be read (truncated buffer?)"))?
-                .collect();
-            let index: Vec<u32> = match reader.read_indices() {
-                Some(i) => i.into_u32().collect(),
-                None if prim.indices().is_some() => {
-                    bail!("{what}: indices cannot be read (truncated buffer?)")
-                }
-                None => (0..local.len() as u32).collect(),
-            };
+        for prim in g.triangle_primitives(mi, &what_mesh)? {
+            let what = format!("{what_mesh} primitive {}", prim.index);
+            let (mode, local, index) = (prim.mode, prim.positions, prim.indices);
             let tris: Vec<[u32; 3]> = match mode {
-                Mode::Triangles => {
+                4 => {
                     if !index.len().is_multiple_of(3) {
                         bail!(
                             "{what}: {} indices is not a whole number of triangles",
@@ -622,7 +416,7 @@ fn read_gltf(path: &Path) -> Result<Input> {
                     }
                     index.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
                 }
-                Mode::TriangleStrip => (0..index.len().saturating_sub(2))
+                5 => (0..index.len().saturating_sub(2))
                     .map(|k| {
                         if k % 2 == 0 {
                             [index[k], index[k + 1], index[k + 2]]
@@ -831,11 +625,5 @@ mod tests {
             [1.0, 1.0, 0.0],
         ];
         assert!(check_fan(&dart, 1).is_err());
-    }
-
-    #[test]
-    fn percent_decoding() {
-        assert_eq!(percent_decode("a%20b.bin"), "a b.bin");
-        assert_eq!(percent_decode("100%"), "100%");
     }
 }

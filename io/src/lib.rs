@@ -10,6 +10,7 @@
 //! |---|---|
 //! | [`obj`] | the strict OBJ pass: boundary loops (`l`), the models' files, and the tag lines (`# corners:`, `# corner-angles:`, `# concave-flatness:`) |
 //! | [`input`] | a `solve` input by extension: OBJ face files (parsed once, welded, checked) and glTF 2.0 (`.gltf`, `.glb`) with tags in `extras` |
+//! | [`gltf_in`] | the glTF document and GLB container, every reference, type, stride and length checked before a byte is read |
 //!
 //! ## Out
 //!
@@ -21,6 +22,7 @@
 //! | [`atomic`] | writes through a temporary file and a rename, so a failure leaves nothing |
 
 pub mod atomic;
+pub mod gltf_in;
 pub mod gltf_out;
 pub mod input;
 pub mod obj;
