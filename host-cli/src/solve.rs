@@ -383,19 +383,8 @@ fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result
         for (b, _) in soapfilm_core::quadrature::RULE7 {
             let lp = evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))
                 .map_err(|e| anyhow!("{e}"))?;
-            let d = |a: [T; 3], c: [T; 3]| {
-                a[0].to_f64() * c[0].to_f64()
-                    + a[1].to_f64() * c[1].to_f64()
-                    + a[2].to_f64() * c[2].to_f64()
-            };
-            let (g11, g12, g22) = (d(lp.du, lp.du), d(lp.du, lp.dv), d(lp.dv, lp.dv));
-            let det = g11 * g22 - g12 * g12;
-            if det <= 0.0 || !det.is_finite() {
-                return Err(anyhow!("face {f}: the limit surface is degenerate"));
-            }
-            let n = lp.normal();
-            let h = ((d(lp.duu, n) * g22 - 2.0 * d(lp.duv, n) * g12 + d(lp.dvv, n) * g11)
-                / (2.0 * det))
+            let h = soapfilm_io::surface::mean_curvature(&lp)
+                .ok_or_else(|| anyhow!("face {f}: the limit surface is degenerate"))?
                 .abs();
             let p = lp.position.map(|c| c.to_f64());
             if h > out.all.0 {

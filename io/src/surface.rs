@@ -164,21 +164,22 @@ fn bounds(p: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
     (lo, hi)
 }
 
-/// Signed mean curvature of a limit point (in `f64`), `None` where the first fundamental
-/// form is degenerate or not finite. Meaningless at singular points (zero second
-/// derivatives there); callers handle those.
+/// Signed mean curvature of a limit point in `f64`: the core's
+/// [`LimitPoint::mean_curvature`] (the one formula) on the point's derivatives widened
+/// to `f64`, so an `f32` run's curvature is not rounded twice. `None` where the first
+/// fundamental form degenerates, the point is singular, or `H` is not finite.
 pub fn mean_curvature<T: Scalar>(lp: &LimitPoint<T>) -> Option<f64> {
     let f = |a: [T; 3]| a.map(|c| c.to_f64());
-    let (du, dv) = (f(lp.du), f(lp.dv));
-    let n = f(lp.normal());
-    let (g11, g12, g22) = (dot(du, du), dot(du, dv), dot(dv, dv));
-    let det = g11 * g22 - g12 * g12;
-    if det <= 0.0 || !det.is_finite() {
-        return None;
-    }
-    let h = (dot(f(lp.duu), n) * g22 - 2.0 * dot(f(lp.duv), n) * g12 + dot(f(lp.dvv), n) * g11)
-        / (2.0 * det);
-    h.is_finite().then_some(h)
+    let wide = LimitPoint {
+        position: f(lp.position),
+        du: f(lp.du),
+        dv: f(lp.dv),
+        duu: f(lp.duu),
+        duv: f(lp.duv),
+        dvv: f(lp.dvv),
+        singular: lp.singular,
+    };
+    wide.mean_curvature().filter(|h| h.is_finite())
 }
 
 /// The key of grid point `(i, j)` (`u = j / n`, `v = i / n`) of face `f`.
