@@ -3,7 +3,7 @@
 
 use crate::args::{BetaArg, MeshArgs};
 use crate::exit;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use soapfilm_core::mesh::{ControlMesh, MeshLayout, TagOptions};
 use soapfilm_core::{evaluate, vertex_limit, Beta, Scalar};
 use std::fmt::Display;
@@ -124,47 +124,12 @@ pub fn run_eval<T: Scalar + Display + std::str::FromStr>(
     let text = std::fs::read_to_string(points)
         .with_context(|| format!("{}: cannot read", points.display()))?;
     // Parse everything first: a bad line fails the run before anything is printed.
-    let mut pts = vec![];
-    for (i, raw) in text.lines().enumerate() {
-        let l = raw.split('#').next().unwrap_or("").trim();
-        if l.is_empty() {
-            continue;
-        }
-        let toks: Vec<&str> = l.split_whitespace().collect();
-        if toks.len() != 3 {
-            bail!("{}:{}: expected `face u v`", points.display(), i + 1);
-        }
-        let face: usize = toks[0]
-            .parse()
-            .with_context(|| format!("{}:{}: bad face number", points.display(), i + 1))?;
-        let u: T = toks[1]
-            .parse()
-            .map_err(|_| anyhow::anyhow!("{}:{}: bad u", points.display(), i + 1))?;
-        let v: T = toks[2]
-            .parse()
-            .map_err(|_| anyhow::anyhow!("{}:{}: bad v", points.display(), i + 1))?;
-        if face >= mesh.face_count() {
-            bail!(
-                "{}:{}: face {face} does not exist (the mesh has {} faces)",
-                points.display(),
-                i + 1,
-                mesh.face_count()
-            );
-        }
-        if !(u >= T::ZERO && v >= T::ZERO && u + v <= T::ONE) {
-            bail!(
-                "{}:{}: point ({}, {}) is outside the face (need u >= 0, v >= 0, u + v <= 1)",
-                points.display(),
-                i + 1,
-                toks[1],
-                toks[2]
-            );
-        }
-        pts.push((face, u, v, toks[1].to_string(), toks[2].to_string()));
-    }
+    let name = points.display().to_string();
+    let pts = soapfilm_io::points::parse_points::<T>(&text, &name, mesh.face_count())?;
     let mut lines = Vec::with_capacity(pts.len());
-    for (i, (face, u, v, _, _)) in pts.iter().enumerate() {
-        let lp = evaluate(mesh, *face, *u, *v)
+    for (i, p) in pts.iter().enumerate() {
+        let (face, u, v) = (p.face, p.u, p.v);
+        let lp = evaluate(mesh, face, u, v)
             .map_err(|e| anyhow::anyhow!("{}: point {}: {e}", points.display(), i + 1))?;
         let mut s = format!("{face} {u} {v}");
         let mut vecs = vec![lp.position, lp.du, lp.dv];

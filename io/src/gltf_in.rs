@@ -292,10 +292,20 @@ impl Document {
     /// caller adds the file's name).
     pub fn read(path: &Path, sources: &mut Vec<PathBuf>) -> Result<Document> {
         let bytes = std::fs::read(path).context("cannot read")?;
+        Self::from_bytes(&bytes, Some(path), sources)
+    }
+
+    /// Reads a document from its bytes; buffers in files are looked for beside `path`,
+    /// and refused when it is `None`.
+    pub fn from_bytes(
+        bytes: &[u8],
+        path: Option<&Path>,
+        sources: &mut Vec<PathBuf>,
+    ) -> Result<Document> {
         let (text, bin) = if bytes.starts_with(GLB_MAGIC) {
             glb_chunks(&bytes).map_err(|e| anyhow!("not a valid glTF 2.0 file: {e}"))?
         } else {
-            (bytes.as_slice(), None)
+            (bytes, None)
         };
         let json: Value = serde_json::from_slice(text)
             .map_err(|e| anyhow!("not a valid glTF 2.0 file: the JSON does not parse: {e}"))?;
@@ -322,7 +332,7 @@ impl Document {
 
     fn load_buffers(
         json: &Value,
-        path: &Path,
+        path: Option<&Path>,
         bin: Option<&[u8]>,
         sources: &mut Vec<PathBuf>,
     ) -> Result<Vec<Vec<u8>>> {
@@ -352,6 +362,9 @@ impl Document {
                     if rel.contains("://") {
                         bail!("{what}: `{uri}` is not a local file");
                     }
+                    let Some(path) = path else {
+                        bail!("{what}: `{uri}` is a file, and this document has no folder");
+                    };
                     let file = path.parent().unwrap_or(Path::new("")).join(&rel);
                     let data = std::fs::read(&file)
                         .map_err(|e| anyhow!("{what}: cannot read {}: {e}", file.display()))?;

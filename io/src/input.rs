@@ -289,10 +289,18 @@ fn check_fan(p: &[[f64; 3]], line: usize) -> Result<()> {
 fn read_obj(path: &Path) -> Result<Input> {
     let name = path.display();
     let text = std::fs::read_to_string(path).with_context(|| format!("{name}: cannot read"))?;
-    let sources = vec![path.to_path_buf()];
-    if !has_faces(&text) {
+    let mut input = obj_from_text(&text, &name.to_string())?;
+    input.sources = vec![path.to_path_buf()];
+    Ok(input)
+}
+
+/// Reads an OBJ text as [`read_input`] reads an OBJ file named `name` (for messages);
+/// `sources` is left empty.
+pub fn obj_from_text(text: &str, name: &str) -> Result<Input> {
+    let sources = vec![];
+    if !has_faces(text) {
         // Boundary loops: the strict reader, numbering as in the file.
-        let file = obj::parse_any(&text).with_context(|| format!("{name}"))?;
+        let file = obj::parse_any(text).with_context(|| name.to_string())?;
         return Ok(Input {
             file,
             creases: vec![],
@@ -300,7 +308,7 @@ fn read_obj(path: &Path) -> Result<Input> {
             dropped_vertices: 0,
         });
     }
-    let scan = scan_obj(&text).with_context(|| format!("{name}"))?;
+    let scan = scan_obj(text).with_context(|| name.to_string())?;
     for (line, idx) in &scan.faces {
         let p: Vec<[f64; 3]> = idx.iter().map(|&i| scan.positions[i]).collect();
         check_fan(&p, *line).with_context(|| format!("{name}"))?;
@@ -382,9 +390,18 @@ fn index_list(v: &Value, what: &str) -> Result<Vec<u32>> {
 }
 
 fn read_gltf(path: &Path) -> Result<Input> {
-    let name = path.display();
     let mut sources = vec![path.to_path_buf()];
+    let name = path.display().to_string();
     let g = Document::read(path, &mut sources).map_err(|e| anyhow!("{name}: {e:#}"))?;
+    let mut input = gltf_document(&g, &name)?;
+    input.sources = sources;
+    Ok(input)
+}
+
+/// Reads a glTF document as [`read_input`] reads a glTF file named `name` (for
+/// messages); `sources` is left empty.
+pub fn gltf_document(g: &Document, name: &str) -> Result<Input> {
+    let sources = vec![];
     let mut positions: Vec<[f64; 3]> = vec![];
     let mut faces: Vec<[u32; 3]> = vec![];
     let mut face_names: Vec<(String, usize)> = vec![];

@@ -10,6 +10,7 @@
 //! |---|---|
 //! | [`obj`] | the strict OBJ pass: boundary loops (`l`), the models' files, and the tag lines (`# corners:`, `# corner-angles:`, `# concave-flatness:`) |
 //! | [`input`] | a `solve` input by extension: OBJ face files (parsed once, welded, checked) and glTF 2.0 (`.gltf`, `.glb`) with tags in `extras` |
+//! | [`points`] | the `eval` points file: `face u v` lines |
 //! | [`gltf_in`] | the glTF document and GLB container, every reference, type, stride and length checked before a byte is read |
 //!
 //! ## Out
@@ -27,6 +28,7 @@ pub mod gltf_out;
 pub mod input;
 pub mod obj;
 pub mod output;
+pub mod points;
 pub mod surface;
 
 use std::path::Path;
