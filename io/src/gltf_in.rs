@@ -303,7 +303,7 @@ impl Document {
         sources: &mut Vec<PathBuf>,
     ) -> Result<Document> {
         let (text, bin) = if bytes.starts_with(GLB_MAGIC) {
-            glb_chunks(&bytes).map_err(|e| anyhow!("not a valid glTF 2.0 file: {e}"))?
+            glb_chunks(bytes).map_err(|e| anyhow!("not a valid glTF 2.0 file: {e}"))?
         } else {
             (bytes, None)
         };

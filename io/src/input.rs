@@ -311,7 +311,7 @@ pub fn obj_from_text(text: &str, name: &str) -> Result<Input> {
     let scan = scan_obj(text).with_context(|| name.to_string())?;
     for (line, idx) in &scan.faces {
         let p: Vec<[f64; 3]> = idx.iter().map(|&i| scan.positions[i]).collect();
-        check_fan(&p, *line).with_context(|| format!("{name}"))?;
+        check_fan(&p, *line).with_context(|| name.to_string())?;
     }
     // Faces fan-triangulated from their first vertex, in file order, each triangle
     // remembering its `f` record's line.
