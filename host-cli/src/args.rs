@@ -125,6 +125,11 @@ pub struct FlowArgs {
     /// Samples per control-face edge in the output.
     #[arg(long, default_value_t = 4)]
     pub tessellate: usize,
+    /// The most control vertices a job may have: the mesh built from boundary loops, and
+    /// the mesh after --level refinements (each about 1.1 KB in f64). Larger jobs are
+    /// refused before anything is built.
+    #[arg(long, value_name = "N", default_value_t = soapfilm_models::initial::DEFAULT_MAX_VERTICES)]
+    pub max_vertices: usize,
     /// JSON Lines on stdout: one object per step, then the summary.
     #[arg(long)]
     pub json: bool,
@@ -451,6 +456,7 @@ impl FlowArgs {
         job.control_mesh = self.control_mesh.clone();
         job.json = self.json;
         job.quiet = false;
+        job.max_vertices = self.max_vertices;
         Ok(job)
     }
 

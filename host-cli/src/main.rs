@@ -70,7 +70,8 @@ fn run(cli: Cli) -> Result<()> {
                     0.0,
                 ),
             };
-            let init = soapfilm_models::initial::build(&file, kink, &name).map_err(exit::input)?;
+            let init = soapfilm_models::initial::build_with(&file, kink, &name, flow.max_vertices)
+                .map_err(exit::input)?;
             let creases = [
                 read.creases,
                 args::parse_creases(&crease).map_err(exit::usage)?,

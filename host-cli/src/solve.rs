@@ -59,6 +59,9 @@ pub struct Job {
     pub quiet: bool,
     /// Analytic reference, for the paper's analytic models.
     pub exact: Option<Exact>,
+    /// The most control vertices the refined mesh may have (checked before anything is
+    /// built).
+    pub max_vertices: usize,
 }
 
 impl Job {
@@ -81,6 +84,7 @@ impl Job {
             json: false,
             quiet: true,
             exact,
+            max_vertices: soapfilm_models::initial::DEFAULT_MAX_VERTICES,
         }
     }
 
@@ -106,8 +110,30 @@ impl Job {
             json: false,
             quiet: true,
             exact: None,
+            max_vertices: self.max_vertices,
         }
     }
+}
+
+/// The control vertices of `mesh` after `level` Loop refinements: each adds a vertex per
+/// edge, and an edge splits in two while a face adds three (exact, without building it).
+fn refined_vertices(mesh: &ObjMesh, level: u32) -> u128 {
+    let mut edges = std::collections::HashSet::new();
+    for f in &mesh.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            edges.insert((a.min(b), a.max(b)));
+        }
+    }
+    let (mut v, mut e, mut f) = (
+        mesh.positions.len() as u128,
+        edges.len() as u128,
+        mesh.faces.len() as u128,
+    );
+    for _ in 0..level.min(40) {
+        (v, e, f) = (v + e, 2 * e + 3 * f, 4 * f);
+    }
+    v
 }
 
 /// Refines `mesh` `level` times (extended Loop, tags kept) and hands the result to `f`;
@@ -231,6 +257,15 @@ pub fn run_with<T: Scalar + Display, R>(
     finish: impl FnOnce(&ControlMesh<'_, T>) -> Result<R>,
 ) -> Result<Outcome<R>> {
     let start = Instant::now();
+    let vertices = refined_vertices(&job.mesh, job.level);
+    if vertices > job.max_vertices as u128 {
+        return Err(exit::input(anyhow!(
+            "{}: at level {} the control mesh would have {vertices} vertices, more than the limit of {} (--max-vertices raises it)",
+            job.model,
+            job.level,
+            job.max_vertices
+        )));
+    }
     let tags = TagOptions {
         creases: &job.creases,
         corners: &job.corners,
@@ -363,15 +398,57 @@ struct FaceCurvature {
     by_distance: [f64; 5],
 }
 
+/// The distance from a point to the nearest of a set of points, exactly as the brute
+/// force minimum over all of them, in about `O(sqrt n)` per query for points along
+/// curves: the points sorted by `x`, scanned outward from the query's `x` until the gap
+/// in `x` alone exceeds the best distance found.
+struct Nearest {
+    points: Vec<[f64; 3]>,
+}
+
+impl Nearest {
+    fn new(mut points: Vec<[f64; 3]>) -> Nearest {
+        points.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        Nearest { points }
+    }
+
+    fn distance(&self, p: [f64; 3]) -> f64 {
+        let d = |q: &[f64; 3]| {
+            let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+            (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+        };
+        // The computed distance is at least the x gap up to rounding; the margin keeps
+        // the nearest point inside the scan, so the minimum is the brute force one.
+        let beyond = |gap: f64, best: f64| gap > best * (1.0 + 1e-9);
+        let k = self.points.partition_point(|q| q[0] < p[0]);
+        let mut best = f64::INFINITY;
+        for q in &self.points[k..] {
+            if beyond(q[0] - p[0], best) {
+                break;
+            }
+            best = best.min(d(q));
+        }
+        for q in self.points[..k].iter().rev() {
+            if beyond(p[0] - q[0], best) {
+                break;
+            }
+            best = best.min(d(q));
+        }
+        best
+    }
+}
+
 /// `max |H|` at the seven degree-5 points of every control face (the paper's "Gaussian
 /// quadrature knots" of each triangle), over all faces and over points at least
 /// `INTERIOR_DISTANCE` (and each of [`PROFILE_DISTANCES`]) times the boundary's size from
 /// every fixed control point.
 fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result<FaceCurvature> {
-    let fixed: Vec<[f64; 3]> = (0..mesh.vertex_count() as u32)
-        .filter(|&v| !soapfilm_core::flow::is_free(mesh, v))
-        .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
-        .collect();
+    let fixed = Nearest::new(
+        (0..mesh.vertex_count() as u32)
+            .filter(|&v| !soapfilm_core::flow::is_free(mesh, v))
+            .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
+            .collect(),
+    );
     let size = size.to_f64();
     let min_d = soapfilm_core::flow::INTERIOR_DISTANCE * size;
     let mut out = FaceCurvature {
@@ -390,13 +467,7 @@ fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result
             if h > out.all.0 {
                 out.all = (h, p);
             }
-            let nearest = fixed
-                .iter()
-                .map(|q| {
-                    let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-                })
-                .fold(f64::INFINITY, f64::min);
+            let nearest = fixed.distance(p);
             if nearest >= min_d && h > out.interior.0 {
                 out.interior = (h, p);
             }
@@ -450,4 +521,35 @@ fn distances<T: Scalar>(mesh: &ControlMesh<'_, T>, ex: &Exact) -> Result<(f64, f
         }
     }
     Ok((d, bd))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_is_the_brute_force_minimum() {
+        // Points on a wavy ring and queries inside, on and outside it, with ties in x.
+        let ring: Vec<[f64; 3]> = (0..400)
+            .map(|i| {
+                let a = i as f64 * 0.0157;
+                [a.cos(), a.sin(), 0.2 * (3.0 * a).cos()]
+            })
+            .chain([[0.5, 0.0, 0.0], [0.5, 0.1, 0.0], [0.5, -0.3, 0.2]])
+            .collect();
+        let near = Nearest::new(ring.clone());
+        for k in 0..2000 {
+            let t = k as f64 * 0.731;
+            let p = [1.3 * t.sin(), 1.1 * (0.7 * t).cos(), 0.3 * (1.3 * t).sin()];
+            let brute = ring
+                .iter()
+                .map(|q| {
+                    let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(near.distance(p).to_bits(), brute.to_bits(), "query {p:?}");
+        }
+        assert_eq!(Nearest::new(vec![]).distance([0.0; 3]), f64::INFINITY);
+    }
 }

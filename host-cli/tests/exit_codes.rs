@@ -33,6 +33,20 @@ fn rings(h: f64, n: usize) -> String {
     s
 }
 
+/// One planar boundary loop of `n` control points on the unit circle.
+fn big_loop(n: usize) -> String {
+    let mut s = String::with_capacity(40 * n);
+    for i in 0..n {
+        let a = 2.0 * PI * i as f64 / n as f64;
+        s += &format!("v {} {} 0\n", a.cos(), a.sin());
+    }
+    s += "l";
+    for i in 0..=n {
+        s += &format!(" {}", i % n + 1);
+    }
+    s + "\n"
+}
+
 /// Runs `soapfilm args`, with `-o OUT.obj` added; checks the code, that stdout is empty
 /// and stderr one error line on failure, and that no output was written on failure.
 fn check(args: &[&str], want: i32, what: &str) {
@@ -80,6 +94,21 @@ fn success_usage_input_and_solver_failures_have_their_codes() {
     check(&["solve", "/no/such/file.obj"], 3, "missing file");
     check(&["solve", &closed], 3, "no boundary");
     check(&["solve", &nan], 3, "nan coordinate");
+    // Input too large for the limits: refused before anything is built (a loop of
+    // 100,000 points used to ask for 24 GB and abort; a level that multiplies the
+    // vertices past the limit).
+    let huge = file("huge.obj", &big_loop(100_000));
+    check(&["solve", &p(&huge)], 3, "loop of 100000 points");
+    check(
+        &["solve", &near, "--level", "9"],
+        3,
+        "level past the vertex limit",
+    );
+    check(
+        &["solve", &near, "--max-vertices", "100"],
+        3,
+        "explicit vertex limit",
+    );
     // Solver: a valid boundary whose film breaks (rings too far apart for a catenoid).
     check(&["solve", &far], 4, "film breaks");
 }

@@ -42,9 +42,27 @@ pub(crate) fn kinks(points: &[[f64; 3]], kink_deg: f64) -> Vec<usize> {
         .collect()
 }
 
+/// The most control vertices a job may have, by default: the initial mesh built from
+/// boundary loops, and the mesh after `--level` refinements (about 1.1 KB each in `f64`:
+/// 1.1 GB). Settable with `--max-vertices`.
+pub const DEFAULT_MAX_VERTICES: usize = 1_000_000;
+
 /// Builds the initial control mesh of `file`: its faces if it has any, else a disk or an
 /// annulus spanning its `l` loops. `kink_deg` turns control-polygon kinks into corners.
+/// At most [`DEFAULT_MAX_VERTICES`] vertices are built (see [`build_with`]).
 pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
+    build_with(file, kink_deg, name, DEFAULT_MAX_VERTICES)
+}
+
+/// [`build`], refusing before anything is allocated a disk or annulus of more than
+/// `max_vertices` control vertices (a boundary loop of `n` points spans a disk of about
+/// `n^2 / 12` of them).
+pub fn build_with(
+    file: &ObjFile,
+    kink_deg: f64,
+    name: &str,
+    max_vertices: usize,
+) -> Result<Initial> {
     if !file.faces.is_empty() {
         if !file.loops.is_empty() {
             bail!("{name}: holds both faces and boundary loops; give one or the other");
@@ -71,6 +89,25 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
         0 => bail!("{name}: no faces and no boundary loops (`l` records)"),
         k => bail!("{name}: {k} boundary loops; one (a disk) or two (an annulus) are supported"),
     }
+    let too_many = |loop_points: &str, vertices: usize| {
+        anyhow!(
+            "{name}: {loop_points} would span a control mesh of {vertices} vertices, more than the limit of {max_vertices} (--max-vertices raises it)"
+        )
+    };
+    let check = |vertices: usize, n: usize| {
+        if vertices > max_vertices {
+            return Err(too_many(
+                &format!("a boundary loop of {n} points"),
+                vertices,
+            ));
+        }
+        Ok(())
+    };
+    if loops.len() == 1 {
+        if let Some(sectors) = sector_count(loops[0].len()) {
+            check(disk_sectors_size(loops[0].len(), sectors).0, loops[0].len())?;
+        }
+    }
     let sectored = if loops.len() == 1 {
         // A smooth loop gets the harmonic interior, one with corners the radial one (see
         // `SectorInterior`).
@@ -90,6 +127,7 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
     } else if loops.len() == 1 {
         let n = loops[0].len();
         let (nv, nf) = disk_size(n);
+        check(nv, n)?;
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
         let b = disk(&loops[0], &mut p, &mut f).map_err(|e| anyhow!("{name}: {e}"))?;
@@ -119,6 +157,9 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
             / n as f64;
         let rings = ((len(sub(c1, c0)) / mean_edge).round() as usize).clamp(2, 64) - 1;
         let (nv, nf) = annulus_size(n, rings);
+        if nv > max_vertices {
+            return Err(too_many(&format!("two boundary loops of {n} points"), nv));
+        }
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
         let b = annulus(&loops[0], &loops[1], rings, &mut p, &mut f)
@@ -160,13 +201,19 @@ pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
     })
 }
 
+/// The lattice sectors a disk spanning a loop of `n` points is made of: 6, 5, 4 or 3,
+/// the first that divides `n` into pieces of at least 2 intervals.
+fn sector_count(n: usize) -> Option<usize> {
+    [6, 5, 4, 3]
+        .into_iter()
+        .find(|&s| n.is_multiple_of(s) && n / s >= 2)
+}
+
 /// A disk of 6, 5, 4 or 3 lattice sectors (no interior vertex of valence above 6) when
 /// the loop's size allows it and the interpolation does not fold.
 fn sector_disk(points: &[[f64; 3]], interior: SectorInterior) -> Option<ObjMesh> {
     let n = points.len();
-    let sectors = [6, 5, 4, 3]
-        .into_iter()
-        .find(|&s| n.is_multiple_of(s) && n / s >= 2)?;
+    let sectors = sector_count(n)?;
     let (nv, nf) = disk_sectors_size(n, sectors);
     let mut p = vec![[0.0f64; 3]; nv];
     let mut f = vec![[0u32; 3]; nf];
