@@ -13,6 +13,29 @@ pub const INPUT: u8 = 3;
 pub const SOLVER: u8 = 4;
 /// Exit code: anything else (an output file that cannot be written, an internal error).
 pub const OTHER: u8 = 1;
+/// Exit code: interrupted by SIGINT, SIGTERM or SIGHUP (128 + SIGINT's number, as
+/// shells report an interrupted command); what was being written is removed.
+pub const INTERRUPTED: i32 = 130;
+
+/// On SIGINT, SIGTERM and SIGHUP: remove what is being written (a temporary, or the
+/// files of an incomplete `.gltf` + `.bin` pair), say so in one line, exit with
+/// [`INTERRUPTED`]. Files completed before the signal stay: each is whole.
+pub fn on_interrupt_clean_up() {
+    // If the handler cannot be installed the default action stays: the process dies
+    // and may leave a temporary `.NAME.PID.tmp` beside an output.
+    let _ = ctrlc::set_handler(|| {
+        let writing = soapfilm_io::atomic::abandon_pending();
+        eprintln!(
+            "soapfilm: error: interrupted: the run was cut short{}",
+            if writing {
+                "; the file being written was removed"
+            } else {
+                ""
+            }
+        );
+        std::process::exit(INTERRUPTED);
+    });
+}
 
 /// Whose problem an error is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

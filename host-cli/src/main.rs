@@ -181,6 +181,7 @@ fn run(cli: Cli) -> Result<()> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    exit::on_interrupt_clean_up();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

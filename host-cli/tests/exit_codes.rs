@@ -112,3 +112,92 @@ fn success_usage_input_and_solver_failures_have_their_codes() {
     // Solver: a valid boundary whose film breaks (rings too far apart for a catenoid).
     check(&["solve", &far], 4, "film breaks");
 }
+
+/// A run cut short by SIGTERM (or SIGINT): exit 130, one line saying so, no output and
+/// no temporary left.
+#[test]
+fn an_interrupted_run_says_so_and_leaves_nothing() {
+    let d = scratch("exit-interrupt");
+    let out = d.join("cut.glb");
+    for signal in ["-TERM", "-INT"] {
+        let _ = std::fs::remove_file(&out);
+        let child = Command::new(env!("CARGO_BIN_EXE_soapfilm"))
+            .args(["example", "umbrella", "--level", "2", "-q", "-o"])
+            .arg(&out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The umbrella at level 2 takes seconds; the signal comes during the flow.
+        std::thread::sleep(std::time::Duration::from_millis(700));
+        let sent = Command::new("kill")
+            .arg(signal)
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(130), "{signal}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{signal}: {stderr}");
+        assert!(
+            stderr.starts_with("soapfilm: error: interrupted"),
+            "{stderr}"
+        );
+        let left: Vec<_> = std::fs::read_dir(&d).unwrap().collect();
+        assert!(left.is_empty(), "{signal}: left {left:?}");
+    }
+}
+
+/// A full disk: one error line, exit 1, neither the output nor a temporary left. Needs
+/// a small tmpfs (root, as in CI); elsewhere `/dev/full` shows the refusal of
+/// non-regular outputs only.
+#[test]
+fn a_full_disk_or_a_device_leaves_nothing() {
+    // `/dev/full` under an output's name: refused, and the device stays a device (as
+    // root, the rename of a temporary onto it would have replaced it).
+    let dev = scratch("exit-dev").join("full.glb");
+    let _ = std::fs::remove_file(&dev);
+    std::os::unix::fs::symlink("/dev/full", &dev).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_soapfilm"))
+        .args(["example", "catenoid", "-q", "-o"])
+        .arg(&dev)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("full.glb: exists and is not a regular file"),
+        "{stderr}"
+    );
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::metadata("/dev/full")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    let d = scratch("exit-full");
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=32k", "tmpfs"])
+        .arg(&d)
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("no tmpfs could be mounted: the full-disk case is not run here");
+        return;
+    }
+    let out = d.join("big.glb");
+    let o = Command::new(env!("CARGO_BIN_EXE_soapfilm"))
+        .args(["example", "catenoid", "--tessellate", "12", "-q", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    let _ = Command::new("umount").arg(&d).status();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("No space left on device"), "{stderr}");
+    assert!(left.is_empty(), "left {left:?}");
+}

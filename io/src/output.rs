@@ -111,6 +111,7 @@ pub fn check_outputs(inputs: &[PathBuf], outputs: &[&Path]) -> Result<()> {
     let mut seen: Vec<PathBuf> = vec![];
     for out in outputs {
         for f in files_written(out) {
+            crate::atomic::check_target(&f)?;
             let r = resolved(&f);
             if let Some(i) = ins.iter().position(|x| *x == r) {
                 bail!(
