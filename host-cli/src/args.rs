@@ -300,13 +300,14 @@ pub enum Command {
     },
 }
 
-/// Says on stderr when reading renumbered the file's vertices (merged or unused ones).
-pub fn note_welding(name: &str, dropped_vertices: usize) {
-    if dropped_vertices > 0 {
-        eprintln!(
-            "{name}: {dropped_vertices} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's"
-        );
-    }
+/// The note a run prints after it succeeded (unless `--quiet`) when reading renumbered the
+/// file's vertices (merged or unused ones).
+pub fn welding_note(name: &str, dropped_vertices: usize) -> Option<String> {
+    (dropped_vertices > 0).then(|| {
+        format!(
+            "soapfilm: note: {name}: {dropped_vertices} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's"
+        )
+    })
 }
 
 /// The file's corner angles, with the command line's replacing them vertex by vertex.
@@ -439,6 +440,7 @@ impl FlowArgs {
         exact: Option<Exact>,
         creases: Vec<[u32; 2]>,
         corners: &[u32],
+        notes: Vec<String>,
     ) -> Result<Job> {
         let mut job = Job::new(model, init, exact);
         job.creases = creases;
@@ -457,6 +459,7 @@ impl FlowArgs {
         job.json = self.json;
         job.quiet = false;
         job.max_vertices = self.max_vertices;
+        job.notes = notes;
         Ok(job)
     }
 

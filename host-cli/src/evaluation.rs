@@ -51,7 +51,7 @@ pub fn with_mesh<T: Scalar + Display>(
             "{name}: no faces{loops}: `limit` and `eval` need a control mesh"
         )));
     }
-    crate::args::note_welding(&name, read.dropped_vertices);
+    let note = crate::args::welding_note(&name, read.dropped_vertices);
     let creases = [
         read.creases,
         crate::args::parse_creases(&args.crease).map_err(exit::usage)?,
@@ -87,7 +87,11 @@ pub fn with_mesh<T: Scalar + Display>(
         &tags,
     )
     .map_err(|e| exit::input(anyhow::anyhow!("{name}: {e}")))?;
-    f(&mesh)
+    f(&mesh)?;
+    if let Some(n) = note {
+        eprintln!("{n}");
+    }
+    Ok(())
 }
 
 pub fn run_limit<T: Scalar + Display>(mesh: &ControlMesh<'_, T>) -> Result<()> {

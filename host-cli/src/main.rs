@@ -60,7 +60,9 @@ fn run(cli: Cli) -> Result<()> {
             flow.check_outputs(&read.sources).map_err(exit::usage)?;
             let file = read.file;
             let name = input.display().to_string();
-            args::note_welding(&name, read.dropped_vertices);
+            let notes = args::welding_note(&name, read.dropped_vertices)
+                .into_iter()
+                .collect();
             // Points on the curve: fit the control points; corners are decided on the
             // points (kinks included), so none are looked for on the fitted polygon.
             let (file, kink) = match points {
@@ -77,7 +79,7 @@ fn run(cli: Cli) -> Result<()> {
                 args::parse_creases(&crease).map_err(exit::usage)?,
             ]
             .concat();
-            let job = flow.job(name, init, None, creases, &corner)?;
+            let job = flow.job(name, init, None, creases, &corner, notes)?;
             report::run_job(job, flow.precision, &flow.extras(vec![input.clone()])?)
         }
         Command::Example {
@@ -93,7 +95,7 @@ fn run(cli: Cli) -> Result<()> {
             let m = soapfilm_models::model(&name, segments.unwrap_or(0)).map_err(exit::usage)?;
             let init =
                 soapfilm_models::initial::build(&m.file, 40.0, &name).map_err(exit::input)?;
-            let job = flow.job(name.clone(), init, m.exact, vec![], &[])?;
+            let job = flow.job(name.clone(), init, m.exact, vec![], &[], vec![])?;
             report::run_job(job, flow.precision, &flow.extras(vec![])?)?;
             if let Some(h) = m.paper.get(flow.level as usize).filter(|_| !flow.quiet) {
                 eprintln!(

@@ -386,6 +386,11 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
             eprintln!("{}", serde_json::to_string_pretty(&main.summary)?);
         }
     }
+    if !ex.quiet {
+        for n in &job.notes {
+            eprintln!("{n}");
+        }
+    }
     if let Some(path) = &ex.plot {
         let s = &main.summary;
         let size = s["boundary_size"].as_f64().unwrap_or(0.0);

@@ -62,6 +62,8 @@ pub struct Job {
     /// The most control vertices the refined mesh may have (checked before anything is
     /// built).
     pub max_vertices: usize,
+    /// Notes on the input, printed after the run succeeded unless quiet.
+    pub notes: Vec<String>,
 }
 
 impl Job {
@@ -85,6 +87,7 @@ impl Job {
             quiet: true,
             exact,
             max_vertices: soapfilm_models::initial::DEFAULT_MAX_VERTICES,
+            notes: vec![],
         }
     }
 
@@ -111,6 +114,7 @@ impl Job {
             quiet: true,
             exact: None,
             max_vertices: self.max_vertices,
+            notes: vec![],
         }
     }
 }

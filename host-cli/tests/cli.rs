@@ -1167,3 +1167,42 @@ fn the_curvature_profile_is_the_eval_commands_curvature() {
     // The profile falls away from the boundary (the crease boundary layer).
     assert!(profile[4].1 < 0.5 * profile[0].1, "{profile:?}");
 }
+
+/// A vertex on no face is dropped with a note: prefixed, after the run succeeded, not
+/// with `-q`, and never beside an error line.
+#[test]
+fn the_welding_note_is_prefixed_quiet_with_q_and_never_before_an_error() {
+    let fan = "v 0 0 0.1\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nv 5 5 5\n\
+               f 1 2 3\nf 1 3 4\nf 1 4 5\nf 1 5 2\n";
+    let square = tmp("isolated.obj", fan);
+    let closed = tmp(
+        "isolated-closed.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 9 9 9\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n",
+    );
+    let note = "soapfilm: note: ";
+    let o = run(&["solve", square.to_str().unwrap(), "--max-steps", "1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let last = err.lines().last().unwrap_or("");
+    assert!(
+        last.starts_with(note) && last.contains("1 vertices merged"),
+        "{err}"
+    );
+    let o = run(&["solve", square.to_str().unwrap(), "--max-steps", "1", "-q"]);
+    assert!(o.status.success() && o.stderr.is_empty(), "{:?}", o.stderr);
+    let o = run(&["limit", square.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && err.starts_with(note), "{err}");
+    // Failures after the reading: a closed mesh to solve, a corner that does not exist.
+    let failing = [
+        vec!["solve", closed.to_str().unwrap()],
+        vec!["limit", square.to_str().unwrap(), "--corner", "50"],
+    ];
+    for args in failing {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_ne!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("soapfilm: error: "), "{args:?}: {err}");
+    }
+}
