@@ -10,6 +10,7 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde_json::Value;
+use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 /// GLB magic, `glTF`.
@@ -28,6 +29,14 @@ const FLOAT: u64 = 5126;
 /// The most elements an accessor without a buffer view (all zeros) may have.
 const MAX_ZERO_ELEMENTS: u64 = 1 << 20;
 
+/// The most POSITION elements [`Document::triangle_primitives`] reads from one document
+/// in all, over every call: every primitive of every instance of a mesh counts, since
+/// each is read anew. Bounds what a small file that names one large accessor many times
+/// (from many primitives or many nodes) makes the reader allocate.
+pub const MAX_VERTICES: u64 = 1 << 22;
+/// The most indices (with `MAX_VERTICES`) read from one document in all.
+pub const MAX_INDICES: u64 = 3 << 22;
+
 /// A column-major 4x4 matrix, `m[column][row]`, as glTF stores it.
 pub type Matrix = [[f64; 4]; 4];
 
@@ -43,6 +52,8 @@ pub const IDENTITY: Matrix = [
 pub struct Document {
     json: Value,
     buffers: Vec<Vec<u8>>,
+    /// Positions and indices read so far (see [`MAX_VERTICES`]).
+    read: Cell<[u64; 2]>,
 }
 
 /// One triangle primitive: its positions (as stored) and its vertex indices, in the
@@ -325,7 +336,11 @@ impl Document {
             bail!("the file requires the extension {e}, which soapfilm does not read");
         }
         let buffers = Self::load_buffers(&json, path, bin, sources)?;
-        let doc = Document { json, buffers };
+        let doc = Document {
+            json,
+            buffers,
+            read: Cell::new([0, 0]),
+        };
         doc.check_views()?;
         Ok(doc)
     }
@@ -491,7 +506,9 @@ impl Document {
         }
     }
 
-    /// The triangle primitives of mesh `m` (points and lines are skipped).
+    /// The triangle primitives of mesh `m` (points and lines are skipped). Over all
+    /// calls, at most [`MAX_VERTICES`] positions and [`MAX_INDICES`] indices are read:
+    /// past them is an error.
     pub fn triangle_primitives(&self, m: usize, what: &str) -> Result<Vec<Primitive>> {
         let mesh = element(&self.json, "meshes", m);
         let mut out = vec![];
@@ -556,6 +573,21 @@ impl Document {
         if count == 0 {
             bail!("{what}: has no elements");
         }
+        // The document's budget: positions (VEC3) or indices.
+        let (slot, max, name) = if kind == "VEC3" {
+            (0, MAX_VERTICES, "vertices")
+        } else {
+            (1, MAX_INDICES, "indices")
+        };
+        let mut read = self.read.get();
+        if count > max - read[slot] {
+            bail!(
+                "{what}: {count} more elements would take the document past {max} {name} in all \
+                 (each primitive of each mesh instance counts)"
+            );
+        }
+        read[slot] += count;
+        self.read.set(read);
         let Some(vi) = reference(&self.json, acc, "bufferView", "bufferViews", &what)? else {
             // No view: all zeros (glTF 2.0, 3.6.2.3); their number is bounded here, as
             // a view's is by its buffer.
@@ -790,6 +822,43 @@ mod tests {
         let mut b = good;
         b[4..8].copy_from_slice(&1u32.to_le_bytes());
         assert!(format!("{:#}", read(&b).err().unwrap()).contains("GLB version 1"));
+    }
+
+    #[test]
+    fn one_large_accessor_named_many_times_is_refused_at_the_document_limit() {
+        // 822 bytes: 60 nodes instancing a mesh of 1048575 zero positions (no buffer
+        // view). Before the limit the reader took 27 s and 4.6 GB to refuse it.
+        let zeros = json!({"componentType": 5126, "count": 1048575, "type": "VEC3"});
+        let doc = json!({
+            "asset": {"version": "2.0"},
+            "nodes": vec![json!({"mesh": 0}); 60],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "accessors": [zeros],
+        });
+        let bytes = serde_json::to_vec(&doc).unwrap();
+        assert!(bytes.len() < 900);
+        let g = Document::from_bytes(&bytes, None, &mut vec![]).unwrap();
+        let e = match crate::input::gltf_document(&g, "z.gltf") {
+            Ok(_) => panic!("zero positions make no mesh"),
+            Err(e) => format!("{e:#}"),
+        };
+        assert!(
+            e.contains("node 4) primitive 0: POSITION: accessor 0: 1048575 more elements would take the document past 4194304 vertices"),
+            "{e}"
+        );
+        // The same through many primitives of one mesh, and for indices: three real
+        // positions, and 13 primitives of 1048575 zero indices each.
+        let (mut doc, bin) = fan();
+        doc["accessors"][1] = json!({"componentType": 5125, "count": 1048575, "type": "SCALAR"});
+        doc["meshes"][0]["primitives"] = json!(vec![
+            json!({"attributes": {"POSITION": 0}, "indices": 1});
+            13
+        ]);
+        let e = format!("{:#}", read(&glb(&doc, &bin)).err().unwrap());
+        assert!(
+            e.contains("primitive 12: indices: accessor 1: 1048575 more elements would take the document past 12582912 indices"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -404,7 +404,9 @@ pub fn gltf_document(g: &Document, name: &str) -> Result<Input> {
     let sources = vec![];
     let mut positions: Vec<[f64; 3]> = vec![];
     let mut faces: Vec<[u32; 3]> = vec![];
-    let mut face_names: Vec<(String, usize)> = vec![];
+    // Per face: its primitive (in `primitive_names`) and its number there.
+    let mut primitive_names: Vec<String> = vec![];
+    let mut face_names: Vec<(usize, usize)> = vec![];
     let mut tag_sets: Vec<(String, Value)> = vec![];
     let instances = g.mesh_instances().map_err(|e| anyhow!("{name}: {e:#}"))?;
     for (mi, matrix, via) in instances {
@@ -475,8 +477,9 @@ pub fn gltf_document(g: &Document, name: &str) -> Result<Input> {
             for (k, t) in tris.iter().enumerate() {
                 let t = if flip { [t[0], t[2], t[1]] } else { *t };
                 faces.push(t.map(|v| base + v));
-                face_names.push((what.clone(), k));
+                face_names.push((primitive_names.len(), k));
             }
+            primitive_names.push(what);
             read_any = true;
         }
         if read_any {
@@ -490,7 +493,10 @@ pub fn gltf_document(g: &Document, name: &str) -> Result<Input> {
     }
     let w = weld(&positions, &faces);
     check_faces(&w.positions, &w.faces, |k| {
-        format!("{}: triangle {}", face_names[k].0, face_names[k].1)
+        format!(
+            "{}: triangle {}",
+            primitive_names[face_names[k].0], face_names[k].1
+        )
     })?;
     let nv = w.positions.len() as u32;
     let mut corners = vec![];
