@@ -111,8 +111,43 @@ fn parse_index(tok: &str, nv: usize, line: usize) -> Result<u32> {
     Ok(idx as u32)
 }
 
+/// A boundary loop is a simple closed polygon: no vertex (nor two vertices at the same
+/// position) comes back later in the loop. (A loop that goes round the same few points
+/// again and again would be spanned by a disk of thousands of folded faces.) A point
+/// repeating the one just before it, or the last repeating the first, is left to the
+/// builders and the fitter, whose errors say which edge has no length.
+fn check_simple_loop(idx: &[u32], positions: &[[f64; 3]], line: usize) -> Result<()> {
+    let n = idx.len();
+    let mut seen = std::collections::HashMap::with_capacity(n);
+    for (k, &v) in idx.iter().enumerate() {
+        // Equal coordinates have equal keys (-0.0 and 0.0 are one).
+        let key = positions[v as usize].map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+        // The latest place of this point, and its vertex there.
+        let Some(&(j, first)) = seen.get(&key) else {
+            seen.insert(key, (k, v));
+            continue;
+        };
+        seen.insert(key, (k, v));
+        if k > j + 1 && !(j == 0 && k == n - 1) {
+            if first == v {
+                bail!(
+                    "line {line}: the boundary loop visits vertex {} twice",
+                    v + 1
+                );
+            }
+            bail!(
+                "line {line}: the boundary loop visits vertices {} and {}, which are the same point",
+                first + 1,
+                v + 1
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Parses OBJ text. Faces must be triangles; `l` records are closed boundary loops of
-/// B-spline control points (the last index may repeat the first); a comment line
+/// B-spline control points (the last index may repeat the first; no other point may
+/// repeat); a comment line
 /// `# corners: 3 7` marks vertices (1-based, as in `f` and `l`) as corners, and
 /// `# corner-angles: 3:90 7:120` gives corners their sector angles in degrees. `vt`, `vn`,
 /// `o`, `g`, `s`, `usemtl`, `mtllib` and other comments are ignored.
@@ -187,6 +222,7 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
                 if idx.len() < 3 {
                     bail!("line {line}: a boundary loop needs at least 3 points");
                 }
+                check_simple_loop(&idx, &positions, line)?;
                 loops.push(idx);
             }
             Some("vt" | "vn" | "vp" | "o" | "g" | "s" | "usemtl" | "mtllib") => {}
@@ -202,4 +238,38 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
         corner_angles,
         concave_flatness,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_boundary_loop_that_comes_back_to_a_point_is_refused() {
+        let square = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+        assert_eq!(
+            parse_any(&format!("{square}l 1 2 3 4 1\n")).unwrap().loops[0].len(),
+            4
+        );
+        let err = |t: &str| format!("{:#}", parse_any(t).err().expect("an error"));
+        assert_eq!(
+            err(&format!("{square}l 1 2 3 1 4\n")),
+            "line 5: the boundary loop visits vertex 1 twice"
+        );
+        assert_eq!(
+            err(&format!("{square}v 1 0 -0\nl 1 2 3 4 5\n")),
+            "line 6: the boundary loop visits vertices 2 and 5, which are the same point"
+        );
+        // A point on the one before it is the builders' and the fitter's to name.
+        assert!(parse_any(&format!("{square}l 1 2 2 2 3 4\n")).is_ok());
+        assert!(parse_any(&format!("{square}v 0 0 0\nl 1 2 3 4 5\n")).is_ok());
+        // 4 KB of a loop round three points 666 times: its disk took over five minutes to
+        // build (the sector disk's harmonic interior costs n^3 for n points).
+        let text = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nl {}\n", "1 2 3 ".repeat(666));
+        assert!(text.len() < 4100);
+        assert_eq!(
+            err(&text),
+            "line 4: the boundary loop visits vertex 1 twice"
+        );
+    }
 }
