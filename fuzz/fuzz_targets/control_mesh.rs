@@ -148,7 +148,7 @@ fn mesh<T: Scalar, I: MeshIndex>(spec: &MeshSpec, t: &TagSpec, short: (u8, u8), 
         let n = m.for_each_outgoing(v, |m, h| {
             assert_eq!(m.origin(h), v);
         });
-        assert!(n >= 1 && n <= soapfilm_core::MAX_VALENCE + 1);
+        assert!((1..=soapfilm_core::MAX_VALENCE + 1).contains(&n));
     }
     for f in 0..m.face_count() {
         if m.is_regular_face(f) {

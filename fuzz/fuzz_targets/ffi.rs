@@ -392,14 +392,14 @@ fn run<T: Api>(input: &Input) {
                     assert_eq!(s, SOAPFILM_ERROR_NULL_POINTER);
                 } else if s == SOAPFILM_OK {
                     assert_eq!(sized, SOAPFILM_OK);
-                    assert!(len >= need && (buf as usize) % align == 0);
+                    assert!(len >= need && (buf as usize).is_multiple_of(align));
                     assert_eq!(out.cast::<u8>(), buf);
                     ctx = out;
                     ctx_len = len;
                     converged = false;
                 } else {
                     assert!(is_error(s));
-                    if sized == SOAPFILM_OK && len >= need && (buf as usize) % align == 0 {
+                    if sized == SOAPFILM_OK && len >= need && (buf as usize).is_multiple_of(align) {
                         // Only the job's own checks in init can fail it, and the size
                         // query ran them.
                         assert!(

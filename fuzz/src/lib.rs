@@ -205,16 +205,6 @@ pub struct Tags {
 }
 
 impl TagSpec {
-    /// The tags for a mesh of `nv` vertices.
-    pub fn for_mesh(&self, nv: usize) -> Tags {
-        let (creases, corners, corner_angles) = self.tags(nv);
-        Tags {
-            creases,
-            corners,
-            corner_angles,
-        }
-    }
-
     /// The core's options over `t`.
     pub fn options<'t>(&self, t: &'t Tags) -> TagOptions<'t> {
         TagOptions {
@@ -226,8 +216,9 @@ impl TagSpec {
         }
     }
 
-    /// The tags, vertex numbers taken modulo `nv + 1` (so one past the end comes up).
-    pub fn tags(&self, nv: usize) -> (Vec<[u32; 2]>, Vec<u32>, Vec<(u32, f64)>) {
+    /// The tags for a mesh of `nv` vertices, vertex numbers taken modulo `nv + 1` (so
+    /// one past the end comes up).
+    pub fn for_mesh(&self, nv: usize) -> Tags {
         let m = nv as u32 + 1;
         let creases = self
             .creases
@@ -241,7 +232,7 @@ impl TagSpec {
             .take(64)
             .map(|&v| u32::from(v) % m)
             .collect();
-        let angles = self
+        let corner_angles = self
             .corner_angles
             .iter()
             .take(64)
@@ -250,7 +241,11 @@ impl TagSpec {
                 (u32::from(v) % m, a)
             })
             .collect();
-        (creases, corners, angles)
+        Tags {
+            creases,
+            corners,
+            corner_angles,
+        }
     }
 
     /// The interior weight asked for.
