@@ -1,0 +1,264 @@
+//! [`FlowLayout`]: the sizes of a flow's two arenas and the counts behind them, and
+//! [`Flow::new`], which carves the arenas into the parts' tables and fills them.
+
+use super::measures::boundary_size;
+use super::pattern::{row_columns, Pattern, ROW_CAPACITY};
+use super::sharing::{face_signature, find_class, Classes, Regular};
+use super::solve::Normals;
+use super::{Flow, FlowError, FlowOptions};
+use crate::eval::vertex_limit_stencil;
+use crate::mesh::{ControlMesh, NONE};
+use crate::region::REGION_VERTICES;
+use crate::scalar::Scalar;
+use crate::tables::{StencilWorkspace, STENCIL_CLASSES};
+
+/// Sizes of the two arenas a flow needs, and the counts behind them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct FlowLayout {
+    /// Control vertices.
+    pub vertices: usize,
+    /// Free (interior) control vertices: the unknowns.
+    pub unknowns: usize,
+    /// Faces that are one regular patch.
+    pub regular_faces: usize,
+    /// Faces that are not one regular patch.
+    pub irregular_faces: usize,
+    /// Quadrature points on those faces (before sharing).
+    pub irregular_points: usize,
+    /// Stencil entries of those points (before sharing).
+    pub irregular_entries: usize,
+    /// Distinct stencil classes of those faces (stored once each).
+    pub classes: usize,
+    /// Quadrature points of the classes.
+    pub class_points: usize,
+    /// Stencil entries of the classes.
+    pub class_entries: usize,
+    /// Entries of the faces' maps from class-local to mesh vertices.
+    pub map_entries: usize,
+    /// Non-zeros of the matrix rows (unknown rows, all columns).
+    pub nonzeros: usize,
+    /// Entries of the limit-normal stencils of the unknowns.
+    pub normal_entries: usize,
+    /// `u32` words needed.
+    pub words: usize,
+    /// Scalars needed.
+    pub scalars: usize,
+}
+
+impl FlowLayout {
+    /// Counts everything for `mesh` (builds the stencils once to count their entries).
+    pub fn new<T: Scalar>(
+        mesh: &ControlMesh<'_, T>,
+        opts: &FlowOptions,
+        ws: &mut StencilWorkspace<T>,
+    ) -> Result<Self, FlowError> {
+        let nv = mesh.vertex_count();
+        let unknowns = (0..nv as u32).filter(|&v| is_free(mesh, v)).count();
+        if unknowns == 0 {
+            return Err(FlowError::NoInterior);
+        }
+        if unknowns == nv {
+            return Err(FlowError::NoBoundary);
+        }
+        let mut l = FlowLayout {
+            vertices: nv,
+            unknowns,
+            ..Default::default()
+        };
+        l.regular_faces = (0..mesh.face_count())
+            .filter(|&f| mesh.is_regular_face(f))
+            .count();
+        let mut map = [0u32; REGION_VERTICES];
+        let mut shared = 0usize;
+        for f in 0..mesh.face_count() {
+            if mesh.is_regular_face(f) {
+                continue;
+            }
+            let sig = face_signature(mesh, f, opts, ws, &mut map)?;
+            l.irregular_faces += 1;
+            l.irregular_points += sig.points;
+            l.irregular_entries += sig.entries;
+            l.map_entries += sig.map_len;
+            // Counting trusts the hash; `Flow::new` checks the stencils themselves.
+            if find_class(ws, shared, sig.hash).is_none() {
+                if shared < STENCIL_CLASSES {
+                    ws.class_hashes[shared] = sig.hash;
+                    shared += 1;
+                }
+                l.classes += 1;
+                l.class_points += sig.points;
+                l.class_entries += sig.entries;
+            }
+        }
+        let mut cols = [0u32; ROW_CAPACITY];
+        let mut nvs = [0u32; REGION_VERTICES];
+        let mut nws = [[T::ZERO; 3]; REGION_VERTICES];
+        for v in 0..nv as u32 {
+            if is_free(mesh, v) {
+                l.nonzeros += row_columns(mesh, v, &mut cols)?;
+                l.normal_entries += vertex_limit_stencil(mesh, v, &mut nvs, &mut nws)?;
+            }
+        }
+        let n = unknowns;
+        l.words = nv // unknown index per vertex
+            + 12 * l.regular_faces + l.regular_faces // stencils and face numbers
+            + 2 * l.irregular_faces + l.irregular_faces + 1 + l.map_entries // faces, classes, maps
+            + l.classes + 1 + l.class_points + 1 + l.class_entries // class CSR
+            + n + 1 + l.nonzeros // matrix pattern
+            + n + 1 + l.normal_entries; // limit-normal stencils
+        l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
+            + l.class_points + 3 * l.class_entries
+            + l.nonzeros // L
+            + if opts.tau.is_some() { l.nonzeros } else { 0 } // M (time steps only)
+            + 3 * nv // previous positions
+            + 3 * n // right-hand sides
+            + 2 * l.normal_entries // tangent-mask weights
+            + 5 * n // CG vectors and diagonal
+            + (2 * opts.anderson as usize + 2) * 3 * n // Anderson history
+            + 4 * opts.anderson as usize * opts.anderson as usize; // its small system
+        Ok(l)
+    }
+
+    /// Bytes of both arenas for scalar type `T`.
+    pub const fn bytes<T>(&self) -> usize {
+        4 * self.words + core::mem::size_of::<T>() * self.scalars
+    }
+}
+
+/// Whether control vertex `v` is an unknown of the flow (untagged).
+pub fn is_free<T: Scalar>(mesh: &ControlMesh<'_, T>, v: u32) -> bool {
+    !mesh.tag(v).is_tagged() && !mesh.is_boundary_vertex(v)
+}
+
+fn take<'b, X>(buf: &mut &'b mut [X], n: usize) -> &'b mut [X] {
+    let b = core::mem::take(buf);
+    let (head, tail) = b.split_at_mut(n);
+    *buf = tail;
+    head
+}
+
+impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
+    /// Builds the quadrature tables and the matrix pattern in the caller's arenas.
+    pub fn new(
+        mesh: &'m mut ControlMesh<'a, T>,
+        opts: FlowOptions,
+        words: &'b mut [u32],
+        scalars: &'b mut [T],
+        ws: &mut StencilWorkspace<T>,
+    ) -> Result<Self, FlowError> {
+        let layout = FlowLayout::new(mesh, &opts, ws)?;
+        if words.len() < layout.words {
+            return Err(FlowError::Capacity {
+                buffer: "words",
+                needed: layout.words,
+                provided: words.len(),
+            });
+        }
+        if scalars.len() < layout.scalars {
+            return Err(FlowError::Capacity {
+                buffer: "scalars",
+                needed: layout.scalars,
+                provided: scalars.len(),
+            });
+        }
+        let l = layout;
+        let n = l.unknowns;
+        let mut w: &mut [u32] = words;
+        let unknown_of = take(&mut w, l.vertices);
+        let reg_stencils = take(&mut w, 12 * l.regular_faces);
+        let reg_faces = take(&mut w, l.regular_faces);
+        let irr_faces = take(&mut w, l.irregular_faces);
+        let irr_face_class = take(&mut w, l.irregular_faces);
+        let irr_map_offsets = take(&mut w, l.irregular_faces + 1);
+        let irr_map = take(&mut w, l.map_entries);
+        let class_points = take(&mut w, l.classes + 1);
+        let point_entries = take(&mut w, l.class_points + 1);
+        let entry_local = take(&mut w, l.class_entries);
+        let row_offsets = take(&mut w, n + 1);
+        let cols = take(&mut w, l.nonzeros);
+        let nrm_offsets = take(&mut w, n + 1);
+        let nrm_vertices = take(&mut w, l.normal_entries);
+        let mut s: &mut [T] = scalars;
+        let reg_block = take(&mut s, 7 * 12 * 6);
+        let reg_weights = take(&mut s, 7);
+        let point_weights = take(&mut s, l.class_points);
+        // Value and first derivatives: all the assembly needs (curvature is evaluated
+        // directly, once, by `measures`).
+        let entry_weights = take(&mut s, 3 * l.class_entries);
+        // The steady-state iteration (`tau = infinity`) never uses the mass matrix.
+        let mass = take(&mut s, if opts.tau.is_some() { l.nonzeros } else { 0 });
+        let stiff = take(&mut s, l.nonzeros);
+        let old = take(&mut s, 3 * l.vertices);
+        let rhs = take(&mut s, 3 * n);
+        let cg = take(&mut s, 5 * n);
+        let nrm_weights = take(&mut s, 2 * l.normal_entries);
+        let anderson = take(
+            &mut s,
+            (2 * opts.anderson as usize + 2) * 3 * n
+                + 4 * opts.anderson as usize * opts.anderson as usize,
+        );
+        let mut k = 0u32;
+        for v in 0..l.vertices as u32 {
+            unknown_of[v as usize] = if is_free(mesh, v) {
+                k += 1;
+                k - 1
+            } else {
+                NONE
+            };
+        }
+        let mut regular = Regular {
+            faces: reg_faces,
+            stencils: reg_stencils,
+            block: reg_block,
+            weights: reg_weights,
+        };
+        regular.fill(mesh);
+        let mut classes = Classes {
+            faces: irr_faces,
+            face_class: irr_face_class,
+            map_offsets: irr_map_offsets,
+            map: irr_map,
+            class_points,
+            point_entries,
+            entry_local,
+            point_weights,
+            entry_weights,
+        };
+        classes.fill(mesh, &opts, &l, ws)?;
+        let mut pattern = Pattern {
+            offsets: row_offsets,
+            cols,
+        };
+        pattern.fill(mesh, unknown_of)?;
+        let mut normals = Normals {
+            offsets: nrm_offsets,
+            vertices: nrm_vertices,
+            weights: nrm_weights,
+        };
+        normals.fill(mesh, unknown_of)?;
+        let boundary_size = boundary_size(mesh, unknown_of);
+        Ok(Flow {
+            mesh,
+            layout,
+            opts,
+            unknown_of,
+            regular,
+            classes,
+            pattern,
+            mass,
+            stiff,
+            old,
+            rhs,
+            cg,
+            normals,
+            anderson,
+            anderson_count: 0,
+            anderson_rejected: 0,
+            last_area: None,
+            rhs_scale: [T::ZERO; 3],
+            boundary_size,
+            steps: 0,
+            settled: 0,
+        })
+    }
+}

@@ -1,0 +1,152 @@
+//! What the flow reports on a surface: its area and mean curvature at the quadrature
+//! points, and how far from the fixed control points (the boundary's size) they are.
+
+use super::{Flow, FlowError};
+use crate::eval::evaluate;
+use crate::mesh::{ControlMesh, NONE};
+use crate::quadrature::for_each_point;
+use crate::scalar::{cross, dot, norm, scale, sub, Scalar};
+
+/// How far from the fixed control points (relative to the boundary's size) a quadrature
+/// point must be to count for [`Measures::max_abs_h_interior`].
+pub const INTERIOR_DISTANCE: f64 = 0.05;
+
+/// `|H|` times the boundary's size above which [`Flow::measures`] reports the surface as
+/// pinched ([`FlowError::Pinched`]); smooth minimal surfaces, corners included, stay
+/// orders of magnitude below it.
+pub const PINCH_CURVATURE: f64 = 1e6;
+
+/// `|H|` times the boundary's size, at the points that count for
+/// [`Measures::max_abs_h_interior`], above which [`Flow::measures`] reports the surface as
+/// pinched: a neck thinner than about 1/200 of the boundary's size. Away from the fixed
+/// control points (no corners there) minimal surfaces stay near zero; the nine models
+/// stay below 2 at every level, a film that breaks into two disks joined by a thread
+/// reaches thousands.
+pub const PINCH_CURVATURE_INTERIOR: f64 = 100.0;
+
+/// Area and mean curvature of the limit surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measures<T> {
+    /// Area (quadrature over the limit surface).
+    pub area: T,
+    /// Largest `|H|` over all quadrature points.
+    pub max_abs_h: T,
+    /// Largest `|H|` over the quadrature points at least [`INTERIOR_DISTANCE`] times the
+    /// boundary's size away from every fixed control point.
+    ///
+    /// At the boundary itself the extended Loop rules make the limit's second derivative
+    /// across a crease vanish (the phantom control points are a linear extrapolation), so
+    /// the normal curvature across the boundary is zero there and `|H|` equals half the
+    /// normal curvature of the boundary curve, whatever the level. `max_abs_h` includes
+    /// that boundary layer; this measure does not, and it falls with the level.
+    pub max_abs_h_interior: T,
+}
+
+impl<T: Scalar> Flow<'_, '_, '_, T> {
+    /// Area and `max |H|` of the current limit surface, by direct evaluation at every
+    /// quadrature point (the tables hold no second derivatives).
+    pub fn measures(&self) -> Result<Measures<T>, FlowError> {
+        let pos = self.mesh.positions();
+        let mut area = T::ZERO;
+        let mut hmax = T::ZERO;
+        let mut hmax_in = T::ZERO;
+        let mut bad = None;
+        let unknown_of = &*self.unknown_of;
+        let min_d = T::from_f64(INTERIOR_DISTANCE) * self.boundary_size;
+        let min_d2 = min_d * min_d;
+        let mut eval_err = None;
+        let mut hmax_face = 0u32;
+        let mut hmax_in_face = 0u32;
+        for face in 0..self.mesh.face_count() {
+            for_each_point(self.mesh, face, self.opts.quadrature, |u, v, wq| {
+                if bad.is_some() || eval_err.is_some() {
+                    return;
+                }
+                let lp = match evaluate(self.mesh, face, u, v) {
+                    Ok(lp) => lp,
+                    Err(e) => {
+                        eval_err = Some(e);
+                        return;
+                    }
+                };
+                let face = face as u32;
+                let d = [lp.position, lp.du, lp.dv, lp.duu, lp.duv, lp.dvv];
+                let (g11, g12, g22) = (dot(d[1], d[1]), dot(d[1], d[2]), dot(d[2], d[2]));
+                let det = g11 * g22 - g12 * g12;
+                if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+                    bad = Some(face);
+                    return;
+                }
+                let sq = det.sqrt();
+                area += wq * sq;
+                let n = scale(T::ONE / sq, cross(d[1], d[2]));
+                let (b11, b12, b22) = (dot(d[3], n), dot(d[4], n), dot(d[5], n));
+                let h = (b11 * g22 - T::from_f64(2.0) * b12 * g12 + b22 * g11)
+                    / (T::from_f64(2.0) * det);
+                if h.abs() > hmax {
+                    hmax = h.abs();
+                    hmax_face = face;
+                }
+                if h.abs() > hmax_in {
+                    let far = (0..pos.len()).all(|v| {
+                        unknown_of[v] != NONE || {
+                            let e = sub(pos[v], d[0]);
+                            dot(e, e) >= min_d2
+                        }
+                    });
+                    if far {
+                        hmax_in = h.abs();
+                        hmax_in_face = face;
+                    }
+                }
+            });
+        }
+        if let Some(e) = eval_err {
+            return Err(e.into());
+        }
+        if let Some(f) = bad {
+            return Err(FlowError::Collapsed {
+                step: self.steps,
+                face: f,
+            });
+        }
+        // NaN counts as pinched.
+        let bound = T::from_f64(PINCH_CURVATURE);
+        if (hmax * self.boundary_size).partial_cmp(&bound) != Some(core::cmp::Ordering::Less) {
+            return Err(FlowError::Pinched { face: hmax_face });
+        }
+        if hmax_in * self.boundary_size >= T::from_f64(PINCH_CURVATURE_INTERIOR) {
+            return Err(FlowError::Pinched { face: hmax_in_face });
+        }
+        Ok(Measures {
+            area,
+            max_abs_h: hmax,
+            max_abs_h_interior: hmax_in,
+        })
+    }
+}
+
+/// The diagonal of the bounding box of the fixed control vertices (those with no unknown
+/// number in `unknown_of`): the boundary's size, the scale of tolerances and measures.
+pub(super) fn boundary_size<T: Scalar>(mesh: &ControlMesh<'_, T>, unknown_of: &[u32]) -> T {
+    let pos = mesh.positions();
+    let mut lo = [T::ZERO; 3];
+    let mut hi = [T::ZERO; 3];
+    let mut first = true;
+    for v in 0..unknown_of.len() {
+        if unknown_of[v] != NONE {
+            continue;
+        }
+        for d in 0..3 {
+            let x = pos[v][d];
+            if first || x < lo[d] {
+                lo[d] = x;
+            }
+            if first || x > hi[d] {
+                hi[d] = x;
+            }
+        }
+        first = false;
+    }
+    norm(sub(hi, lo))
+}
