@@ -32,7 +32,7 @@ use crate::grid::Grid;
 use crate::mesh::{ControlMesh, LatticePoint, MeshIndex, NONE};
 use crate::quadrature::{QuadratureOptions, RULE7};
 use crate::region::{Region, REGION_VERTICES};
-use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
+use crate::scalar::{bounding_diagonal, cross, dot, norm, sub, Scalar, Vec3};
 use crate::sparse::{Cg, CgError, CgWork, SymmetricMatrix};
 use crate::work::Budget;
 
@@ -821,25 +821,11 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
         }
         // Boundary size: the diagonal of the fixed vertices' bounding box.
         let pos = mesh.positions();
-        let mut lo = [T::ZERO; 3];
-        let mut hi = [T::ZERO; 3];
-        let mut first = true;
-        for v in 0..nv {
-            if unknown_of[v] != I::NONE {
-                continue;
-            }
-            for d in 0..3 {
-                let x = pos[v][d];
-                if first || x < lo[d] {
-                    lo[d] = x;
-                }
-                if first || x > hi[d] {
-                    hi[d] = x;
-                }
-            }
-            first = false;
-        }
-        let boundary_size = norm(sub(hi, lo));
+        let boundary_size = bounding_diagonal(
+            (0..nv)
+                .filter(|&v| unknown_of[v] == I::NONE)
+                .map(|v| pos[v]),
+        );
         let unknown_of: &'b [I] = unknown_of;
         let offsets: &'b [u32] = offsets;
         let cols: &'b [I] = cols;

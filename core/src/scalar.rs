@@ -153,6 +153,25 @@ pub fn cross<T: Scalar>(a: Vec3<T>, b: Vec3<T>) -> Vec3<T> {
 pub fn norm<T: Scalar>(a: Vec3<T>) -> T {
     dot(a, a).sqrt()
 }
+/// The length of the diagonal of the bounding box of `points` (zero for none).
+pub(crate) fn bounding_diagonal<T: Scalar>(points: impl IntoIterator<Item = Vec3<T>>) -> T {
+    let mut lo = [T::ZERO; 3];
+    let mut hi = [T::ZERO; 3];
+    let mut first = true;
+    for p in points {
+        for d in 0..3 {
+            let x = p[d];
+            if first || x < lo[d] {
+                lo[d] = x;
+            }
+            if first || x > hi[d] {
+                hi[d] = x;
+            }
+        }
+        first = false;
+    }
+    norm(sub(hi, lo))
+}
 /// `a / |a|`, or zero for the zero vector.
 #[inline]
 pub fn normalize<T: Scalar>(a: Vec3<T>) -> Vec3<T> {

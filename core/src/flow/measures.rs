@@ -5,7 +5,7 @@ use super::{Flow, FlowError};
 use crate::eval::evaluate;
 use crate::mesh::{ControlMesh, NONE};
 use crate::quadrature::for_each_point;
-use crate::scalar::{cross, dot, norm, scale, sub, Scalar};
+use crate::scalar::{bounding_diagonal, cross, dot, scale, sub, Scalar};
 
 /// How far from the fixed control points (relative to the boundary's size) a quadrature
 /// point must be to count for [`Measures::max_abs_h_interior`].
@@ -130,23 +130,9 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
 /// number in `unknown_of`): the boundary's size, the scale of tolerances and measures.
 pub(super) fn boundary_size<T: Scalar>(mesh: &ControlMesh<'_, T>, unknown_of: &[u32]) -> T {
     let pos = mesh.positions();
-    let mut lo = [T::ZERO; 3];
-    let mut hi = [T::ZERO; 3];
-    let mut first = true;
-    for v in 0..unknown_of.len() {
-        if unknown_of[v] != NONE {
-            continue;
-        }
-        for d in 0..3 {
-            let x = pos[v][d];
-            if first || x < lo[d] {
-                lo[d] = x;
-            }
-            if first || x > hi[d] {
-                hi[d] = x;
-            }
-        }
-        first = false;
-    }
-    norm(sub(hi, lo))
+    bounding_diagonal(
+        (0..unknown_of.len())
+            .filter(|&v| unknown_of[v] == NONE)
+            .map(|v| pos[v]),
+    )
 }
