@@ -103,15 +103,9 @@ impl<T: Scalar> LimitPoint<T> {
         normalize(cross(self.du, self.dv))
     }
 
-    /// Mean curvature `H = (b11 g22 - 2 b12 g12 + b22 g11) / (2 det g)` from the first
-    /// and second fundamental forms (`b_ij` the second derivatives along the unit normal
-    /// `du x dv / |du x dv|`, so `H > 0` where the surface bends toward that normal);
-    /// `None` where the metric degenerates or the point is singular (no second
-    /// derivatives there).
-    pub fn mean_curvature(&self) -> Option<T> {
-        if self.singular {
-            return None;
-        }
+    /// The first fundamental form `(g11, g12, g22)` and its determinant, or `None` where
+    /// the determinant is not positive (a degenerate metric, or NaN).
+    fn first_form(&self) -> Option<([T; 3], T)> {
         let (g11, g12, g22) = (
             dot(self.du, self.du),
             dot(self.du, self.dv),
@@ -121,10 +115,45 @@ impl<T: Scalar> LimitPoint<T> {
         if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
             return None;
         }
+        Some(([g11, g12, g22], det))
+    }
+
+    /// The area element `|du x dv| = sqrt(det g)`, from the first fundamental form;
+    /// `None` where the metric degenerates (determinant zero, negative or NaN).
+    pub fn area_element(&self) -> Option<T> {
+        self.first_form().map(|(_, det)| det.sqrt())
+    }
+
+    /// Mean curvature `H = (b11 g22 - 2 b12 g12 + b22 g11) / (2 det g)` from the first
+    /// and second fundamental forms (`b_ij` the second derivatives along the unit normal
+    /// `du x dv / |du x dv|`, so `H > 0` where the surface bends toward that normal);
+    /// `None` where the metric degenerates or the point is singular (no second
+    /// derivatives there). The core's one formula for `H` at a limit point: the flow's
+    /// measures and the minimal-graph solve both use it.
+    pub fn mean_curvature(&self) -> Option<T> {
+        if self.singular {
+            return None;
+        }
+        let ([g11, g12, g22], det) = self.first_form()?;
         let n = scale(T::ONE / det.sqrt(), cross(self.du, self.dv));
         let (b11, b12, b22) = (dot(self.duu, n), dot(self.duv, n), dot(self.dvv, n));
         let two = T::from_f64(2.0);
         Some((b11 * g22 - two * b12 * g12 + b22 * g11) / (two * det))
+    }
+
+    /// The point in `f64`, every coordinate converted: for reports that want `f64`
+    /// whatever the scalar type (for instance [`Self::mean_curvature`] in `f64`).
+    pub fn to_f64(&self) -> LimitPoint<f64> {
+        let f = |a: Vec3<T>| a.map(|c| c.to_f64());
+        LimitPoint {
+            position: f(self.position),
+            du: f(self.du),
+            dv: f(self.dv),
+            duu: f(self.duu),
+            duv: f(self.duv),
+            dvv: f(self.dvv),
+            singular: self.singular,
+        }
     }
 }
 

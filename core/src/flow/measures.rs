@@ -5,7 +5,7 @@ use super::{Flow, FlowError};
 use crate::eval::evaluate;
 use crate::mesh::{ControlMesh, NONE};
 use crate::quadrature::for_each_point;
-use crate::scalar::{bounding_diagonal, cross, dot, scale, sub, Scalar};
+use crate::scalar::{bounding_diagonal, dot, sub, Scalar};
 
 /// How far from the fixed control points (relative to the boundary's size) a quadrature
 /// point must be to count for [`Measures::max_abs_h_interior`].
@@ -70,19 +70,16 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
                     }
                 };
                 let face = face as u32;
-                let d = [lp.position, lp.du, lp.dv, lp.duu, lp.duv, lp.dvv];
-                let (g11, g12, g22) = (dot(d[1], d[1]), dot(d[1], d[2]), dot(d[2], d[2]));
-                let det = g11 * g22 - g12 * g12;
-                if det.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
+                let Some(sq) = lp.area_element() else {
                     bad = Some(face);
                     return;
-                }
-                let sq = det.sqrt();
+                };
                 area += wq * sq;
-                let n = scale(T::ONE / sq, cross(d[1], d[2]));
-                let (b11, b12, b22) = (dot(d[3], n), dot(d[4], n), dot(d[5], n));
-                let h = (b11 * g22 - T::from_f64(2.0) * b12 * g12 + b22 * g11)
-                    / (T::from_f64(2.0) * det);
+                // A singular point (on an irregular vertex) has no second derivatives:
+                // `H` counts as zero there, which no maximum takes.
+                let Some(h) = lp.mean_curvature() else {
+                    return;
+                };
                 if h.abs() > hmax {
                     hmax = h.abs();
                     hmax_face = face;
@@ -90,7 +87,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
                 if h.abs() > hmax_in {
                     let far = (0..pos.len()).all(|v| {
                         unknown_of[v] != NONE || {
-                            let e = sub(pos[v], d[0]);
+                            let e = sub(pos[v], lp.position);
                             dot(e, e) >= min_d2
                         }
                     });
