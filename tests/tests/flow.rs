@@ -2,7 +2,9 @@
 //! the catenoid converges to the analytic one as the level rises, f32 follows f64, and
 //! bad inputs are errors.
 
-use soapfilm_core::flow::{Flow, FlowError, FlowLayout, FlowOptions, Measures};
+use soapfilm_core::flow::{
+    Flow, FlowLayout, FlowOptions, LayoutError, MeasureError, Measures, StepError,
+};
 use soapfilm_core::mesh::TagOptions;
 use soapfilm_core::refine::Refinement;
 use soapfilm_core::tables::StencilWorkspace;
@@ -36,11 +38,36 @@ fn band_turned(n: usize, rings: usize, radius: f64, h: f64, turn: f64) -> MeshDa
     MeshData { positions, faces }
 }
 
+/// Why [`run`] failed: the operation and its error.
+#[derive(Debug)]
+#[allow(dead_code)] // read through Debug
+enum RunError {
+    Layout(LayoutError),
+    Step(StepError),
+    Measure(MeasureError),
+}
+
+impl From<LayoutError> for RunError {
+    fn from(e: LayoutError) -> Self {
+        RunError::Layout(e)
+    }
+}
+impl From<StepError> for RunError {
+    fn from(e: StepError) -> Self {
+        RunError::Step(e)
+    }
+}
+impl From<MeasureError> for RunError {
+    fn from(e: MeasureError) -> Self {
+        RunError::Measure(e)
+    }
+}
+
 /// Runs the flow to convergence; returns the measures and the areas along the way.
 fn run<T: Scalar>(
     mesh: &mut ControlMesh<'_, T>,
     opts: FlowOptions,
-) -> Result<(Measures<T>, Vec<f64>, u32), FlowError> {
+) -> Result<(Measures<T>, Vec<f64>, u32), RunError> {
     let mut ws = StencilWorkspace::new();
     let layout = FlowLayout::new(mesh, &opts, &mut ws)?;
     let mut words = vec![0u32; layout.words];
@@ -255,14 +282,14 @@ fn bad_inputs_are_errors() {
     let mesh = store.mesh(&TagOptions::default()).unwrap();
     assert_eq!(
         FlowLayout::new(&mesh, &FlowOptions::default(), &mut ws),
-        Err(FlowError::NoBoundary)
+        Err(LayoutError::NoBoundary)
     );
     let data = grid(1, 1, |_, _| 0.0);
     let mut store = Store::<f64>::new(&data);
     let mesh = store.mesh(&TagOptions::default()).unwrap();
     assert_eq!(
         FlowLayout::new(&mesh, &FlowOptions::default(), &mut ws),
-        Err(FlowError::NoInterior)
+        Err(LayoutError::NoInterior)
     );
     // Arenas too small.
     let data = band(12, 2, 1.0, 0.5);
@@ -279,7 +306,7 @@ fn bad_inputs_are_errors() {
             &mut scalars,
             &mut ws
         ),
-        Err(FlowError::Capacity {
+        Err(LayoutError::Capacity {
             buffer: "words",
             ..
         })
@@ -303,7 +330,9 @@ fn a_breaking_film_is_reported_as_pinched() {
             assert!(
                 matches!(
                     result,
-                    Err(FlowError::Pinched { .. }) | Err(FlowError::Collapsed { .. })
+                    Err(RunError::Measure(
+                        MeasureError::Pinched { .. } | MeasureError::Collapsed { .. }
+                    )) | Err(RunError::Step(StepError::Collapsed { .. }))
                 ),
                 "h = {h}: {result:?}"
             );

@@ -2,7 +2,7 @@
 //! quadrature points into a dense [`Element`], added into the sparse rows once per face.
 
 use super::pattern::Pattern;
-use super::{Flow, FlowError};
+use super::{Flow, StepError};
 use crate::mesh::NONE;
 use crate::region::REGION_VERTICES;
 use crate::scalar::{add, dot, scale, Scalar, Vec3};
@@ -12,7 +12,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
     ///
     /// Each face's points are accumulated into small dense element matrices over the
     /// face's control vertices, which are then added into the sparse rows once per face.
-    pub(super) fn assemble(&mut self) -> Result<T, FlowError> {
+    pub(super) fn assemble(&mut self) -> Result<T, StepError> {
         let Flow {
             mesh,
             unknown_of,
@@ -51,7 +51,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
                 match el.add_point(pos, st, &idx, &w, regular.weights[q]) {
                     Some(a) => area += a,
                     None => {
-                        return Err(FlowError::Collapsed {
+                        return Err(StepError::Collapsed {
                             step: *steps,
                             face: regular.faces[r],
                         })
@@ -88,7 +88,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
                     cl.point_weights[pt],
                 ) {
                     Some(x) => area += x,
-                    None => return Err(FlowError::Collapsed { step: *steps, face }),
+                    None => return Err(StepError::Collapsed { step: *steps, face }),
                 }
             }
             el.scatter(unknown_of, pattern, mass, stiff);

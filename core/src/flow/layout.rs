@@ -5,12 +5,73 @@ use super::measures::boundary_size;
 use super::pattern::{row_columns, Pattern, ROW_CAPACITY};
 use super::sharing::{face_signature, find_class, Classes, Regular};
 use super::solve::Normals;
-use super::{Flow, FlowError, FlowOptions};
-use crate::eval::vertex_limit_stencil;
+use super::{Flow, FlowOptions};
+use crate::eval::{vertex_limit_stencil, EvalError};
 use crate::mesh::{ControlMesh, NONE};
 use crate::region::REGION_VERTICES;
 use crate::scalar::Scalar;
 use crate::tables::{StencilWorkspace, STENCIL_CLASSES};
+
+/// Why a flow could not be laid out or built ([`FlowLayout::new`], [`Flow::new`]): the
+/// mesh has nothing to solve, a stencil or row is beyond the fixed capacities, or an
+/// arena is too small.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LayoutError {
+    /// No vertex is fixed: a closed mesh has no boundary to span.
+    NoBoundary,
+    /// No vertex is free: nothing to solve for.
+    NoInterior,
+    /// A caller arena is too small.
+    Capacity {
+        /// Which arena: "words" or "scalars".
+        buffer: &'static str,
+        /// Elements needed.
+        needed: usize,
+        /// Elements provided.
+        provided: usize,
+    },
+    /// A matrix row would exceed [`ROW_CAPACITY`] columns.
+    RowTooLong {
+        /// The control vertex of the row.
+        vertex: u32,
+    },
+    /// A stencil could not be built.
+    Eval(EvalError),
+    /// Two different stencil classes have the same 64-bit hash (never seen; the flow
+    /// reports it rather than share a wrong table).
+    ClassCollision {
+        /// The face whose stencils differ from its class's.
+        face: u32,
+    },
+}
+
+impl From<EvalError> for LayoutError {
+    fn from(e: EvalError) -> Self {
+        LayoutError::Eval(e)
+    }
+}
+
+impl core::fmt::Display for LayoutError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            LayoutError::NoBoundary => write!(f, "the mesh has no boundary (no fixed vertex): nothing to span"),
+            LayoutError::NoInterior => write!(f, "the mesh has no interior vertex: nothing to solve for"),
+            LayoutError::Capacity { buffer, needed, provided } => write!(
+                f,
+                "capacity exceeded: the {buffer} arena holds {provided} elements, {needed} are needed"
+            ),
+            LayoutError::RowTooLong { vertex } => write!(
+                f,
+                "vertex {vertex}: more than {ROW_CAPACITY} control points overlap its basis function"
+            ),
+            LayoutError::Eval(e) => write!(f, "{e}"),
+            LayoutError::ClassCollision { face } => write!(
+                f,
+                "face {face}: its stencils differ from a class with the same hash"
+            ),
+        }
+    }
+}
 
 /// Sizes of the two arenas a flow needs, and the counts behind them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -51,14 +112,14 @@ impl FlowLayout {
         mesh: &ControlMesh<'_, T>,
         opts: &FlowOptions,
         ws: &mut StencilWorkspace<T>,
-    ) -> Result<Self, FlowError> {
+    ) -> Result<Self, LayoutError> {
         let nv = mesh.vertex_count();
         let unknowns = (0..nv as u32).filter(|&v| is_free(mesh, v)).count();
         if unknowns == 0 {
-            return Err(FlowError::NoInterior);
+            return Err(LayoutError::NoInterior);
         }
         if unknowns == nv {
-            return Err(FlowError::NoBoundary);
+            return Err(LayoutError::NoBoundary);
         }
         let mut l = FlowLayout {
             vertices: nv,
@@ -145,17 +206,17 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         words: &'b mut [u32],
         scalars: &'b mut [T],
         ws: &mut StencilWorkspace<T>,
-    ) -> Result<Self, FlowError> {
+    ) -> Result<Self, LayoutError> {
         let layout = FlowLayout::new(mesh, &opts, ws)?;
         if words.len() < layout.words {
-            return Err(FlowError::Capacity {
+            return Err(LayoutError::Capacity {
                 buffer: "words",
                 needed: layout.words,
                 provided: words.len(),
             });
         }
         if scalars.len() < layout.scalars {
-            return Err(FlowError::Capacity {
+            return Err(LayoutError::Capacity {
                 buffer: "scalars",
                 needed: layout.scalars,
                 provided: scalars.len(),

@@ -1,8 +1,9 @@
 //! What the flow reports on a surface: its area and mean curvature at the quadrature
 //! points, and how far from the fixed control points (the boundary's size) they are.
 
-use super::{Flow, FlowError};
-use crate::eval::evaluate;
+use super::solve::write_collapsed;
+use super::Flow;
+use crate::eval::{evaluate, EvalError};
 use crate::mesh::{ControlMesh, NONE};
 use crate::quadrature::for_each_point;
 use crate::scalar::{bounding_diagonal, dot, sub, Scalar};
@@ -12,7 +13,7 @@ use crate::scalar::{bounding_diagonal, dot, sub, Scalar};
 pub const INTERIOR_DISTANCE: f64 = 0.05;
 
 /// `|H|` times the boundary's size above which [`Flow::measures`] reports the surface as
-/// pinched ([`FlowError::Pinched`]); smooth minimal surfaces, corners included, stay
+/// pinched ([`MeasureError::Pinched`]); smooth minimal surfaces, corners included, stay
 /// orders of magnitude below it.
 pub const PINCH_CURVATURE: f64 = 1e6;
 
@@ -23,6 +24,48 @@ pub const PINCH_CURVATURE: f64 = 1e6;
 /// stay below 2 at every level, a film that breaks into two disks joined by a thread
 /// reaches thousands.
 pub const PINCH_CURVATURE_INTERIOR: f64 = 100.0;
+
+/// Why the surface could not be measured: a point could not be evaluated, or the
+/// surface degenerated or pinched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeasureError {
+    /// A point could not be evaluated.
+    Eval(EvalError),
+    /// The limit surface degenerated (zero or negative metric determinant).
+    Collapsed {
+        /// Steps taken before (0 for the initial surface).
+        step: u32,
+        /// Face where it was found.
+        face: u32,
+    },
+    /// The surface pinched: somewhere `|H|` times the boundary's size exceeds
+    /// [`PINCH_CURVATURE`], or [`PINCH_CURVATURE_INTERIOR`] away from the fixed control
+    /// points. The boundary spans no minimal surface of the mesh's topology
+    /// (two rings too far apart: the film breaks), or the mesh is far too coarse.
+    Pinched {
+        /// Face where `|H|` is largest.
+        face: u32,
+    },
+}
+
+impl From<EvalError> for MeasureError {
+    fn from(e: EvalError) -> Self {
+        MeasureError::Eval(e)
+    }
+}
+
+impl core::fmt::Display for MeasureError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            MeasureError::Eval(e) => write!(f, "{e}"),
+            MeasureError::Collapsed { step, face } => write_collapsed(f, step, face),
+            MeasureError::Pinched { face } => write!(
+                f,
+                "the surface pinched at face {face} (|H| above {PINCH_CURVATURE:.0e} over the boundary's size, or above {PINCH_CURVATURE_INTERIOR} away from the fixed control points): the boundary spans no minimal surface of this topology, or the mesh is far too coarse"
+            ),
+        }
+    }
+}
 
 /// Area and mean curvature of the limit surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,7 +88,7 @@ pub struct Measures<T> {
 impl<T: Scalar> Flow<'_, '_, '_, T> {
     /// Area and `max |H|` of the current limit surface, by direct evaluation at every
     /// quadrature point (the tables hold no second derivatives).
-    pub fn measures(&self) -> Result<Measures<T>, FlowError> {
+    pub fn measures(&self) -> Result<Measures<T>, MeasureError> {
         let pos = self.mesh.positions();
         let mut area = T::ZERO;
         let mut hmax = T::ZERO;
@@ -102,7 +145,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
             return Err(e.into());
         }
         if let Some(f) = bad {
-            return Err(FlowError::Collapsed {
+            return Err(MeasureError::Collapsed {
                 step: self.steps,
                 face: f,
             });
@@ -110,10 +153,10 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
         // NaN counts as pinched.
         let bound = T::from_f64(PINCH_CURVATURE);
         if (hmax * self.boundary_size).partial_cmp(&bound) != Some(core::cmp::Ordering::Less) {
-            return Err(FlowError::Pinched { face: hmax_face });
+            return Err(MeasureError::Pinched { face: hmax_face });
         }
         if hmax_in * self.boundary_size >= T::from_f64(PINCH_CURVATURE_INTERIOR) {
-            return Err(FlowError::Pinched { face: hmax_in_face });
+            return Err(MeasureError::Pinched { face: hmax_in_face });
         }
         Ok(Measures {
             area,

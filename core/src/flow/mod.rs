@@ -37,12 +37,13 @@ mod pattern;
 mod sharing;
 mod solve;
 
-pub use layout::{is_free, FlowLayout};
-pub use measures::{Measures, INTERIOR_DISTANCE, PINCH_CURVATURE, PINCH_CURVATURE_INTERIOR};
+pub use layout::{is_free, FlowLayout, LayoutError};
+pub use measures::{
+    MeasureError, Measures, INTERIOR_DISTANCE, PINCH_CURVATURE, PINCH_CURVATURE_INTERIOR,
+};
 pub use pattern::ROW_CAPACITY;
-pub use solve::{StepReport, ANDERSON_STEP_LIMIT};
+pub use solve::{StepError, StepReport, ANDERSON_STEP_LIMIT};
 
-use crate::eval::EvalError;
 use crate::mesh::ControlMesh;
 use crate::quadrature::QuadratureOptions;
 use crate::scalar::Scalar;
@@ -98,115 +99,6 @@ impl Default for FlowOptions {
             normal_only: false,
             anderson: 0,
             quadrature: QuadratureOptions::default(),
-        }
-    }
-}
-
-/// Why the flow stopped with an error.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FlowError {
-    /// No vertex is fixed: a closed mesh has no boundary to span.
-    NoBoundary,
-    /// No vertex is free: nothing to solve for.
-    NoInterior,
-    /// A caller arena is too small.
-    Capacity {
-        /// Which arena: "words" or "scalars".
-        buffer: &'static str,
-        /// Elements needed.
-        needed: usize,
-        /// Elements provided.
-        provided: usize,
-    },
-    /// A matrix row would exceed [`ROW_CAPACITY`] columns.
-    RowTooLong {
-        /// The control vertex of the row.
-        vertex: u32,
-    },
-    /// A stencil could not be built.
-    Eval(EvalError),
-    /// A coordinate became NaN or infinite.
-    NonFinite {
-        /// Step number (1-based).
-        step: u32,
-    },
-    /// The limit surface degenerated (zero or negative metric determinant).
-    Collapsed {
-        /// Step number (0 for the initial surface).
-        step: u32,
-        /// Face where it was found.
-        face: u32,
-    },
-    /// The area grew: the flow is unstable at this time step.
-    AreaGrowing {
-        /// Step number.
-        step: u32,
-    },
-    /// Two different stencil classes have the same 64-bit hash (never seen; the flow
-    /// reports it rather than share a wrong table).
-    ClassCollision {
-        /// The face whose stencils differ from its class's.
-        face: u32,
-    },
-    /// The surface pinched: somewhere `|H|` times the boundary's size exceeds
-    /// [`PINCH_CURVATURE`], or [`PINCH_CURVATURE_INTERIOR`] away from the fixed control
-    /// points. The boundary spans no minimal surface of the mesh's topology
-    /// (two rings too far apart: the film breaks), or the mesh is far too coarse.
-    Pinched {
-        /// Face where `|H|` is largest.
-        face: u32,
-    },
-    /// Conjugate gradients did not reach the tolerance.
-    SolverFailed {
-        /// Step number.
-        step: u32,
-        /// Relative residual reached (times 1e9, rounded).
-        residual_e9: u64,
-    },
-}
-
-impl From<EvalError> for FlowError {
-    fn from(e: EvalError) -> Self {
-        FlowError::Eval(e)
-    }
-}
-
-impl core::fmt::Display for FlowError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match *self {
-            FlowError::NoBoundary => write!(f, "the mesh has no boundary (no fixed vertex): nothing to span"),
-            FlowError::NoInterior => write!(f, "the mesh has no interior vertex: nothing to solve for"),
-            FlowError::Capacity { buffer, needed, provided } => write!(
-                f,
-                "capacity exceeded: the {buffer} arena holds {provided} elements, {needed} are needed"
-            ),
-            FlowError::RowTooLong { vertex } => write!(
-                f,
-                "vertex {vertex}: more than {ROW_CAPACITY} control points overlap its basis function"
-            ),
-            FlowError::Eval(e) => write!(f, "{e}"),
-            FlowError::Pinched { face } => write!(
-                f,
-                "the surface pinched at face {face} (|H| above {PINCH_CURVATURE:.0e} over the boundary's size, or above {PINCH_CURVATURE_INTERIOR} away from the fixed control points): the boundary spans no minimal surface of this topology, or the mesh is far too coarse"
-            ),
-            FlowError::ClassCollision { face } => write!(
-                f,
-                "face {face}: its stencils differ from a class with the same hash"
-            ),
-            FlowError::NonFinite { step } => write!(f, "diverged at step {step}: a coordinate is not finite"),
-            FlowError::Collapsed { step, face } => write!(
-                f,
-                "diverged at step {step}: the limit surface collapsed on face {face}"
-            ),
-            FlowError::AreaGrowing { step } => write!(
-                f,
-                "diverged at step {step}: the area grew (choose a smaller --tau)"
-            ),
-            FlowError::SolverFailed { step, residual_e9 } => write!(
-                f,
-                "conjugate gradients did not converge at step {step} (relative residual {:.1e})",
-                residual_e9 as f64 * 1e-9
-            ),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The matrix rows' pattern (CSR): per unknown, the control vertices whose basis
 //! functions overlap its own, sorted; `M` and `L` share it.
 
-use super::FlowError;
+use super::LayoutError;
 use crate::eval::EvalError;
 use crate::mesh::{prev, ControlMesh, NONE};
 use crate::region::Region;
@@ -25,7 +25,7 @@ impl Pattern<'_> {
         &mut self,
         mesh: &ControlMesh<'_, T>,
         unknown_of: &[u32],
-    ) -> Result<(), FlowError> {
+    ) -> Result<(), LayoutError> {
         let mut at = 0usize;
         self.offsets[0] = 0;
         let mut buf = [0u32; ROW_CAPACITY];
@@ -92,7 +92,7 @@ pub(super) fn row_columns<T: Scalar>(
     mesh: &ControlMesh<'_, T>,
     v: u32,
     cols: &mut [u32; ROW_CAPACITY],
-) -> Result<usize, FlowError> {
+) -> Result<usize, LayoutError> {
     let mut ring = [0u32; 2 * crate::MAX_VALENCE + 2];
     let nr = closed_ring(mesh, v, &mut ring);
     let mut faces = [0u32; ROW_CAPACITY];
@@ -103,7 +103,7 @@ pub(super) fn row_columns<T: Scalar>(
             ok &= insert_unique(&mut faces, &mut nf, h / 3);
         });
         if !ok {
-            return Err(FlowError::RowTooLong { vertex: v });
+            return Err(LayoutError::RowTooLong { vertex: v });
         }
     }
     let mut nc = 0;
@@ -112,15 +112,15 @@ pub(super) fn row_columns<T: Scalar>(
         if mesh.is_regular_face(f) {
             for c in mesh.regular_stencil(f) {
                 if !insert_unique(cols, &mut nc, c) {
-                    return Err(FlowError::RowTooLong { vertex: v });
+                    return Err(LayoutError::RowTooLong { vertex: v });
                 }
             }
         } else {
             let r = Region::from_mesh(mesh, f)
-                .map_err(|_| FlowError::Eval(EvalError::RegionOverflow))?;
+                .map_err(|_| LayoutError::Eval(EvalError::RegionOverflow))?;
             for i in 0..r.vertex_count() {
                 if !insert_unique(cols, &mut nc, r.origin(i)) {
-                    return Err(FlowError::RowTooLong { vertex: v });
+                    return Err(LayoutError::RowTooLong { vertex: v });
                 }
             }
         }

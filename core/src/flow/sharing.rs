@@ -1,7 +1,7 @@
 //! Which faces share which stencils: the regular faces' one block of basis weights at the
 //! seven points, and the classes of the other faces (stencils stored once per class).
 
-use super::{FlowError, FlowLayout, FlowOptions};
+use super::{FlowLayout, FlowOptions, LayoutError};
 use crate::boxspline;
 use crate::eval::EvalError;
 use crate::mesh::ControlMesh;
@@ -84,7 +84,7 @@ impl<T: Scalar> Classes<'_, T> {
         opts: &FlowOptions,
         l: &FlowLayout,
         ws: &mut StencilWorkspace<T>,
-    ) -> Result<(), FlowError> {
+    ) -> Result<(), LayoutError> {
         let Classes {
             faces: irr_faces,
             face_class: irr_face_class,
@@ -134,12 +134,12 @@ impl<T: Scalar> Classes<'_, T> {
                     p += 1;
                 })?;
                 if !same {
-                    return Err(FlowError::ClassCollision { face: f as u32 });
+                    return Err(LayoutError::ClassCollision { face: f as u32 });
                 }
                 irr_face_class[r] = c as u32;
             } else {
                 if classes >= l.classes {
-                    return Err(FlowError::Capacity {
+                    return Err(LayoutError::Capacity {
                         buffer: "stencil classes",
                         needed: classes + 1,
                         provided: l.classes,
@@ -177,7 +177,7 @@ pub(super) fn face_stencils<T: Scalar>(
     opts: &FlowOptions,
     ws: &mut StencilWorkspace<T>,
     mut visit: impl FnMut(T, &[u32], &[[T; 6]]),
-) -> Result<(), FlowError> {
+) -> Result<(), LayoutError> {
     let mut vbuf = [0u32; REGION_VERTICES];
     let mut wbuf = [[T::ZERO; 6]; REGION_VERTICES];
     let mut err = None;
@@ -240,7 +240,7 @@ pub(super) fn face_signature<T: Scalar>(
     opts: &FlowOptions,
     ws: &mut StencilWorkspace<T>,
     map: &mut [u32; REGION_VERTICES],
-) -> Result<FaceSignature, FlowError> {
+) -> Result<FaceSignature, LayoutError> {
     let mut sig = FaceSignature {
         hash: 0xcbf2_9ce4_8422_2325,
         points: 0,
@@ -265,7 +265,7 @@ pub(super) fn face_signature<T: Scalar>(
         sig.hash = h;
     })?;
     if overflow {
-        return Err(FlowError::Eval(EvalError::RegionOverflow));
+        return Err(LayoutError::Eval(EvalError::RegionOverflow));
     }
     Ok(sig)
 }

@@ -1,7 +1,7 @@
 //! One step of the flow: the semi-implicit system's right-hand side, conjugate gradients
 //! per coordinate, Anderson acceleration, normal-only updates and the convergence test.
 
-use super::{Flow, FlowError};
+use super::{Flow, LayoutError};
 use crate::eval::vertex_limit_stencil;
 use crate::mesh::{prev, ControlMesh, NONE};
 use crate::region::REGION_VERTICES;
@@ -11,6 +11,67 @@ use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
 /// may move a coordinate (largest over coordinates of both); beyond it the plain step is
 /// taken and the history restarted.
 pub const ANDERSON_STEP_LIMIT: f64 = 1000.0;
+
+/// Why a step failed: the flow diverged, or the solver did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepError {
+    /// A coordinate became NaN or infinite.
+    NonFinite {
+        /// Step number (1-based).
+        step: u32,
+    },
+    /// The limit surface degenerated (zero or negative metric determinant).
+    Collapsed {
+        /// Step number (0 for the initial surface).
+        step: u32,
+        /// Face where it was found.
+        face: u32,
+    },
+    /// The area grew: the flow is unstable at this time step.
+    AreaGrowing {
+        /// Step number.
+        step: u32,
+    },
+    /// Conjugate gradients did not reach the tolerance.
+    SolverFailed {
+        /// Step number.
+        step: u32,
+        /// Relative residual reached (times 1e9, rounded).
+        residual_e9: u64,
+    },
+}
+
+impl core::fmt::Display for StepError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            StepError::NonFinite { step } => {
+                write!(f, "diverged at step {step}: a coordinate is not finite")
+            }
+            StepError::Collapsed { step, face } => write_collapsed(f, step, face),
+            StepError::AreaGrowing { step } => write!(
+                f,
+                "diverged at step {step}: the area grew (choose a smaller --tau)"
+            ),
+            StepError::SolverFailed { step, residual_e9 } => write!(
+                f,
+                "conjugate gradients did not converge at step {step} (relative residual {:.1e})",
+                residual_e9 as f64 * 1e-9
+            ),
+        }
+    }
+}
+
+/// The message of a collapsed surface, for [`StepError`] and the measures' error alike.
+pub(super) fn write_collapsed(
+    f: &mut core::fmt::Formatter<'_>,
+    step: u32,
+    face: u32,
+) -> core::fmt::Result {
+    write!(
+        f,
+        "diverged at step {step}: the limit surface collapsed on face {face}"
+    )
+}
 
 /// What one step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +101,11 @@ pub(super) struct Normals<'b, T> {
 
 impl<T: Scalar> Normals<'_, T> {
     /// Fills the stencils of the vertices that have an unknown number in `unknown_of`.
-    pub fn fill(&mut self, mesh: &ControlMesh<'_, T>, unknown_of: &[u32]) -> Result<(), FlowError> {
+    pub fn fill(
+        &mut self,
+        mesh: &ControlMesh<'_, T>,
+        unknown_of: &[u32],
+    ) -> Result<(), LayoutError> {
         let mut at = 0usize;
         self.offsets[0] = 0;
         let mut row = 0;
@@ -87,7 +152,7 @@ impl<T: Scalar> Normals<'_, T> {
 
 impl<T: Scalar> Flow<'_, '_, '_, T> {
     /// One step of the flow.
-    pub fn step(&mut self) -> Result<StepReport<T>, FlowError> {
+    pub fn step(&mut self) -> Result<StepReport<T>, StepError> {
         let area = self.assemble()?;
         self.steps += 1;
         let step = self.steps;
@@ -98,7 +163,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
             if let Some(prev) = self.last_area {
                 let slack = T::ONE + T::from_f64(100.0) * T::EPSILON.sqrt();
                 if area > prev * slack {
-                    return Err(FlowError::AreaGrowing { step });
+                    return Err(StepError::AreaGrowing { step });
                 }
             }
         }
@@ -187,7 +252,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
             row += 1;
             for c in p_new {
                 if !c.is_finite() {
-                    return Err(FlowError::NonFinite { step });
+                    return Err(StepError::NonFinite { step });
                 }
             }
             let p_new = if self.opts.normal_only {
@@ -400,7 +465,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
 
     /// Jacobi-preconditioned conjugate gradients for coordinate `d`; the solution replaces
     /// the right-hand side in `rhs`. Returns the iterations used.
-    fn solve(&mut self, d: usize, tau: Option<T>, step: u32) -> Result<u32, FlowError> {
+    fn solve(&mut self, d: usize, tau: Option<T>, step: u32) -> Result<u32, StepError> {
         let cg = core::mem::take(&mut self.cg);
         let result = self.solve_with(cg, d, tau, step);
         let n = self.layout.unknowns;
@@ -419,7 +484,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
         d: usize,
         tau: Option<T>,
         step: u32,
-    ) -> Result<u32, FlowError> {
+    ) -> Result<u32, StepError> {
         let n = self.layout.unknowns;
         // cg = [x | r | z | p | diag]; z also holds A p.
         let (xs, rest) = cg.split_at_mut(n);
@@ -506,7 +571,7 @@ impl<T: Scalar> Flow<'_, '_, '_, T> {
             } else {
                 u64::MAX
             };
-            return Err(FlowError::SolverFailed {
+            return Err(StepError::SolverFailed {
                 step,
                 residual_e9: rel,
             });
