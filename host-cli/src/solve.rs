@@ -136,7 +136,7 @@ fn flow_storage<T: Scalar>(
     mesh: &ControlMesh<'_, T>,
     job: &Job,
     ws: &mut StencilWorkspace<T>,
-) -> Result<(Vec<u32>, Vec<T>, usize)> {
+) -> Result<(FlowLayout, Vec<u32>, Vec<T>, usize)> {
     // What the mesh cannot give (no boundary, no interior, a row or neighbourhood beyond
     // the supported size) is the input's problem.
     let layout = FlowLayout::new(mesh, &job.flow, ws)
@@ -144,6 +144,7 @@ fn flow_storage<T: Scalar>(
     let core_bytes = layout.bytes::<T>()
         + MeshLayout::new(mesh.vertex_count(), mesh.face_count()).total_bytes::<T, u32>();
     Ok((
+        layout,
         vec![0u32; layout.words],
         vec![T::ZERO; layout.scalars],
         core_bytes,
@@ -153,8 +154,8 @@ fn flow_storage<T: Scalar>(
 /// Runs the flow on a coarser level of a coarse-to-fine job, quietly; returns its steps.
 fn settle_coarse<T: Scalar>(mesh: &mut ControlMesh<'_, T>, job: &Job) -> Result<u32> {
     let mut ws = Box::new(StencilWorkspace::<T>::new());
-    let (mut words, mut scalars, _) = flow_storage(mesh, job, &mut ws)?;
-    let mut flow = Flow::new(mesh, job.flow, &mut words, &mut scalars, &mut ws)
+    let (layout, mut words, mut scalars, _) = flow_storage(mesh, job, &mut ws)?;
+    let mut flow = Flow::new(mesh, layout, job.flow, &mut words, &mut scalars, &mut ws)
         .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
     run_steps(&mut flow, job, |_| {})?;
     Ok(flow.steps())
@@ -211,8 +212,8 @@ pub fn run_with<T: Scalar + Display, R>(
     };
     with_level(&mut base, job.level, &mut coarse, |mesh| {
         let mut ws = Box::new(StencilWorkspace::<T>::new());
-        let (mut words, mut scalars, core_bytes) = flow_storage(mesh, job, &mut ws)?;
-        let mut flow = Flow::new(mesh, job.flow, &mut words, &mut scalars, &mut ws)
+        let (layout, mut words, mut scalars, core_bytes) = flow_storage(mesh, job, &mut ws)?;
+        let mut flow = Flow::new(mesh, layout, job.flow, &mut words, &mut scalars, &mut ws)
             .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
         let setup_seconds = start.elapsed().as_secs_f64();
         let mut progress = crate::progress::Progress::new(job.flow.max_steps, job.json, job.quiet);

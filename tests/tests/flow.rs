@@ -72,7 +72,7 @@ fn run<T: Scalar>(
     let layout = FlowLayout::new(mesh, &opts, &mut ws)?;
     let mut words = vec![0u32; layout.words];
     let mut scalars = vec![T::ZERO; layout.scalars];
-    let mut flow = Flow::new(mesh, opts, &mut words, &mut scalars, &mut ws)?;
+    let mut flow = Flow::new(mesh, layout, opts, &mut words, &mut scalars, &mut ws)?;
     let mut areas = vec![];
     let mut steps = 0;
     for _ in 0..opts.max_steps {
@@ -301,6 +301,7 @@ fn bad_inputs_are_errors() {
     assert!(matches!(
         Flow::new(
             &mut mesh,
+            layout,
             FlowOptions::default(),
             &mut words,
             &mut scalars,
@@ -483,7 +484,8 @@ fn shared_stencil_tables_give_the_directly_evaluated_surface() {
         );
         let mut words = vec![0u32; layout.words];
         let mut scalars = vec![0.0f64; layout.scalars];
-        let mut flow = Flow::new(&mut mesh, opts, &mut words, &mut scalars, &mut ws).unwrap();
+        let mut flow =
+            Flow::new(&mut mesh, layout, opts, &mut words, &mut scalars, &mut ws).unwrap();
         let m = flow.measures().unwrap();
         // A step assembles through the tables and reports the area it integrated.
         let before = flow.step().unwrap().area;

@@ -43,6 +43,10 @@ pub enum LayoutError {
         /// The face whose stencils differ from its class's.
         face: u32,
     },
+    /// The layout given to [`Flow::new`] is not the one [`FlowLayout::new`] computes for
+    /// this mesh and these options (another mesh's, other quadrature or time-step
+    /// options, or counts changed by hand).
+    Mismatch,
 }
 
 impl From<EvalError> for LayoutError {
@@ -68,6 +72,10 @@ impl core::fmt::Display for LayoutError {
             LayoutError::ClassCollision { face } => write!(
                 f,
                 "face {face}: its stencils differ from a class with the same hash"
+            ),
+            LayoutError::Mismatch => write!(
+                f,
+                "the flow layout is not this mesh's for these options (compute it with FlowLayout::new)"
             ),
         }
     }
@@ -160,24 +168,61 @@ impl FlowLayout {
                 l.normal_entries += vertex_limit_stencil(mesh, v, &mut nvs, &mut nws)?;
             }
         }
-        let n = unknowns;
-        l.words = nv // unknown index per vertex
-            + 12 * l.regular_faces + l.regular_faces // stencils and face numbers
-            + 2 * l.irregular_faces + l.irregular_faces + 1 + l.map_entries // faces, classes, maps
-            + l.classes + 1 + l.class_points + 1 + l.class_entries // class CSR
-            + n + 1 + l.nonzeros // matrix pattern
-            + n + 1 + l.normal_entries; // limit-normal stencils
-        l.scalars = 7 * 12 * 6 + 7 // shared regular block and weights
-            + l.class_points + 3 * l.class_entries
-            + l.nonzeros // L
-            + if opts.tau.is_some() { l.nonzeros } else { 0 } // M (time steps only)
+        // Real counts are bounded by the mesh's storage: their sizes fit.
+        (l.words, l.scalars) = l.arena_sizes(opts).unwrap_or((usize::MAX, usize::MAX));
+        Ok(l)
+    }
+
+    /// `(words, scalars)` for these counts and `opts`, or `None` if they do not fit a
+    /// `usize` (counts no mesh has; summed in `u128`, which cannot overflow).
+    fn arena_sizes(&self, opts: &FlowOptions) -> Option<(usize, usize)> {
+        let [nv, n, reg, irr, map, classes, cp, ce, nz, ne] = [
+            self.vertices,
+            self.unknowns,
+            self.regular_faces,
+            self.irregular_faces,
+            self.map_entries,
+            self.classes,
+            self.class_points,
+            self.class_entries,
+            self.nonzeros,
+            self.normal_entries,
+        ]
+        .map(|x| x as u128);
+        let m = u128::from(opts.anderson);
+        let words = nv // unknown index per vertex
+            + 12 * reg + reg // stencils and face numbers
+            + 2 * irr + irr + 1 + map // faces, classes, maps
+            + classes + 1 + cp + 1 + ce // class CSR
+            + n + 1 + nz // matrix pattern
+            + n + 1 + ne; // limit-normal stencils
+        let scalars = 7 * 12 * 6 + 7 // shared regular block and weights
+            + cp + 3 * ce
+            + nz // L
+            + if opts.tau.is_some() { nz } else { 0 } // M (time steps only)
             + 3 * nv // previous positions
             + 3 * n // right-hand sides
-            + 2 * l.normal_entries // tangent-mask weights
+            + 2 * ne // tangent-mask weights
             + 5 * n // CG vectors and diagonal
-            + (2 * opts.anderson as usize + 2) * 3 * n // Anderson history
-            + 4 * opts.anderson as usize * opts.anderson as usize; // its small system
-        Ok(l)
+            + (2 * m + 2) * 3 * n // Anderson history
+            + 4 * m * m; // its small system
+        Some((usize::try_from(words).ok()?, usize::try_from(scalars).ok()?))
+    }
+
+    /// Whether this layout can be the one [`FlowLayout::new`] computes for `mesh` and
+    /// `opts`: its sizes follow from its counts, and the counts that need no stencils
+    /// (vertices, unknowns, regular and other faces) are `mesh`'s. The rest
+    /// [`Flow::new`] checks as it fills the arenas.
+    fn fits<T: Scalar>(&self, mesh: &ControlMesh<'_, T>, opts: &FlowOptions) -> bool {
+        let nv = mesh.vertex_count();
+        let regular = (0..mesh.face_count())
+            .filter(|&f| mesh.is_regular_face(f))
+            .count();
+        self.arena_sizes(opts) == Some((self.words, self.scalars))
+            && self.vertices == nv
+            && self.unknowns == (0..nv as u32).filter(|&v| is_free(mesh, v)).count()
+            && self.regular_faces == regular
+            && self.irregular_faces == mesh.face_count() - regular
     }
 
     /// Bytes of both arenas for scalar type `T`.
@@ -199,15 +244,29 @@ fn take<'b, X>(buf: &mut &'b mut [X], n: usize) -> &'b mut [X] {
 }
 
 impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
-    /// Builds the quadrature tables and the matrix pattern in the caller's arenas.
+    /// Builds the quadrature tables and the matrix pattern in the caller's arenas, laid
+    /// out as `layout` says: the layout [`FlowLayout::new`] computed for `mesh` and
+    /// `opts`, which sized `words` and `scalars`.
+    ///
+    /// The stencils are built once, here; a layout that does not match what they need
+    /// is [`LayoutError::Mismatch`], never a panic.
     pub fn new(
         mesh: &'m mut ControlMesh<'a, T>,
+        layout: FlowLayout,
         opts: FlowOptions,
         words: &'b mut [u32],
         scalars: &'b mut [T],
         ws: &mut StencilWorkspace<T>,
     ) -> Result<Self, LayoutError> {
-        let layout = FlowLayout::new(mesh, &opts, ws)?;
+        if !layout.fits(mesh, &opts) {
+            return Err(LayoutError::Mismatch);
+        }
+        if layout.unknowns == 0 {
+            return Err(LayoutError::NoInterior);
+        }
+        if layout.unknowns == layout.vertices {
+            return Err(LayoutError::NoBoundary);
+        }
         if words.len() < layout.words {
             return Err(LayoutError::Capacity {
                 buffer: "words",

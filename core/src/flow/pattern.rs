@@ -20,7 +20,9 @@ pub(super) struct Pattern<'b> {
 }
 
 impl Pattern<'_> {
-    /// Fills the rows of the vertices that have an unknown number in `unknown_of`.
+    /// Fills the rows of the vertices that have an unknown number in `unknown_of`
+    /// (`offsets` holds one more than there are); columns that do not fill `cols`
+    /// exactly are [`LayoutError::Mismatch`].
     pub fn fill<T: Scalar>(
         &mut self,
         mesh: &ControlMesh<'_, T>,
@@ -35,10 +37,16 @@ impl Pattern<'_> {
                 continue;
             }
             let nc = row_columns(mesh, v, &mut buf)?;
-            self.cols[at..at + nc].copy_from_slice(&buf[..nc]);
+            self.cols
+                .get_mut(at..at + nc)
+                .ok_or(LayoutError::Mismatch)?
+                .copy_from_slice(&buf[..nc]);
             at += nc;
             row += 1;
             self.offsets[row] = at as u32;
+        }
+        if at != self.cols.len() {
+            return Err(LayoutError::Mismatch);
         }
         Ok(())
     }

@@ -77,7 +77,8 @@ impl<T: Scalar> Classes<'_, T> {
     /// One class per distinct stencil set, one vertex map per face. The first
     /// `STENCIL_CLASSES` classes are looked up by hash, in the same order as
     /// [`FlowLayout::new`] counted them; a face whose hash matches is checked entry by
-    /// entry against its class.
+    /// entry against its class. The tables are sized by `l`; counts other than `l`'s
+    /// are [`LayoutError::Mismatch`]. `l.irregular_faces` must be the mesh's.
     pub fn fill(
         &mut self,
         mesh: &ControlMesh<'_, T>,
@@ -98,6 +99,7 @@ impl<T: Scalar> Classes<'_, T> {
         } = self;
         let (mut r, mut map_at, mut classes, mut shared) = (0usize, 0usize, 0usize, 0usize);
         let (mut pt_at, mut e_at) = (0usize, 0usize);
+        let (mut points, mut entries) = (0usize, 0usize);
         let mut map = [0u32; REGION_VERTICES];
         irr_map_offsets[0] = 0;
         class_points[0] = 0;
@@ -107,8 +109,13 @@ impl<T: Scalar> Classes<'_, T> {
                 continue;
             }
             let sig = face_signature(mesh, f, opts, ws, &mut map)?;
+            points += sig.points;
+            entries += sig.entries;
             irr_faces[r] = f as u32;
-            irr_map[map_at..map_at + sig.map_len].copy_from_slice(&map[..sig.map_len]);
+            irr_map
+                .get_mut(map_at..map_at + sig.map_len)
+                .ok_or(LayoutError::Mismatch)?
+                .copy_from_slice(&map[..sig.map_len]);
             map_at += sig.map_len;
             irr_map_offsets[r + 1] = map_at as u32;
             let local = |g: u32| map[..sig.map_len].iter().position(|&x| x == g);
@@ -139,22 +146,35 @@ impl<T: Scalar> Classes<'_, T> {
                 irr_face_class[r] = c as u32;
             } else {
                 if classes >= l.classes {
-                    return Err(LayoutError::Capacity {
-                        buffer: "stencil classes",
-                        needed: classes + 1,
-                        provided: l.classes,
-                    });
+                    return Err(LayoutError::Mismatch);
                 }
+                let mut fits = true;
                 face_stencils(mesh, f, opts, ws, |wq, vs, wx| {
-                    point_weights[pt_at] = wq;
-                    for (&g, w) in vs.iter().zip(wx) {
-                        entry_local[e_at] = local(g).unwrap_or(0) as u32;
-                        entry_weights[3 * e_at..3 * e_at + 3].copy_from_slice(&w[..3]);
-                        e_at += 1;
+                    let (e0, e1) = (e_at, e_at + vs.len());
+                    match (
+                        point_weights.get_mut(pt_at),
+                        entry_local.get_mut(e0..e1),
+                        entry_weights.get_mut(3 * e0..3 * e1),
+                    ) {
+                        (Some(pw), Some(el), Some(ew)) if fits => {
+                            *pw = wq;
+                            for (k, (&g, w)) in vs.iter().zip(wx).enumerate() {
+                                el[k] = local(g).unwrap_or(0) as u32;
+                                ew[3 * k..3 * k + 3].copy_from_slice(&w[..3]);
+                            }
+                        }
+                        _ => {
+                            fits = false;
+                            return;
+                        }
                     }
+                    e_at = e1;
                     pt_at += 1;
                     point_entries[pt_at] = e_at as u32;
                 })?;
+                if !fits {
+                    return Err(LayoutError::Mismatch);
+                }
                 class_points[classes + 1] = pt_at as u32;
                 if shared < STENCIL_CLASSES {
                     ws.class_hashes[shared] = sig.hash;
@@ -164,6 +184,18 @@ impl<T: Scalar> Classes<'_, T> {
                 classes += 1;
             }
             r += 1;
+        }
+        let counted = (classes, pt_at, e_at, map_at, points, entries);
+        let laid_out = (
+            l.classes,
+            l.class_points,
+            l.class_entries,
+            l.map_entries,
+            l.irregular_points,
+            l.irregular_entries,
+        );
+        if counted != laid_out {
+            return Err(LayoutError::Mismatch);
         }
         Ok(())
     }

@@ -100,7 +100,9 @@ pub(super) struct Normals<'b, T> {
 }
 
 impl<T: Scalar> Normals<'_, T> {
-    /// Fills the stencils of the vertices that have an unknown number in `unknown_of`.
+    /// Fills the stencils of the vertices that have an unknown number in `unknown_of`
+    /// (`offsets` holds one more than there are, `weights` two per entry); entries that
+    /// do not fill `vertices` exactly are [`LayoutError::Mismatch`].
     pub fn fill(
         &mut self,
         mesh: &ControlMesh<'_, T>,
@@ -116,14 +118,23 @@ impl<T: Scalar> Normals<'_, T> {
                 continue;
             }
             let k = vertex_limit_stencil(mesh, v, &mut nvs, &mut nws)?;
-            self.vertices[at..at + k].copy_from_slice(&nvs[..k]);
+            let (Some(vs), Some(ws)) = (
+                self.vertices.get_mut(at..at + k),
+                self.weights.get_mut(2 * at..2 * (at + k)),
+            ) else {
+                return Err(LayoutError::Mismatch);
+            };
+            vs.copy_from_slice(&nvs[..k]);
             for i in 0..k {
-                self.weights[2 * (at + i)] = nws[i][1];
-                self.weights[2 * (at + i) + 1] = nws[i][2];
+                ws[2 * i] = nws[i][1];
+                ws[2 * i + 1] = nws[i][2];
             }
             at += k;
             row += 1;
             self.offsets[row] = at as u32;
+        }
+        if at != self.vertices.len() {
+            return Err(LayoutError::Mismatch);
         }
         Ok(())
     }
