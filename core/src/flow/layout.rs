@@ -382,3 +382,170 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::super::fixtures::{Arenas, Owned};
+    use super::*;
+    use crate::quadrature::QuadratureOptions;
+    use std::vec;
+
+    fn options() -> [FlowOptions; 3] {
+        [
+            FlowOptions::default(),
+            FlowOptions {
+                tau: Some(0.1),
+                ..Default::default()
+            },
+            FlowOptions {
+                anderson: 3,
+                ..Default::default()
+            },
+        ]
+    }
+
+    #[test]
+    fn the_counts_are_the_mesh_s_and_the_arenas_exactly_fit() {
+        for mut owned in [Owned::grid(4), Owned::fan(5)] {
+            let mut mesh = owned.mesh();
+            let free = (0..mesh.vertex_count() as u32)
+                .filter(|&v| !mesh.tag(v).is_tagged() && !mesh.is_boundary_vertex(v))
+                .count();
+            for opts in options() {
+                let mut a = Arenas::new(&mesh, opts);
+                let l = a.layout;
+                assert_eq!(l.vertices, mesh.vertex_count());
+                assert_eq!(l.unknowns, free);
+                assert_eq!(l.regular_faces + l.irregular_faces, mesh.face_count());
+                assert!(l.classes <= l.irregular_faces);
+                assert!(l.class_points <= l.irregular_points);
+                assert_eq!(l.bytes::<f64>(), 4 * l.words + 8 * l.scalars);
+                // One element fewer in either arena is a capacity error naming it.
+                let (words, scalars) = (l.words, l.scalars);
+                for (nw, ns, buffer) in [
+                    (words - 1, scalars, "words"),
+                    (words, scalars - 1, "scalars"),
+                ] {
+                    let (mut w, mut s) = (vec![0u32; nw], vec![0.0; ns]);
+                    let r = Flow::new(&mut mesh, l, opts, &mut w, &mut s, &mut a.ws);
+                    assert_eq!(
+                        r.err(),
+                        Some(LayoutError::Capacity {
+                            buffer,
+                            needed: if buffer == "words" { words } else { scalars },
+                            provided: if buffer == "words" { nw } else { ns },
+                        })
+                    );
+                }
+                // Exactly the sizes: every part's tables are carved and filled.
+                let flow = a.flow(&mut mesh);
+                assert_eq!(flow.unknown_of.len(), l.vertices);
+                assert_eq!(flow.classes.map.len(), l.map_entries);
+                assert_eq!(flow.normals.vertices.len(), l.normal_entries);
+                assert_eq!(
+                    flow.anderson.len(),
+                    (2 * opts.anderson as usize + 2) * 3 * l.unknowns
+                        + 4 * (opts.anderson as usize).pow(2)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_layout_that_is_not_the_mesh_s_is_a_mismatch_not_a_panic() {
+        let mut owned = Owned::grid(4);
+        let mut other = Owned::fan(5);
+        let mut mesh = owned.mesh();
+        let opts = FlowOptions::default();
+        let mut a = Arenas::new(&mesh, opts);
+        let l = a.layout;
+        let other_layout = Arenas::new(&other.mesh(), opts).layout;
+        // Counts changed, the sizes kept consistent with them (else the sizes differ).
+        let resized = |mut x: FlowLayout, o: &FlowOptions| {
+            (x.words, x.scalars) = x.arena_sizes(o).unwrap();
+            x
+        };
+        let edits: [fn(&mut FlowLayout); 8] = [
+            |x| x.nonzeros += 1,
+            |x| x.nonzeros -= 1,
+            |x| x.map_entries -= 1,
+            |x| x.class_entries += 3,
+            |x| x.class_points -= 1,
+            |x| x.classes -= 1,
+            |x| x.normal_entries += 1,
+            |x| x.irregular_points += 1,
+        ];
+        let mut cases = vec![
+            (other_layout, opts),
+            (
+                l,
+                FlowOptions {
+                    tau: Some(0.1),
+                    ..opts
+                },
+            ),
+            (
+                l,
+                FlowOptions {
+                    anderson: 2,
+                    ..opts
+                },
+            ),
+            (
+                l,
+                FlowOptions {
+                    quadrature: QuadratureOptions { grading: 1 },
+                    ..opts
+                },
+            ),
+            (
+                FlowLayout {
+                    words: l.words + 1,
+                    ..l
+                },
+                opts,
+            ),
+            (
+                FlowLayout {
+                    unknowns: l.unknowns + 1,
+                    ..l
+                },
+                opts,
+            ),
+            (
+                FlowLayout {
+                    nonzeros: usize::MAX,
+                    ..l
+                },
+                opts,
+            ),
+            (
+                resized(
+                    FlowLayout {
+                        unknowns: l.vertices,
+                        ..l
+                    },
+                    &opts,
+                ),
+                opts,
+            ),
+        ];
+        for e in edits {
+            let mut x = l;
+            e(&mut x);
+            cases.push((resized(x, &opts), opts));
+        }
+        let big = 2 * l.words + other_layout.words;
+        let (mut w, mut s) = (
+            vec![0u32; big],
+            vec![0.0; 2 * l.scalars + other_layout.scalars],
+        );
+        for (i, (x, o)) in cases.into_iter().enumerate() {
+            let r = Flow::new(&mut mesh, x, o, &mut w, &mut s, &mut a.ws);
+            assert_eq!(r.err(), Some(LayoutError::Mismatch), "case {i}");
+        }
+        // The right layout still builds in the same arenas.
+        assert!(Flow::new(&mut mesh, l, opts, &mut w, &mut s, &mut a.ws).is_ok());
+    }
+}

@@ -31,6 +31,8 @@
 //! | `measures` | [`Flow::measures`]: area, mean curvature, distance from the fixed points |
 
 mod assembly;
+#[cfg(test)]
+mod fixtures;
 mod layout;
 mod measures;
 mod pattern;

@@ -136,3 +136,63 @@ pub(super) fn row_columns<T: Scalar>(
     cols[..nc].sort_unstable();
     Ok(nc)
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::super::fixtures::{Arenas, Owned};
+    use super::super::FlowOptions;
+    use crate::mesh::NONE;
+    use std::collections::BTreeSet;
+    use std::vec::Vec;
+
+    /// Per vertex, the vertices whose basis functions overlap its own, from the faces
+    /// alone: a face's basis functions are those of the vertices of the faces sharing a
+    /// vertex with it, and two bases overlap where both are a face's.
+    fn overlaps(nv: usize, faces: &[[u32; 3]]) -> Vec<BTreeSet<u32>> {
+        let support = |f: &[u32; 3]| -> BTreeSet<u32> {
+            faces
+                .iter()
+                .filter(|g| g.iter().any(|v| f.contains(v)))
+                .flatten()
+                .copied()
+                .collect()
+        };
+        let mut out = std::vec![BTreeSet::new(); nv];
+        for f in faces {
+            let s = support(f);
+            for &v in &s {
+                out[v as usize].extend(s.iter().copied());
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_rows_are_the_overlapping_bases_of_an_independent_count() {
+        for mut owned in [Owned::grid(4), Owned::fan(5), Owned::fan(7)] {
+            let want = overlaps(owned.positions.len(), &owned.faces.clone());
+            let mut mesh = owned.mesh();
+            let mut arenas = Arenas::new(&mesh, FlowOptions::default());
+            let flow = arenas.flow(&mut mesh);
+            let p = &flow.pattern;
+            let mut rows = 0;
+            for (v, &row) in flow.unknown_of.iter().enumerate() {
+                if row == NONE {
+                    continue;
+                }
+                assert_eq!(row as usize, rows, "unknowns numbered in vertex order");
+                let (a, b) = p.row(rows);
+                let cols = &p.cols[a..b];
+                assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {rows} sorted");
+                let got: Vec<u32> = cols.to_vec();
+                let expected: Vec<u32> = want[v].iter().copied().collect();
+                assert_eq!(got, expected, "vertex {v}");
+                rows += 1;
+            }
+            assert_eq!(rows, flow.layout.unknowns);
+            assert_eq!(p.offsets[rows] as usize, flow.layout.nonzeros);
+            assert_eq!(p.cols.len(), flow.layout.nonzeros);
+        }
+    }
+}

@@ -310,3 +310,96 @@ pub(super) fn find_class<T: Scalar>(
 ) -> Option<usize> {
     ws.class_hashes[..shared].iter().position(|&x| x == h)
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::super::fixtures::{Arenas, Owned};
+    use super::*;
+    use std::vec::Vec;
+
+    /// Every face that is not one regular patch reads, through its class and its vertex
+    /// map, exactly the stencils built for it directly: the same points, weights,
+    /// vertices and value and first-derivative weights, bit for bit.
+    #[test]
+    fn every_face_reads_its_own_stencils_through_its_class() {
+        // A grid (its boundary runs share classes), fans of valence 5 and 7, lifted so
+        // that no two faces have the same geometry (stencils depend on topology only).
+        let bump = |x: f64, y: f64| 0.1 * libm::sin(x + 2.0 * y);
+        for mut owned in [
+            Owned::grid(6).lift(bump),
+            Owned::fan(5).lift(bump),
+            Owned::fan(7).lift(bump),
+        ] {
+            let mut mesh = owned.mesh();
+            let opts = FlowOptions::default();
+            let mut a = Arenas::new(&mesh, opts);
+            let mut ws = StencilWorkspace::new();
+            let flow = a.flow(&mut mesh);
+            let (l, cl) = (flow.layout, &flow.classes);
+            assert_eq!(cl.faces.len(), l.irregular_faces);
+            assert!(l.classes < l.irregular_faces, "shared: {l:?}");
+            for r in 0..cl.faces.len() {
+                let f = cl.faces[r] as usize;
+                assert!(!flow.mesh.is_regular_face(f));
+                let c = cl.face_class[r] as usize;
+                let map = &cl.map[cl.map_offsets[r] as usize..cl.map_offsets[r + 1] as usize];
+                let mut direct = Vec::new();
+                face_stencils(flow.mesh, f, &opts, &mut ws, |wq, vs, wx| {
+                    direct.push((
+                        wq,
+                        vs.to_vec(),
+                        wx.iter().map(|w| [w[0], w[1], w[2]]).collect::<Vec<_>>(),
+                    ));
+                })
+                .unwrap();
+                let points = cl.class_points[c] as usize..cl.class_points[c + 1] as usize;
+                assert_eq!(points.len(), direct.len(), "face {f}");
+                for (p, (wq, vs, wx)) in points.zip(&direct) {
+                    assert_eq!(cl.point_weights[p].to_bits(), wq.to_bits(), "face {f}");
+                    let e = cl.point_entries[p] as usize..cl.point_entries[p + 1] as usize;
+                    let got_v: Vec<u32> =
+                        e.clone().map(|i| map[cl.entry_local[i] as usize]).collect();
+                    let got_w: Vec<[f64; 3]> = e
+                        .map(|i| {
+                            [
+                                cl.entry_weights[3 * i],
+                                cl.entry_weights[3 * i + 1],
+                                cl.entry_weights[3 * i + 2],
+                            ]
+                        })
+                        .collect();
+                    assert_eq!(&got_v, vs, "face {f}");
+                    assert_eq!(&got_w, wx, "face {f}");
+                }
+            }
+        }
+    }
+
+    /// The regular faces' shared block holds the box-spline basis at the seven points,
+    /// with weights summing to the unit triangle's area; each face its 12 vertices.
+    #[test]
+    fn the_regular_block_is_the_box_spline_at_the_seven_points() {
+        let mut owned = Owned::grid(6);
+        let mut mesh = owned.mesh();
+        let mut a = Arenas::new(&mesh, FlowOptions::default());
+        let flow = a.flow(&mut mesh);
+        let reg = &flow.regular;
+        assert!(!reg.faces.is_empty());
+        for (q, (b, _)) in RULE7.iter().enumerate() {
+            let bs = boxspline::basis(b[1], b[2]);
+            for i in 0..12 {
+                assert_eq!(reg.block[(q * 12 + i) * 6..(q * 12 + i) * 6 + 6], bs[i]);
+            }
+        }
+        let total: f64 = reg.weights.iter().sum();
+        assert!((total - 0.5).abs() < 1e-15, "{total}");
+        for (r, &f) in reg.faces.iter().enumerate() {
+            assert!(flow.mesh.is_regular_face(f as usize));
+            assert_eq!(
+                reg.stencils[12 * r..12 * r + 12],
+                flow.mesh.regular_stencil(f as usize)
+            );
+        }
+    }
+}
