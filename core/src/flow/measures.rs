@@ -176,3 +176,128 @@ pub(super) fn boundary_size<T: Scalar>(mesh: &ControlMesh<'_, T>, unknown_of: &[
             .map(|v| pos[v]),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::super::fixtures::{Arenas, Owned};
+    use super::super::FlowOptions;
+    use super::*;
+    use crate::scalar::norm;
+
+    #[test]
+    fn a_flat_triangle_has_its_exact_area_and_no_curvature() {
+        let n = 6;
+        let mut owned = Owned::triangle(n);
+        let mut mesh = owned.mesh();
+        let mut arenas = Arenas::new(&mesh, FlowOptions::default());
+        let flow = arenas.flow(&mut mesh);
+        // The bounding box of the fixed vertices (the whole boundary): n by n sqrt(3) / 2.
+        let size = libm::sqrt(1.75) * n as f64;
+        assert!((flow.boundary_size() - size).abs() < 1e-15 * size);
+        let m = flow.measures().unwrap();
+        let exact = libm::sqrt(3.0) / 4.0 * (n * n) as f64;
+        assert!(
+            (m.area - exact).abs() < 1e-14 * exact,
+            "{} vs {exact}",
+            m.area
+        );
+        assert_eq!((m.max_abs_h, m.max_abs_h_interior), (0.0, 0.0));
+    }
+
+    /// On a curved surface the measures are those of direct evaluation at every
+    /// quadrature point, `max |H|` away from the fixed points over the points at least
+    /// `INTERIOR_DISTANCE` of the boundary's size from each of them.
+    #[test]
+    fn the_measures_are_those_of_every_quadrature_point() {
+        // Bent most at the corner (0, 0), a fixed point, less inside.
+        let bump = |x: f64, y: f64| 0.2 * libm::sin(0.5 * x + 0.3 * y) + libm::exp(-x * x - y * y);
+        let mut owned = Owned::triangle(6).lift(bump);
+        let mut mesh = owned.mesh();
+        let opts = FlowOptions::default();
+        let mut arenas = Arenas::new(&mesh, opts);
+        let flow = arenas.flow(&mut mesh);
+        let mesh = flow.mesh();
+        let fixed: std::vec::Vec<_> = (0..mesh.vertex_count())
+            .filter(|&v| !super::super::is_free(mesh, v as u32))
+            .map(|v| mesh.positions()[v])
+            .collect();
+        let near = INTERIOR_DISTANCE * flow.boundary_size();
+        let (mut area, mut h_all, mut h_far, mut points, mut far_points) =
+            (0.0, 0.0f64, 0.0f64, 0, 0);
+        for f in 0..mesh.face_count() {
+            for_each_point(mesh, f, opts.quadrature, |u, v, w| {
+                let p = evaluate(mesh, f, u, v).unwrap();
+                area += w * p.area_element().unwrap();
+                let h = p.mean_curvature().unwrap_or(0.0).abs();
+                h_all = h_all.max(h);
+                points += 1;
+                if fixed.iter().all(|&q| norm(sub(q, p.position)) >= near) {
+                    h_far = h_far.max(h);
+                    far_points += 1;
+                }
+            });
+        }
+        assert!(far_points > 0 && far_points < points);
+        let m = flow.measures().unwrap();
+        assert_eq!(m.area, area);
+        assert_eq!(m.max_abs_h, h_all);
+        assert_eq!(m.max_abs_h_interior, h_far);
+        assert!(h_far > 0.0 && h_far < h_all, "{h_far} {h_all}");
+    }
+
+    /// Where the limit is one box-spline patch, control points sampled from
+    /// `z = c (x^2 + y^2)` give the graph of `c (x^2 + y^2) + k` (the box spline
+    /// reproduces quadratics up to a constant), whose mean curvature is known: the
+    /// formula the measures use gives it.
+    #[test]
+    fn the_mean_curvature_of_a_paraboloid_is_the_graph_s() {
+        let c = 0.15;
+        let mut owned = Owned::grid(6).lift(|x, y| c * (x * x + y * y));
+        let mesh = owned.mesh();
+        let mut regular = 0;
+        for f in (0..mesh.face_count()).filter(|&f| mesh.is_regular_face(f)) {
+            regular += 1;
+            for_each_point(&mesh, f, FlowOptions::default().quadrature, |u, v, _| {
+                let p = evaluate(&mesh, f, u, v).unwrap();
+                let [x, y, _] = p.position;
+                let s = 4.0 * c * c * (x * x + y * y);
+                let want = c * (2.0 + s) / libm::pow(1.0 + s, 1.5);
+                let h = p.mean_curvature().unwrap();
+                assert!(
+                    (h - want).abs() < 1e-13,
+                    "face {f} at ({x}, {y}): {h} vs {want}"
+                );
+            });
+        }
+        assert!(regular > 0);
+    }
+
+    #[test]
+    fn a_collapsed_or_pinched_surface_is_an_error() {
+        // Every control point in one place: no tangent plane anywhere.
+        let mut owned = Owned::triangle(4);
+        let mut mesh = owned.mesh();
+        for p in mesh.positions_mut() {
+            *p = [1.0, 2.0, 3.0];
+        }
+        let mut arenas = Arenas::new(&mesh, FlowOptions::default());
+        let flow = arenas.flow(&mut mesh);
+        assert_eq!(
+            flow.measures(),
+            Err(MeasureError::Collapsed { step: 0, face: 0 })
+        );
+        // One control point pulled far out of a flat triangle: a needle about one edge
+        // wide (|H| about 7) in a boundary of size 21, far from the fixed points.
+        let mut owned = Owned::triangle(16);
+        let mut mesh = owned.mesh();
+        let tip = (0..mesh.vertex_count())
+            .find(|&v| super::super::is_free(&mesh, v as u32))
+            .unwrap();
+        mesh.positions_mut()[tip][2] = 1000.0;
+        let mut arenas = Arenas::new(&mesh, FlowOptions::default());
+        let flow = arenas.flow(&mut mesh);
+        let r = flow.measures();
+        assert!(matches!(r, Err(MeasureError::Pinched { .. })), "{r:?}");
+    }
+}

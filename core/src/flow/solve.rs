@@ -622,3 +622,167 @@ fn ring_mean_and_normal<T: Scalar>(mesh: &ControlMesh<'_, T>, v: u32) -> (Vec3<T
     };
     (mean, normal)
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::super::fixtures::{Arenas, Owned};
+    use super::super::FlowOptions;
+    use super::*;
+    use std::vec::Vec;
+
+    fn bump(x: f64, y: f64) -> f64 {
+        0.3 * libm::sin(0.9 * x) * libm::sin(1.1 * y + 0.4)
+    }
+
+    /// The residual of one step's system, largest over rows and coordinates, relative
+    /// to the row's largest coefficient times the boundary's size:
+    /// `(M + tau L) x_new = M x_old - tau L_b x_b` (Pan & Xu, eq. 3.6) or
+    /// `L x_new = -L_b x_b`, with `M`, `L` assembled on the surface before the step
+    /// (what the flow still holds) and `old` the positions before it.
+    fn residual(flow: &Flow<'_, '_, '_, f64>, old: &[[f64; 3]], tau: Option<f64>) -> f64 {
+        let new = flow.mesh.positions();
+        let mut worst = 0.0f64;
+        for r in 0..flow.layout.unknowns {
+            let (a, b) = flow.pattern.row(r);
+            let mut size = 0.0f64;
+            for s in a..b {
+                let m = flow.mass.get(s).copied().unwrap_or(0.0);
+                size = size.max(m.abs() + tau.unwrap_or(1.0) * flow.stiff[s].abs());
+            }
+            for d in 0..3 {
+                let mut res = 0.0;
+                for s in a..b {
+                    let c = flow.pattern.cols[s] as usize;
+                    let free = flow.unknown_of[c] != NONE;
+                    let l = flow.stiff[s];
+                    res += match (tau, free) {
+                        (Some(t), true) => {
+                            (flow.mass[s] + t * l) * new[c][d] - flow.mass[s] * old[c][d]
+                        }
+                        (Some(t), false) => t * l * old[c][d],
+                        (None, _) => l * new[c][d],
+                    };
+                }
+                worst = worst.max(res.abs() / (size * flow.boundary_size));
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_step_solves_the_semi_implicit_system_on_the_surface_before_it() {
+        for tau in [None, Some(0.05), Some(1.0)] {
+            let mut owned = Owned::triangle(6);
+            let mut mesh = owned.mesh();
+            for v in 0..mesh.vertex_count() {
+                if super::super::is_free(&mesh, v as u32) {
+                    let p = &mut mesh.positions_mut()[v];
+                    p[2] = bump(p[0], p[1]);
+                }
+            }
+            let mut arenas = Arenas::new(
+                &mesh,
+                FlowOptions {
+                    tau,
+                    ..Default::default()
+                },
+            );
+            let mut flow = arenas.flow(&mut mesh);
+            let old: Vec<[f64; 3]> = flow.mesh.positions().to_vec();
+            let report = flow.step().unwrap();
+            let res = residual(&flow, &old, tau);
+            assert!(res < 1e-12, "tau {tau:?}: residual {res:e}");
+            assert_eq!(report.step, 1);
+            assert!(report.cg_iterations > 0);
+            // The boundary is flat (z = 0) and fixed: the steady state flattens the
+            // interior in one step; a time step only shrinks it.
+            let zmax = |p: &[[f64; 3]]| p.iter().map(|x| x[2].abs()).fold(0.0, f64::max);
+            let (z0, z1) = (zmax(&old), zmax(flow.mesh.positions()));
+            match tau {
+                None => assert!(z1 < 1e-12 * z0, "{z1:e}"),
+                Some(_) => assert!(z1 < z0 && z1 > 1e-3 * z0, "{z0} -> {z1}"),
+            }
+            let moved = old
+                .iter()
+                .zip(flow.mesh.positions())
+                .map(|(a, b)| norm(sub(*a, *b)))
+                .fold(0.0, f64::max);
+            assert_eq!(report.max_change, moved);
+            assert!(report.max_normal_change <= report.max_change);
+        }
+    }
+
+    /// The lattice of a flat triangle is the steady state: a step moves nothing, and the
+    /// flow converges once `settle` steps in a row are quiet.
+    #[test]
+    fn a_flat_lattice_is_a_fixed_point_and_converges_after_settle_steps() {
+        let mut owned = Owned::triangle(6);
+        let mut mesh = owned.mesh();
+        let opts = FlowOptions {
+            settle: 3,
+            ..Default::default()
+        };
+        let mut arenas = Arenas::new(&mesh, opts);
+        let mut flow = arenas.flow(&mut mesh);
+        for k in 1..=3 {
+            let r = flow.step().unwrap();
+            assert!(r.max_change < 1e-13, "step {k}: {}", r.max_change);
+            assert_eq!(flow.converged(&r), k == 3, "step {k}");
+        }
+    }
+
+    /// Anderson mixing with one previous step is the secant method: on a map that
+    /// contracts every coordinate by the same factor toward `x*`, one mixing step lands
+    /// on `x*`. A factor near 1 makes the extrapolation far longer than the plain step
+    /// (beyond `ANDERSON_STEP_LIMIT`): the plain step is kept and the history restarted.
+    #[test]
+    fn anderson_mixing_lands_on_the_fixed_point_of_a_uniform_contraction() {
+        for (a, rejected) in [(0.5, false), (0.9999, true)] {
+            let mut owned = Owned::fan(5);
+            let mut mesh = owned.mesh();
+            let opts = FlowOptions {
+                anderson: 1,
+                ..Default::default()
+            };
+            let mut arenas = Arenas::new(&mesh, opts);
+            let mut flow = arenas.flow(&mut mesh);
+            let n3 = 3 * flow.layout.unknowns;
+            let target: Vec<f64> = (0..n3).map(|i| libm::sin(i as f64)).collect();
+            let g = |x: &[f64]| -> Vec<f64> {
+                x.iter()
+                    .zip(&target)
+                    .map(|(x, t)| t + a * (x - t))
+                    .collect()
+            };
+            // x0, then x1 = G(x0) (no history yet), then the mixed step from x1.
+            let mut x: Vec<f64> = (0..n3).map(|i| libm::cos(i as f64)).collect();
+            for call in 0..2 {
+                let mut row = 0;
+                for v in 0..flow.layout.vertices {
+                    if flow.unknown_of[v] != NONE {
+                        flow.old[3 * v..3 * v + 3].copy_from_slice(&x[3 * row..3 * row + 3]);
+                        row += 1;
+                    }
+                }
+                let gx = g(&x);
+                flow.rhs.copy_from_slice(&gx);
+                flow.accelerate();
+                let out = flow.rhs.to_vec();
+                if call == 0 || rejected {
+                    assert_eq!(out, gx, "call {call}: the plain step");
+                } else {
+                    let err = out
+                        .iter()
+                        .zip(&target)
+                        .map(|(o, t)| (o - t).abs())
+                        .fold(0.0, f64::max);
+                    assert!(err < 1e-8, "a = {a}: {err:e} from the fixed point");
+                }
+                x = out;
+            }
+            assert_eq!(flow.anderson_rejected(), u32::from(rejected));
+            assert_eq!(flow.anderson_count, if rejected { 0 } else { 2 });
+        }
+    }
+}
