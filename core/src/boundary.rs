@@ -77,6 +77,7 @@
 //! `i + 1` to ring `k + 1`, point `i`. Every interior vertex has valence 6, every boundary
 //! vertex three faces.
 
+use crate::buffer::Buffer;
 use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
 
 /// What [`disk`] or [`annulus`] built.
@@ -113,9 +114,11 @@ pub enum BoundaryError {
     /// The two loops of an annulus have different numbers of points.
     CountMismatch,
     /// A caller buffer is too short: `positions` is checked first, then `faces`. (A mesh
-    /// with more vertices than `u32` indices address is reported with `provided` equal
-    /// to `u32::MAX`.)
+    /// with more vertices than `u32` indices address is reported as [`Buffer::Positions`]
+    /// with `provided` equal to `u32::MAX`.)
     Capacity {
+        /// Which buffer: [`Buffer::Positions`] or [`Buffer::Faces`].
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -152,9 +155,13 @@ impl core::fmt::Display for BoundaryError {
             BoundaryError::CountMismatch => {
                 write!(f, "the two loops of an annulus must have the same number of points")
             }
-            BoundaryError::Capacity { needed, provided } => write!(
+            BoundaryError::Capacity {
+                buffer,
+                needed,
+                provided,
+            } => write!(
                 f,
-                "capacity exceeded: buffer holds {provided} elements, {needed} are needed"
+                "capacity exceeded: the {buffer} buffer holds {provided} elements, {needed} are needed"
             ),
             BoundaryError::Folded { face } => write!(
                 f,
@@ -322,18 +329,21 @@ fn check_capacity(
 ) -> Result<(), BoundaryError> {
     if positions < vertices {
         return Err(BoundaryError::Capacity {
+            buffer: Buffer::Positions,
             needed: vertices,
             provided: positions,
         });
     }
     if face_buf < faces {
         return Err(BoundaryError::Capacity {
+            buffer: Buffer::Faces,
             needed: faces,
             provided: face_buf,
         });
     }
     if vertices >= u32::MAX as usize {
         return Err(BoundaryError::Capacity {
+            buffer: Buffer::Positions,
             needed: vertices,
             provided: u32::MAX as usize,
         });
@@ -1234,6 +1244,7 @@ mod tests {
         assert_eq!(
             disk(&b, &mut small, &mut all),
             Err(BoundaryError::Capacity {
+                buffer: Buffer::Positions,
                 needed: nv,
                 provided: nv - 1
             })
@@ -1241,6 +1252,7 @@ mod tests {
         assert_eq!(
             disk(&b, &mut enough, &mut few),
             Err(BoundaryError::Capacity {
+                buffer: Buffer::Faces,
                 needed: nf,
                 provided: nf - 1
             })
@@ -1259,6 +1271,7 @@ mod tests {
             BoundaryError::ZeroArea,
             BoundaryError::CountMismatch,
             BoundaryError::Capacity {
+                buffer: Buffer::Faces,
                 needed: 2,
                 provided: 1,
             },
@@ -1403,6 +1416,7 @@ mod tests {
         assert_eq!(
             annulus(&a, &b, 3, &mut pos[..nv - 1], &mut faces),
             Err(BoundaryError::Capacity {
+                buffer: Buffer::Positions,
                 needed: nv,
                 provided: nv - 1
             })
@@ -1410,6 +1424,7 @@ mod tests {
         assert_eq!(
             annulus(&a, &b, 3, &mut pos, &mut faces[..nf - 1]),
             Err(BoundaryError::Capacity {
+                buffer: Buffer::Faces,
                 needed: nf,
                 provided: nf - 1
             })

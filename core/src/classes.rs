@@ -15,6 +15,7 @@
 //! [`StencilClasses::write_rust`]): with the job class fixed (a grid panel with right
 //! angles at its corners, say), the classes depend on topology alone.
 
+use crate::buffer::Buffer;
 use crate::eval::EvalError;
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::quadrature::{for_each_patch_point, QuadratureOptions};
@@ -38,8 +39,10 @@ pub enum ClassError {
     Eval(EvalError),
     /// A caller buffer of the builder is too short.
     Capacity {
-        /// Which buffer: "classes", "key bytes", "points" or "entries".
-        buffer: &'static str,
+        /// Which buffer: [`Buffer::Classes`], [`Buffer::ClassOffsets`],
+        /// [`Buffer::KeyBytes`], [`Buffer::Points`] or [`Buffer::Entries`] (and
+        /// [`Buffer::GridSide`] from [`crate::panel::add_panel_classes`]).
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -519,7 +522,7 @@ impl<'a, T: Scalar> ClassBuilder<'a, T> {
         ws: &mut StencilWorkspace<T>,
     ) -> Result<(), ClassError> {
         let n = self.n;
-        let need = |buffer: &'static str, needed: usize, provided: usize| {
+        let need = |buffer: Buffer, needed: usize, provided: usize| {
             if needed > provided {
                 Err(ClassError::Capacity {
                     buffer,
@@ -531,10 +534,18 @@ impl<'a, T: Scalar> ClassBuilder<'a, T> {
             }
         };
         let (hash, len) = key_hash(region, self.grading);
-        need("classes", n.classes + 1, self.s.hashes.len())?;
-        need("class offsets", n.classes + 2, self.s.key_offsets.len())?;
-        need("class offsets", n.classes + 2, self.s.point_offsets.len())?;
-        need("key bytes", n.key_bytes + len, self.s.keys.len())?;
+        need(Buffer::Classes, n.classes + 1, self.s.hashes.len())?;
+        need(
+            Buffer::ClassOffsets,
+            n.classes + 2,
+            self.s.key_offsets.len(),
+        )?;
+        need(
+            Buffer::ClassOffsets,
+            n.classes + 2,
+            self.s.point_offsets.len(),
+        )?;
+        need(Buffer::KeyBytes, n.key_bytes + len, self.s.keys.len())?;
         // Points and entries first, into the free tail; committed only when all fit.
         let mut points = n.points;
         let mut entries = n.entries;
@@ -560,7 +571,7 @@ impl<'a, T: Scalar> ClassBuilder<'a, T> {
             };
             if points + 1 > s.point_weights.len() || points + 2 > s.entry_offsets.len() {
                 err = Some(ClassError::Capacity {
-                    buffer: "points",
+                    buffer: Buffer::Points,
                     needed: points + 2,
                     provided: s.point_weights.len().min(s.entry_offsets.len() - 1),
                 });
@@ -568,7 +579,7 @@ impl<'a, T: Scalar> ClassBuilder<'a, T> {
             }
             if entries + k > s.entry_local.len() || entries + k > s.entry_weights.len() {
                 err = Some(ClassError::Capacity {
-                    buffer: "entries",
+                    buffer: Buffer::Entries,
                     needed: entries + k,
                     provided: s.entry_local.len().min(s.entry_weights.len()),
                 });
@@ -794,7 +805,7 @@ mod tests {
             matches!(
                 err,
                 Some(ClassError::Capacity {
-                    buffer: "entries",
+                    buffer: Buffer::Entries,
                     ..
                 })
             ),

@@ -2,6 +2,7 @@
 //! the point lies in a box-spline sub-patch, and the limit masks at control vertices.
 
 use crate::boxspline;
+use crate::buffer::Buffer;
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::region::{Region, RegionOverflow, REGION_VERTICES};
 use crate::rules::{theta_of_gamma, VertexTag, MAX_VALENCE, REGULAR_GAMMA};
@@ -29,6 +30,8 @@ pub enum EvalError {
     RegionOverflow,
     /// A caller-provided buffer is too small.
     Capacity {
+        /// Which buffer: [`Buffer::Stencil`] (the stencil's vertices and weights).
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -53,9 +56,13 @@ impl core::fmt::Display for EvalError {
             EvalError::RegionOverflow => {
                 write!(f, "local neighbourhood exceeds the fixed capacity")
             }
-            EvalError::Capacity { needed, provided } => write!(
+            EvalError::Capacity {
+                buffer,
+                needed,
+                provided,
+            } => write!(
                 f,
-                "capacity exceeded: buffer holds {provided} elements, {needed} are needed"
+                "capacity exceeded: the {buffer} buffer holds {provided} elements, {needed} are needed"
             ),
         }
     }
@@ -769,6 +776,7 @@ pub fn vertex_limit_stencil<T: Scalar, I: MeshIndex>(
     let n0 = region.vertex_count();
     if vertices.len() < n0 || weights.len() < n0 {
         return Err(EvalError::Capacity {
+            buffer: Buffer::Stencil,
             needed: n0,
             provided: vertices.len().min(weights.len()),
         });

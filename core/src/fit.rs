@@ -41,6 +41,7 @@
 //! extra storage. The open system is tridiagonal and diagonally dominant: the Thomas
 //! algorithm, with one scalar per point of caller workspace.
 
+use crate::buffer::Buffer;
 use crate::scalar::{scale, sub, Scalar, Vec3};
 
 /// Why points could not be fitted. Small and `Copy`; points are numbered as in the
@@ -72,6 +73,8 @@ pub enum FitError {
     },
     /// A caller buffer is too short.
     Capacity {
+        /// Which buffer: [`Buffer::Control`] (checked first) or [`Buffer::Workspace`].
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -102,9 +105,13 @@ impl core::fmt::Display for FitError {
                 f,
                 "corner {corner}: out of range or not after the previous corner"
             ),
-            FitError::Capacity { needed, provided } => write!(
+            FitError::Capacity {
+                buffer,
+                needed,
+                provided,
+            } => write!(
                 f,
-                "buffer too short: {needed} elements needed, {provided} provided"
+                "buffer too short: the {buffer} buffer needs {needed} elements, {provided} provided"
             ),
             FitError::Overflow { point } => write!(
                 f,
@@ -149,9 +156,13 @@ fn check_points<T: Scalar>(
     Ok(())
 }
 
-fn check_capacity(needed: usize, provided: usize) -> Result<(), FitError> {
+fn check_capacity(buffer: Buffer, needed: usize, provided: usize) -> Result<(), FitError> {
     if provided < needed {
-        Err(FitError::Capacity { needed, provided })
+        Err(FitError::Capacity {
+            buffer,
+            needed,
+            provided,
+        })
     } else {
         Ok(())
     }
@@ -186,7 +197,7 @@ pub fn fit_closed<T: Scalar>(points: &[Vec3<T>], control: &mut [Vec3<T>]) -> Res
             provided: n as u32,
         });
     }
-    check_capacity(n, control.len())?;
+    check_capacity(Buffer::Control, n, control.len())?;
     check_points(points, n, |k| k, true)?;
     let control = &mut control[..n];
     let r = T::from_usize(3).sqrt() - T::from_usize(2);
@@ -292,8 +303,8 @@ pub fn fit_open<T: Scalar>(
             provided: n as u32,
         });
     }
-    check_capacity(n, control.len())?;
-    check_capacity(work_len(n), work.len())?;
+    check_capacity(Buffer::Control, n, control.len())?;
+    check_capacity(Buffer::Workspace, work_len(n), work.len())?;
     check_points(points, n, |k| k, false)?;
     solve_open(points, control, work, n, |k| k);
     check_result(&control[..n])
@@ -329,8 +340,8 @@ pub fn fit_loop<T: Scalar>(
             return Err(FitError::Corner { corner: c });
         }
     }
-    check_capacity(n, control.len())?;
-    check_capacity(work_len(n), work.len())?;
+    check_capacity(Buffer::Control, n, control.len())?;
+    check_capacity(Buffer::Workspace, work_len(n), work.len())?;
     check_points(points, n, |k| k, true)?;
     for (k, &c) in corners.iter().enumerate() {
         let start = c as usize;
@@ -456,6 +467,7 @@ mod tests {
         assert_eq!(
             fit_closed(&c[..5], &mut p[..4]),
             Err(FitError::Capacity {
+                buffer: Buffer::Control,
                 needed: 5,
                 provided: 4
             })
@@ -463,6 +475,7 @@ mod tests {
         assert_eq!(
             fit_open(&c[..5], &mut p, &mut w[..4]),
             Err(FitError::Capacity {
+                buffer: Buffer::Workspace,
                 needed: 5,
                 provided: 4
             })

@@ -10,6 +10,7 @@
 //! one box-spline patch ([`crate::ControlMesh::lattice_stencil`]). The corners `(0, 0)`
 //! and `(m, n)` have two faces, `(m, 0)` and `(0, n)` one.
 
+use crate::buffer::Buffer;
 use crate::mesh::{MeshIndex, MeshLayout};
 use crate::scalar::{add, scale, sub, Scalar, Vec3};
 
@@ -43,8 +44,9 @@ pub enum GridError {
     },
     /// A caller buffer is too short.
     Capacity {
-        /// Which buffer: "positions" or "faces".
-        buffer: &'static str,
+        /// Which buffer: [`Buffer::Positions`] or [`Buffer::Faces`] ([`grid`]),
+        /// [`Buffer::Loop`] ([`refine_loop`]).
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -186,7 +188,7 @@ pub fn refine_loop<T: Scalar>(
     }
     if out.len() < 2 * total {
         return Err(GridError::Capacity {
-            buffer: "loop",
+            buffer: Buffer::Loop,
             needed: 2 * total,
             provided: out.len(),
         });
@@ -253,14 +255,14 @@ pub fn grid_from<T: Scalar, I: MeshIndex>(
     }
     if positions.len() < g.vertices() {
         return Err(GridError::Capacity {
-            buffer: "positions",
+            buffer: Buffer::Positions,
             needed: g.vertices(),
             provided: positions.len(),
         });
     }
     if faces.len() < g.faces() {
         return Err(GridError::Capacity {
-            buffer: "faces",
+            buffer: Buffer::Faces,
             needed: g.faces(),
             provided: faces.len(),
         });
@@ -428,7 +430,7 @@ mod tests {
         assert_eq!(
             grid(g, &b, &mut p[1..], &mut f),
             Err(GridError::Capacity {
-                buffer: "positions",
+                buffer: Buffer::Positions,
                 needed: 16,
                 provided: 15
             })
@@ -489,7 +491,10 @@ mod tests {
         );
         assert!(matches!(
             refine_loop(g, &boundary, &mut fine[1..]),
-            Err(GridError::Capacity { buffer: "loop", .. })
+            Err(GridError::Capacity {
+                buffer: Buffer::Loop,
+                ..
+            })
         ));
     }
 }

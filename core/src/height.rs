@@ -26,6 +26,7 @@
 //! [`crate::classes`] on the others (from caller storage or flash).
 
 use crate::boxspline;
+use crate::buffer::Buffer;
 use crate::classes::{ClassError, StencilClasses};
 use crate::eval::{evaluate, EvalError, LimitPoint};
 use crate::grid::Grid;
@@ -93,8 +94,8 @@ pub enum HeightError {
     NoInterior,
     /// A caller arena is too small.
     Capacity {
-        /// Which arena: "indices", "offsets" or "scalars".
-        buffer: &'static str,
+        /// Which arena: [`Buffer::Indices`], [`Buffer::Offsets`] or [`Buffer::Scalars`].
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -702,8 +703,8 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
             offsets,
             scalars,
         } = storage;
-        need("offsets", n + 1, offsets.len())?;
-        need("indices", nv, indices.len())?;
+        need(Buffer::Offsets, n + 1, offsets.len())?;
+        need(Buffer::Indices, nv, indices.len())?;
         let (unknown_of, cols_all) = indices.split_at_mut(nv);
         let mut k = 0u32;
         for v in 0..nv as u32 {
@@ -792,13 +793,13 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
             ..
         } = self;
         let nv = mesh.vertex_count();
-        need("indices", nv + at, nv + cols_all.len())?;
+        need(Buffer::Indices, nv + at, nv + cols_all.len())?;
         let layout = HeightLayout {
             vertices: nv,
             unknowns: n,
             nonzeros: at,
         };
-        need("scalars", layout.scalars(), scalars.len())?;
+        need(Buffer::Scalars, layout.scalars(), scalars.len())?;
         let (cols, _) = cols_all.split_at_mut(at);
         // The columns were found in vertex order; unknowns are numbered in vertex order
         // too, so each row is already increasing.
@@ -858,7 +859,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
 }
 
 /// A capacity check: `needed` elements of `buffer`, `provided` there.
-fn need(buffer: &'static str, needed: usize, provided: usize) -> Result<(), HeightError> {
+fn need(buffer: Buffer, needed: usize, provided: usize) -> Result<(), HeightError> {
     if needed > provided {
         Err(HeightError::Capacity {
             buffer,
@@ -2160,7 +2161,7 @@ mod tests {
                 assert!(matches!(
                     HeightFlow::new(mesh.reborrow(), classes, HeightOptions::default(), storage),
                     Err(HeightError::Capacity {
-                        buffer: "scalars",
+                        buffer: Buffer::Scalars,
                         ..
                     })
                 ));
@@ -2172,7 +2173,7 @@ mod tests {
                 assert!(matches!(
                     HeightFlow::new(mesh.reborrow(), classes, HeightOptions::default(), storage),
                     Err(HeightError::Capacity {
-                        buffer: "indices",
+                        buffer: Buffer::Indices,
                         ..
                     })
                 ));

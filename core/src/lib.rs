@@ -3,7 +3,8 @@
 //! The engine of soapfilm: extended Loop subdivision surfaces (Biermann, Levin & Zorin
 //! 2000) with fixed B-spline boundaries, evaluated exactly, in `#![no_std]` Rust with no
 //! heap. Every buffer is the caller's, sized by functions that say how much a mesh of a
-//! given size needs; every failure is a small `Copy` error naming the element at fault.
+//! given size needs; every failure is a small `Copy` error naming the element at fault
+//! (a storage too small: the one [`Buffer`] enum names which).
 //!
 //! ## Layers, in the order data flows through them
 //!
@@ -46,6 +47,7 @@
 
 pub mod boundary;
 pub mod boxspline;
+pub mod buffer;
 pub mod classes;
 pub mod eval;
 pub mod fit;
@@ -63,6 +65,7 @@ pub mod sparse;
 pub mod tables;
 pub mod work;
 
+pub use buffer::Buffer;
 pub use eval::{evaluate, vertex_limit, EvalError, LimitPoint};
 pub use mesh::{ControlMesh, LatticePoint, MeshError, MeshIndex, MeshLayout, TagOptions};
 pub use rules::{Beta, VertexTag, MAX_VALENCE};

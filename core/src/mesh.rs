@@ -1,6 +1,7 @@
 //! The tagged control mesh (topology and tags): triangles, half-edge adjacency, crease
 //! edges, vertex tags and per-sector gammas, all in storage the caller provides.
 
+use crate::buffer::Buffer;
 use crate::rules::{
     gamma_of_theta, interior_edge_weights, is_concave_sector, sector_theta, theta_of_gamma, Beta,
     VertexTag, MAX_VALENCE, REGULAR_GAMMA,
@@ -85,8 +86,9 @@ pub enum MeshError {
     TooLarge,
     /// A caller-provided buffer is shorter than [`MeshLayout`] says.
     Capacity {
-        /// Which buffer: "words", "bytes", "scalars".
-        buffer: &'static str,
+        /// Which buffer: [`Buffer::Words`], [`Buffer::Bytes`], [`Buffer::Scalars`]
+        /// (and for [`crate::refine::refine`], [`Buffer::Positions`], [`Buffer::Faces`]).
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -376,7 +378,7 @@ fn tag_from_u8(b: u8) -> VertexTag {
 fn take<'b, X>(
     buf: &mut &'b mut [X],
     n: usize,
-    name: &'static str,
+    name: Buffer,
     total: usize,
 ) -> Result<&'b mut [X], MeshError> {
     let b = core::mem::take(buf);
@@ -1218,36 +1220,36 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
         }
         if words.len() < layout.words() {
             return Err(MeshError::Capacity {
-                buffer: "words",
+                buffer: Buffer::Words,
                 needed: layout.words(),
                 provided: words.len(),
             });
         }
         if bytes.len() < layout.bytes() {
             return Err(MeshError::Capacity {
-                buffer: "bytes",
+                buffer: Buffer::Bytes,
                 needed: layout.bytes(),
                 provided: bytes.len(),
             });
         }
         if scalars.len() < layout.scalars() {
             return Err(MeshError::Capacity {
-                buffer: "scalars",
+                buffer: Buffer::Scalars,
                 needed: layout.scalars(),
                 provided: scalars.len(),
             });
         }
         let wl = layout.words();
         let mut w: &mut [I] = words;
-        let twins = take(&mut w, 3 * nf, "words", wl)?;
-        let vertex_edge = take(&mut w, nv, "words", wl)?;
+        let twins = take(&mut w, 3 * nf, Buffer::Words, wl)?;
+        let vertex_edge = take(&mut w, nv, Buffer::Words, wl)?;
         let bl = layout.bytes();
         let mut b: &mut [u8] = bytes;
-        let vtags = take(&mut b, nv, "bytes", bl)?;
-        let flags = take(&mut b, (3 * nf).div_ceil(8), "bytes", bl)?;
-        let face_class = take(&mut b, nf, "bytes", bl)?;
+        let vtags = take(&mut b, nv, Buffer::Bytes, bl)?;
+        let flags = take(&mut b, (3 * nf).div_ceil(8), Buffer::Bytes, bl)?;
+        let face_class = take(&mut b, nf, Buffer::Bytes, bl)?;
         let mut s: &mut [T] = scalars;
-        let gammas = take(&mut s, 3 * nf, "scalars", 3 * nf)?;
+        let gammas = take(&mut s, 3 * nf, Buffer::Scalars, 3 * nf)?;
         Ok(MeshBuild {
             mesh: ControlMesh {
                 positions,

@@ -24,6 +24,7 @@
 //! [`PanelJob`] is the same job in slices of bounded work, for a PLC scan or a
 //! low-priority task (the C interface's `step`); it ends on the same bits.
 
+use crate::buffer::Buffer;
 use crate::classes::{ClassBuilder, ClassCounts, ClassError, StencilClasses};
 use crate::eval::{evaluate, EvalError};
 use crate::grid::{grid_from, Grid, GridError, MIN_SQUARES};
@@ -52,8 +53,9 @@ pub enum PanelError {
     Mesh(MeshError),
     /// An arena is shorter than [`PanelLayout`] says.
     Capacity {
-        /// Which arena: "u16s", "u8s", "u32s" or "scalars".
-        buffer: &'static str,
+        /// Which arena: [`Buffer::U16s`], [`Buffer::U8s`], [`Buffer::U32s`] or
+        /// [`Buffer::Scalars`].
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -379,10 +381,10 @@ impl<'a, T: Scalar> PanelJob<'a, T> {
             scalars,
         } = storage;
         for (buffer, needed, provided) in [
-            ("u16s", l.u16s(), u16s.len()),
-            ("u8s", l.u8s(), u8s.len()),
-            ("u32s", l.u32s(), u32s.len()),
-            ("scalars", l.scalars(), scalars.len()),
+            (Buffer::U16s, l.u16s(), u16s.len()),
+            (Buffer::U8s, l.u8s(), u8s.len()),
+            (Buffer::U32s, l.u32s(), u32s.len()),
+            (Buffer::Scalars, l.scalars(), scalars.len()),
         ] {
             if provided < needed {
                 return Err(PanelError::Capacity {
@@ -651,7 +653,7 @@ fn with_flat_panel<T: Scalar, R>(
 ) -> Result<R, ClassError> {
     if g.m > CLASS_GRID_MAX || g.n > CLASS_GRID_MAX {
         return Err(ClassError::Capacity {
-            buffer: "grid side",
+            buffer: Buffer::GridSide,
             needed: g.m.max(g.n),
             provided: CLASS_GRID_MAX,
         });
@@ -940,7 +942,7 @@ mod tests {
         assert!(matches!(
             r.err(),
             Some(PanelError::Capacity {
-                buffer: "scalars",
+                buffer: Buffer::Scalars,
                 ..
             })
         ));

@@ -1,6 +1,7 @@
 //! One level of refinement of a whole tagged mesh, 1-to-4 triangles: extended Loop (same
 //! limit surface, four times the faces) or linear midpoint refinement; tags carry over.
 
+use crate::buffer::Buffer;
 use crate::mesh::{next, prev, ConcaveSector, ControlMesh, MeshError, MeshLayout, NONE};
 use crate::rules::{
     concave_flat_weights, interior_edge_weights, VertexTag, CONCAVE_FLATNESS, MAX_VALENCE,
@@ -77,21 +78,21 @@ pub fn refine<'b, T: Scalar>(
     let nf = parent.face_count();
     if positions.len() < size.vertices {
         return Err(MeshError::Capacity {
-            buffer: "positions",
+            buffer: Buffer::Positions,
             needed: size.vertices,
             provided: positions.len(),
         });
     }
     if faces.len() < size.faces {
         return Err(MeshError::Capacity {
-            buffer: "faces",
+            buffer: Buffer::Faces,
             needed: size.faces,
             provided: faces.len(),
         });
     }
     if words.len() < size.words() {
         return Err(MeshError::Capacity {
-            buffer: "words",
+            buffer: Buffer::Words,
             needed: size.words(),
             provided: words.len(),
         });

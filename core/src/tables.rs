@@ -7,6 +7,7 @@
 //! neighbourhood (at most [`REGION_VERTICES`]). Memory: `4 (P + 1)` bytes of offsets plus
 //! `4 + 6 size_of::<T>()` bytes per entry: 52 bytes per entry in `f64`, 28 in `f32`.
 
+use crate::buffer::Buffer;
 use crate::eval::{evaluate_local, EvalError, LimitPoint, LocalBasis};
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::region::{Region, REGION_VERTICES};
@@ -79,6 +80,7 @@ pub fn point_stencil<T: Scalar, I: MeshIndex>(
         // built on them, keep their bits.)
         if vertices.len() < 12 || weights.len() < 12 {
             return Err(EvalError::Capacity {
+                buffer: Buffer::Stencil,
                 needed: 12,
                 provided: vertices.len().min(weights.len()),
             });
@@ -100,6 +102,7 @@ pub fn point_stencil<T: Scalar, I: MeshIndex>(
     let origins = region.origin;
     if vertices.len() < n0 || weights.len() < n0 {
         return Err(EvalError::Capacity {
+            buffer: Buffer::Stencil,
             needed: n0,
             provided: vertices.len().min(weights.len()),
         });
@@ -169,15 +172,18 @@ pub enum TableError {
         /// Why.
         error: EvalError,
     },
-    /// The entry buffers are full; `needed_at_least` entries would be needed.
+    /// A buffer is too short: `offsets` ([`Buffer::Offsets`]) must hold one more
+    /// element than there are points; the entry buffers `vertices` and `weights`
+    /// ([`Buffer::Entries`]) fill as the points are built, so for them `needed` is the
+    /// entries needed so far, a lower bound.
     Capacity {
-        /// Entries needed so far (a lower bound).
-        needed_at_least: usize,
-        /// Entries provided.
+        /// Which buffer: [`Buffer::Offsets`] or [`Buffer::Entries`].
+        buffer: Buffer,
+        /// Elements needed (for entries, at least).
+        needed: usize,
+        /// Elements provided.
         provided: usize,
     },
-    /// `offsets` must hold one more element than there are points.
-    OffsetsTooShort,
 }
 
 impl core::fmt::Display for TableError {
@@ -185,13 +191,13 @@ impl core::fmt::Display for TableError {
         match *self {
             TableError::Eval { point, error } => write!(f, "point {point}: {error}"),
             TableError::Capacity {
-                needed_at_least,
+                buffer,
+                needed,
                 provided,
             } => write!(
                 f,
-                "stencil table capacity exceeded: {provided} entries provided, at least {needed_at_least} needed"
+                "stencil table capacity exceeded: the {buffer} buffer holds {provided} elements, at least {needed} are needed"
             ),
-            TableError::OffsetsTooShort => write!(f, "offsets buffer shorter than points + 1"),
         }
     }
 }
@@ -214,7 +220,11 @@ impl<'a, T: Scalar> StencilTable<'a, T> {
         ws: &mut StencilWorkspace<T>,
     ) -> Result<Self, TableError> {
         if offsets.len() < points.len() + 1 {
-            return Err(TableError::OffsetsTooShort);
+            return Err(TableError::Capacity {
+                buffer: Buffer::Offsets,
+                needed: points.len() + 1,
+                provided: offsets.len(),
+            });
         }
         let cap = vertices.len().min(weights.len());
         let mut vbuf = [0u32; REGION_VERTICES];
@@ -230,7 +240,8 @@ impl<'a, T: Scalar> StencilTable<'a, T> {
             })?;
             if at + n > cap {
                 return Err(TableError::Capacity {
-                    needed_at_least: at + n,
+                    buffer: Buffer::Entries,
+                    needed: at + n,
                     provided: cap,
                 });
             }

@@ -2,6 +2,7 @@
 
 extern crate std;
 use crate::boxspline::basis;
+use crate::buffer::Buffer;
 use crate::mesh::{ControlMesh, MeshError, MeshIndex, MeshLayout, TagOptions, NONE};
 use crate::rules::{gamma_of_theta, Beta};
 use std::vec;
@@ -326,7 +327,7 @@ fn validation_names_the_problem() {
     assert!(matches!(
         ControlMesh::new(&mut p, &[[0, 1, 2], [0, 2, 3]], &mut w, &mut b, &mut s, &t),
         Err(MeshError::Capacity {
-            buffer: "words",
+            buffer: Buffer::Words,
             ..
         })
     ));

@@ -6,13 +6,14 @@
 //! firmware declares them as `static`s) plus the pins; a job on any grid up to that size
 //! runs in them. The stencils at the panel's corners are [`PANEL_CLASSES`], generated on
 //! the host by `build.rs` and kept in flash. A job too large for the storage is
-//! [`JobError::Capacity`], never a panic.
+//! [`JobError::Capacity`] (or [`JobError::Pins`]), never a panic.
 
 use core::fmt;
 
 use soapfilm_core::height::{HeightOptions, HeightStep};
 use soapfilm_core::panel::{Panel, PanelError, PanelLayout, PanelStorage};
 use soapfilm_core::quadrature::QuadratureOptions;
+use soapfilm_core::Buffer;
 
 use crate::job::{RoofJob, MAX_PINS};
 
@@ -42,11 +43,18 @@ pub const fn layout(grid: usize) -> PanelLayout {
 pub enum JobError {
     /// The storage is for a smaller grid.
     Capacity {
-        /// Which buffer: an arena of the panel's, or "pins".
-        buffer: &'static str,
+        /// Which arena of the panel's.
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
+        provided: usize,
+    },
+    /// The pin buffer holds fewer than the job's `pins^2` heights.
+    Pins {
+        /// Heights needed.
+        needed: usize,
+        /// Heights provided.
         provided: usize,
     },
     /// The panel failed (its solve, sampling, or the mesh).
@@ -87,6 +95,10 @@ impl fmt::Display for JobError {
             } => write!(
                 f,
                 "capacity exceeded: the {buffer} buffer holds {provided} elements, {needed} are needed"
+            ),
+            JobError::Pins { needed, provided } => write!(
+                f,
+                "capacity exceeded: the pins buffer holds {provided} elements, {needed} are needed"
             ),
             JobError::Panel(e) => write!(f, "{e}"),
             JobError::PinNotFound { row, column } => write!(
@@ -255,8 +267,7 @@ pub fn run_job(
 ) -> Result<PanelSummary, JobError> {
     let p = job.pins;
     if pins.len() < p * p {
-        return Err(JobError::Capacity {
-            buffer: "pins",
+        return Err(JobError::Pins {
             needed: p * p,
             provided: pins.len(),
         });

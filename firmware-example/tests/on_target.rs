@@ -21,7 +21,7 @@ use soapfilm_core::panel::{
 };
 use soapfilm_core::quadrature::QuadratureOptions;
 use soapfilm_core::tables::{point_stencil, FacePoint, StencilWorkspace};
-use soapfilm_core::{evaluate, region::REGION_VERTICES};
+use soapfilm_core::{evaluate, region::REGION_VERTICES, Buffer};
 use soapfilm_firmware_example::job::{Problem, MAX_JOB_BYTES};
 use soapfilm_firmware_example::panel::{Quiet, HEIGHT_OPTIONS, PANEL_CLASSES};
 use soapfilm_firmware_example::{layout, run_job, JobError, RoofJob, PINS};
@@ -242,7 +242,7 @@ fn capacity_errors_are_returned(f: &mut Fixture) -> Outcome {
     let err = run_job(&job, f.small.storage(), f.pins, &mut Quiet);
     ensure!(
         err == Err(JobError::Capacity {
-            buffer: "u16s",
+            buffer: Buffer::U16s,
             needed: BIG.u16s(),
             provided: SMALL.u16s()
         }),
@@ -262,7 +262,7 @@ fn capacity_errors_are_returned(f: &mut Fixture) -> Outcome {
         matches!(
             err,
             Err(JobError::Capacity {
-                buffer: "scalars",
+                buffer: Buffer::Scalars,
                 ..
             })
         ),

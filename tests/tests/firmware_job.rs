@@ -5,6 +5,7 @@
 use soapfilm_core::grid::Grid;
 use soapfilm_core::height::HeightLayout;
 use soapfilm_core::panel::PanelStorage;
+use soapfilm_core::Buffer;
 use soapfilm_firmware_example::job::{Key, Problem};
 use soapfilm_firmware_example::panel::Quiet;
 use soapfilm_firmware_example::{layout, run_job, JobError, RoofJob, PINS};
@@ -137,7 +138,7 @@ fn the_const_layout_is_what_the_job_needs_and_short_storage_is_an_error() {
     assert_eq!(
         err,
         JobError::Capacity {
-            buffer: "u16s",
+            buffer: Buffer::U16s,
             needed: layout(6).u16s(),
             provided: l.u16s()
         }
@@ -152,8 +153,7 @@ fn the_const_layout_is_what_the_job_needs_and_short_storage_is_an_error() {
     let err = run_job(&RoofJob::builtin(4), storage, &mut pins[..3], &mut Quiet).unwrap_err();
     assert_eq!(
         err,
-        JobError::Capacity {
-            buffer: "pins",
+        JobError::Pins {
             needed: 64,
             provided: 3
         }

@@ -8,7 +8,7 @@ use soapfilm_core::flow::{
 use soapfilm_core::mesh::TagOptions;
 use soapfilm_core::refine::Refinement;
 use soapfilm_core::tables::StencilWorkspace;
-use soapfilm_core::{evaluate, ControlMesh, Scalar};
+use soapfilm_core::{evaluate, Buffer, ControlMesh, Scalar};
 use soapfilm_tests::*;
 
 /// A triangulated cylinder band: `n` points per ring, `rings` interior rings, every
@@ -308,7 +308,7 @@ fn bad_inputs_are_errors() {
             &mut ws
         ),
         Err(LayoutError::Capacity {
-            buffer: "words",
+            buffer: Buffer::Words,
             ..
         })
     ));

@@ -6,6 +6,7 @@ use super::pattern::{row_columns, Pattern, ROW_CAPACITY};
 use super::sharing::{face_signature, find_class, Classes, Regular};
 use super::solve::Normals;
 use super::{Flow, FlowOptions};
+use crate::buffer::Buffer;
 use crate::eval::{vertex_limit_stencil, EvalError};
 use crate::mesh::{ControlMesh, NONE};
 use crate::region::REGION_VERTICES;
@@ -23,8 +24,8 @@ pub enum LayoutError {
     NoInterior,
     /// A caller arena is too small.
     Capacity {
-        /// Which arena: "words" or "scalars".
-        buffer: &'static str,
+        /// Which arena: [`Buffer::Words`] or [`Buffer::Scalars`].
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -269,14 +270,14 @@ impl<'m, 'a, 'b, T: Scalar> Flow<'m, 'a, 'b, T> {
         }
         if words.len() < layout.words {
             return Err(LayoutError::Capacity {
-                buffer: "words",
+                buffer: Buffer::Words,
                 needed: layout.words,
                 provided: words.len(),
             });
         }
         if scalars.len() < layout.scalars {
             return Err(LayoutError::Capacity {
-                buffer: "scalars",
+                buffer: Buffer::Scalars,
                 needed: layout.scalars,
                 provided: scalars.len(),
             });
@@ -423,20 +424,18 @@ mod tests {
                 assert_eq!(l.bytes::<f64>(), 4 * l.words + 8 * l.scalars);
                 // One element fewer in either arena is a capacity error naming it.
                 let (words, scalars) = (l.words, l.scalars);
-                for (nw, ns, buffer) in [
-                    (words - 1, scalars, "words"),
-                    (words, scalars - 1, "scalars"),
+                for (nw, ns, buffer, needed, provided) in [
+                    (words - 1, scalars, Buffer::Words, words, words - 1),
+                    (words, scalars - 1, Buffer::Scalars, scalars, scalars - 1),
                 ] {
                     let (mut w, mut s) = (vec![0u32; nw], vec![0.0; ns]);
                     let r = Flow::new(&mut mesh, l, opts, &mut w, &mut s, &mut a.ws);
-                    assert_eq!(
-                        r.err(),
-                        Some(LayoutError::Capacity {
-                            buffer,
-                            needed: if buffer == "words" { words } else { scalars },
-                            provided: if buffer == "words" { nw } else { ns },
-                        })
-                    );
+                    let want = LayoutError::Capacity {
+                        buffer,
+                        needed,
+                        provided,
+                    };
+                    assert_eq!(r.err(), Some(want));
                 }
                 // Exactly the sizes: every part's tables are carved and filled.
                 let flow = a.flow(&mut mesh);
