@@ -1205,7 +1205,10 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
             return Ok(area);
         }
-        let region = Region::from_mesh(&self.mesh, f).map_err(EvalError::from)?;
+        let region = match Region::from_mesh(&self.mesh, f) {
+            Ok(r) => r,
+            Err(e) => return Err(EvalError::from(e).into()),
+        };
         let c = self
             .classes
             .find(&region)
@@ -1429,7 +1432,10 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
             return Ok(area);
         }
-        let region = Region::from_mesh(&self.mesh, f).map_err(EvalError::from)?;
+        let region = match Region::from_mesh(&self.mesh, f) {
+            Ok(r) => r,
+            Err(e) => return Err(EvalError::from(e).into()),
+        };
         let c = self
             .classes
             .find(&region)
