@@ -264,6 +264,7 @@ mod tests {
                 let s = 4.0 * c * c * (x * x + y * y);
                 let want = c * (2.0 + s) / libm::pow(1.0 + s, 1.5);
                 let h = p.mean_curvature().unwrap();
+                assert_eq!(p.to_f64(), p);
                 assert!(
                     (h - want).abs() < 1e-13,
                     "face {f} at ({x}, {y}): {h} vs {want}"
