@@ -26,13 +26,14 @@
 //! [`crate::classes`] on the others (from caller storage or flash).
 
 use crate::boxspline;
+use crate::buffer::Buffer;
 use crate::classes::{ClassError, StencilClasses};
 use crate::eval::{evaluate, EvalError, LimitPoint};
 use crate::grid::Grid;
 use crate::mesh::{ControlMesh, LatticePoint, MeshIndex, NONE};
 use crate::quadrature::{QuadratureOptions, RULE7};
 use crate::region::{Region, REGION_VERTICES};
-use crate::scalar::{cross, dot, norm, sub, Scalar, Vec3};
+use crate::scalar::{bounding_diagonal, cross, dot, norm, sub, Scalar, Vec3};
 use crate::sparse::{Cg, CgError, CgWork, SymmetricMatrix};
 use crate::work::Budget;
 
@@ -93,8 +94,8 @@ pub enum HeightError {
     NoInterior,
     /// A caller arena is too small.
     Capacity {
-        /// Which arena: "indices", "offsets" or "scalars".
-        buffer: &'static str,
+        /// Which arena: [`Buffer::Indices`], [`Buffer::Offsets`] or [`Buffer::Scalars`].
+        buffer: Buffer,
         /// Elements needed.
         needed: usize,
         /// Elements provided.
@@ -702,8 +703,8 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
             offsets,
             scalars,
         } = storage;
-        need("offsets", n + 1, offsets.len())?;
-        need("indices", nv, indices.len())?;
+        need(Buffer::Offsets, n + 1, offsets.len())?;
+        need(Buffer::Indices, nv, indices.len())?;
         let (unknown_of, cols_all) = indices.split_at_mut(nv);
         let mut k = 0u32;
         for v in 0..nv as u32 {
@@ -792,13 +793,13 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
             ..
         } = self;
         let nv = mesh.vertex_count();
-        need("indices", nv + at, nv + cols_all.len())?;
+        need(Buffer::Indices, nv + at, nv + cols_all.len())?;
         let layout = HeightLayout {
             vertices: nv,
             unknowns: n,
             nonzeros: at,
         };
-        need("scalars", layout.scalars(), scalars.len())?;
+        need(Buffer::Scalars, layout.scalars(), scalars.len())?;
         let (cols, _) = cols_all.split_at_mut(at);
         // The columns were found in vertex order; unknowns are numbered in vertex order
         // too, so each row is already increasing.
@@ -821,25 +822,11 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
         }
         // Boundary size: the diagonal of the fixed vertices' bounding box.
         let pos = mesh.positions();
-        let mut lo = [T::ZERO; 3];
-        let mut hi = [T::ZERO; 3];
-        let mut first = true;
-        for v in 0..nv {
-            if unknown_of[v] != I::NONE {
-                continue;
-            }
-            for d in 0..3 {
-                let x = pos[v][d];
-                if first || x < lo[d] {
-                    lo[d] = x;
-                }
-                if first || x > hi[d] {
-                    hi[d] = x;
-                }
-            }
-            first = false;
-        }
-        let boundary_size = norm(sub(hi, lo));
+        let boundary_size = bounding_diagonal(
+            (0..nv)
+                .filter(|&v| unknown_of[v] == I::NONE)
+                .map(|v| pos[v]),
+        );
         let unknown_of: &'b [I] = unknown_of;
         let offsets: &'b [u32] = offsets;
         let cols: &'b [I] = cols;
@@ -872,7 +859,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
 }
 
 /// A capacity check: `needed` elements of `buffer`, `provided` there.
-fn need(buffer: &'static str, needed: usize, provided: usize) -> Result<(), HeightError> {
+fn need(buffer: Buffer, needed: usize, provided: usize) -> Result<(), HeightError> {
     if needed > provided {
         Err(HeightError::Capacity {
             buffer,
@@ -1218,7 +1205,10 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
             return Ok(area);
         }
-        let region = Region::from_mesh(&self.mesh, f).map_err(EvalError::from)?;
+        let region = match Region::from_mesh(&self.mesh, f) {
+            Ok(r) => r,
+            Err(e) => return Err(EvalError::from(e).into()),
+        };
         let c = self
             .classes
             .find(&region)
@@ -1442,7 +1432,10 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
             return Ok(area);
         }
-        let region = Region::from_mesh(&self.mesh, f).map_err(EvalError::from)?;
+        let region = match Region::from_mesh(&self.mesh, f) {
+            Ok(r) => r,
+            Err(e) => return Err(EvalError::from(e).into()),
+        };
         let c = self
             .classes
             .find(&region)
@@ -2174,7 +2167,7 @@ mod tests {
                 assert!(matches!(
                     HeightFlow::new(mesh.reborrow(), classes, HeightOptions::default(), storage),
                     Err(HeightError::Capacity {
-                        buffer: "scalars",
+                        buffer: Buffer::Scalars,
                         ..
                     })
                 ));
@@ -2186,7 +2179,7 @@ mod tests {
                 assert!(matches!(
                     HeightFlow::new(mesh.reborrow(), classes, HeightOptions::default(), storage),
                     Err(HeightError::Capacity {
-                        buffer: "indices",
+                        buffer: Buffer::Indices,
                         ..
                     })
                 ));

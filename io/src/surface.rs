@@ -169,17 +169,7 @@ fn bounds(p: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
 /// to `f64`, so an `f32` run's curvature is not rounded twice. `None` where the first
 /// fundamental form degenerates, the point is singular, or `H` is not finite.
 pub fn mean_curvature<T: Scalar>(lp: &LimitPoint<T>) -> Option<f64> {
-    let f = |a: [T; 3]| a.map(|c| c.to_f64());
-    let wide = LimitPoint {
-        position: f(lp.position),
-        du: f(lp.du),
-        dv: f(lp.dv),
-        duu: f(lp.duu),
-        duv: f(lp.duv),
-        dvv: f(lp.dvv),
-        singular: lp.singular,
-    };
-    wide.mean_curvature().filter(|h| h.is_finite())
+    lp.to_f64().mean_curvature().filter(|h| h.is_finite())
 }
 
 /// The key of grid point `(i, j)` (`u = j / n`, `v = i / n`) of face `f`.

@@ -2,11 +2,13 @@
 //! the catenoid converges to the analytic one as the level rises, f32 follows f64, and
 //! bad inputs are errors.
 
-use soapfilm_core::flow::{Flow, FlowError, FlowLayout, FlowOptions, Measures};
+use soapfilm_core::flow::{
+    Flow, FlowLayout, FlowOptions, LayoutError, MeasureError, Measures, StepError,
+};
 use soapfilm_core::mesh::TagOptions;
 use soapfilm_core::refine::Refinement;
 use soapfilm_core::tables::StencilWorkspace;
-use soapfilm_core::{evaluate, ControlMesh, Scalar};
+use soapfilm_core::{evaluate, Buffer, ControlMesh, Scalar};
 use soapfilm_models::paper::catenoid_a;
 use soapfilm_tests::*;
 
@@ -37,16 +39,41 @@ fn band_turned(n: usize, rings: usize, radius: f64, h: f64, turn: f64) -> MeshDa
     MeshData { positions, faces }
 }
 
+/// Why [`run`] failed: the operation and its error.
+#[derive(Debug)]
+#[allow(dead_code)] // read through Debug
+enum RunError {
+    Layout(LayoutError),
+    Step(StepError),
+    Measure(MeasureError),
+}
+
+impl From<LayoutError> for RunError {
+    fn from(e: LayoutError) -> Self {
+        RunError::Layout(e)
+    }
+}
+impl From<StepError> for RunError {
+    fn from(e: StepError) -> Self {
+        RunError::Step(e)
+    }
+}
+impl From<MeasureError> for RunError {
+    fn from(e: MeasureError) -> Self {
+        RunError::Measure(e)
+    }
+}
+
 /// Runs the flow to convergence; returns the measures and the areas along the way.
 fn run<T: Scalar>(
     mesh: &mut ControlMesh<'_, T>,
     opts: FlowOptions,
-) -> Result<(Measures<T>, Vec<f64>, u32), FlowError> {
+) -> Result<(Measures<T>, Vec<f64>, u32), RunError> {
     let mut ws = StencilWorkspace::new();
     let layout = FlowLayout::new(mesh, &opts, &mut ws)?;
     let mut words = vec![0u32; layout.words];
     let mut scalars = vec![T::ZERO; layout.scalars];
-    let mut flow = Flow::new(mesh, opts, &mut words, &mut scalars, &mut ws)?;
+    let mut flow = Flow::new(mesh, layout, opts, &mut words, &mut scalars, &mut ws)?;
     let mut areas = vec![];
     let mut steps = 0;
     for _ in 0..opts.max_steps {
@@ -240,14 +267,14 @@ fn bad_inputs_are_errors() {
     let mesh = store.mesh(&TagOptions::default()).unwrap();
     assert_eq!(
         FlowLayout::new(&mesh, &FlowOptions::default(), &mut ws),
-        Err(FlowError::NoBoundary)
+        Err(LayoutError::NoBoundary)
     );
     let data = grid(1, 1, |_, _| 0.0);
     let mut store = Store::<f64>::new(&data);
     let mesh = store.mesh(&TagOptions::default()).unwrap();
     assert_eq!(
         FlowLayout::new(&mesh, &FlowOptions::default(), &mut ws),
-        Err(FlowError::NoInterior)
+        Err(LayoutError::NoInterior)
     );
     // Arenas too small.
     let data = band(12, 2, 1.0, 0.5);
@@ -259,13 +286,14 @@ fn bad_inputs_are_errors() {
     assert!(matches!(
         Flow::new(
             &mut mesh,
+            layout,
             FlowOptions::default(),
             &mut words,
             &mut scalars,
             &mut ws
         ),
-        Err(FlowError::Capacity {
-            buffer: "words",
+        Err(LayoutError::Capacity {
+            buffer: Buffer::Words,
             ..
         })
     ));
@@ -288,7 +316,9 @@ fn a_breaking_film_is_reported_as_pinched() {
             assert!(
                 matches!(
                     result,
-                    Err(FlowError::Pinched { .. }) | Err(FlowError::Collapsed { .. })
+                    Err(RunError::Measure(
+                        MeasureError::Pinched { .. } | MeasureError::Collapsed { .. }
+                    )) | Err(RunError::Step(StepError::Collapsed { .. }))
                 ),
                 "h = {h}: {result:?}"
             );
@@ -439,7 +469,8 @@ fn shared_stencil_tables_give_the_directly_evaluated_surface() {
         );
         let mut words = vec![0u32; layout.words];
         let mut scalars = vec![0.0f64; layout.scalars];
-        let mut flow = Flow::new(&mut mesh, opts, &mut words, &mut scalars, &mut ws).unwrap();
+        let mut flow =
+            Flow::new(&mut mesh, layout, opts, &mut words, &mut scalars, &mut ws).unwrap();
         let m = flow.measures().unwrap();
         // A step assembles through the tables and reports the area it integrated.
         let before = flow.step().unwrap().area;
