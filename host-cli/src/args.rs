@@ -7,6 +7,7 @@ use crate::solve::{Job, Precision};
 use crate::table;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
+use soapfilm_core::flow::FlowOptions;
 use soapfilm_models::initial::Initial;
 use soapfilm_models::Exact;
 use std::path::PathBuf;
@@ -94,13 +95,13 @@ pub struct FlowArgs {
     #[arg(long, default_value = "inf")]
     pub tau: String,
     /// Stop when the largest change along the normals is below TOL times the boundary's size.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = FlowOptions::default().tol)]
     pub tol: f64,
     /// Most steps.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = FlowOptions::default().max_steps)]
     pub max_steps: u32,
     /// Weight of the tangential regularization (0: none).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = FlowOptions::default().regularize)]
     pub regularize: f64,
     /// Move control points only along their limit normals (drops the tangential part of
     /// each update, which only reparametrizes the surface; more robust on coarse meshes,
@@ -108,11 +109,11 @@ pub struct FlowArgs {
     #[arg(long)]
     pub normal_only: bool,
     /// Quadrature grading toward irregular vertices (levels of sub-triangles; 0: none).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = FlowOptions::default().quadrature.grading)]
     pub grading: u8,
     /// Anderson acceleration over this many previous steps (0: off; ignored with
     /// --normal-only).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = FlowOptions::default().anderson)]
     pub anderson: u8,
     /// Write the limit surface here: OBJ (`.obj`, with normals) or glTF 2.0 (`.glb`, or
     /// `.gltf` with a `.bin` beside it; with mean curvature and its colour map).
@@ -167,7 +168,7 @@ pub enum Command {
         input: PathBuf,
         /// Boundary loops: control-polygon turns sharper than this (degrees) become corners
         /// (0: none; `# corners: i j` lines in the file name corners too).
-        #[arg(long, default_value_t = 40.0)]
+        #[arg(long, default_value_t = soapfilm_models::initial::DEFAULT_KINK_DEGREES)]
         kink: f64,
         /// What the points of `l` loops are: B-spline control points (`control`, the
         /// default), or points on the wanted boundary (`on-curve`: control points are
@@ -192,7 +193,7 @@ pub enum Command {
         /// Initial control mesh, or boundary loops (as for `solve`).
         input: PathBuf,
         /// Boundary loops: turns sharper than this (degrees) become corners (0: none).
-        #[arg(long, default_value_t = 40.0)]
+        #[arg(long, default_value_t = soapfilm_models::initial::DEFAULT_KINK_DEGREES)]
         kink: f64,
         /// What the points of `l` loops are (as for `solve`).
         #[arg(long, value_enum, default_value = "control")]
@@ -226,16 +227,16 @@ pub enum Command {
         #[arg(long, value_name = "N", conflicts_with = "spacing")]
         segments: Option<usize>,
         /// Stop tolerance (relative normal change).
-        #[arg(long, default_value_t = 1e-6)]
+        #[arg(long, default_value_t = FlowOptions::default().tol)]
         tol: f64,
         /// Most steps per run.
-        #[arg(long, default_value_t = 200)]
+        #[arg(long, default_value_t = FlowOptions::default().max_steps)]
         max_steps: u32,
         /// Move control points only along their normals (see `solve --normal-only`).
         #[arg(long)]
         normal_only: bool,
         /// Anderson acceleration depth (0: off).
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = FlowOptions::default().anderson)]
         anderson: u8,
         /// Each level's run starts from the previous level's solution, refined (see
         /// `solve --coarse-to-fine`), instead of the refined initial mesh.
@@ -259,7 +260,7 @@ pub enum Command {
         #[arg(long, default_value_t = 3)]
         max_level: u32,
         /// Boundary resolution of the analytic models.
-        #[arg(long, default_value_t = 32)]
+        #[arg(long, default_value_t = soapfilm_models::paper::DEFAULT_SEGMENTS)]
         segments: usize,
         /// JSON Lines on stdout.
         #[arg(long)]
@@ -400,7 +401,7 @@ impl FlowArgs {
     }
 
     /// The flow's options.
-    fn flow_options(&self) -> Result<soapfilm_core::flow::FlowOptions> {
+    fn flow_options(&self) -> Result<FlowOptions> {
         let tau = match self.tau.as_str() {
             "inf" | "infinity" => None,
             t => {
@@ -416,7 +417,7 @@ impl FlowArgs {
         if self.tol.is_nan() || self.tol < 0.0 {
             bail!("--tol must be >= 0");
         }
-        Ok(soapfilm_core::flow::FlowOptions {
+        Ok(FlowOptions {
             tau,
             tol: self.tol,
             max_steps: self.max_steps,

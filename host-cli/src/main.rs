@@ -89,12 +89,20 @@ fn run(cli: Cli) -> Result<()> {
             flow,
         } => {
             flow.check_outputs(&[]).map_err(exit::usage)?;
-            let segments = args::resolution(segments, spacing, table::Resolution::Segments(32))?
-                .segments(&name)
-                .map_err(exit::usage)?;
+            let segments = args::resolution(
+                segments,
+                spacing,
+                table::Resolution::Segments(soapfilm_models::paper::DEFAULT_SEGMENTS),
+            )?
+            .segments(&name)
+            .map_err(exit::usage)?;
             let m = soapfilm_models::model(&name, segments.unwrap_or(0)).map_err(exit::usage)?;
-            let init =
-                soapfilm_models::initial::build(&m.file, 40.0, &name).map_err(exit::input)?;
+            let init = soapfilm_models::initial::build(
+                &m.file,
+                soapfilm_models::initial::DEFAULT_KINK_DEGREES,
+                &name,
+            )
+            .map_err(exit::input)?;
             let job = flow.job(name.clone(), init, m.exact, vec![], &[], vec![])?;
             report::run_job(job, flow.precision, &flow.extras(vec![])?)?;
             if let Some(h) = m.paper.get(flow.level as usize).filter(|_| !flow.quiet) {
@@ -151,11 +159,7 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 models
             };
-            let flow = soapfilm_core::flow::FlowOptions {
-                anderson: 3,
-                tol: 1e-6,
-                ..Default::default()
-            };
+            let flow = soapfilm_core::flow::FlowOptions::default();
             let resolution = table::Resolution::Segments(segments);
             table::run(&models, max_level, resolution, flow, false, json).map(|_| ())
         }

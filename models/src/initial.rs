@@ -42,6 +42,9 @@ pub(crate) fn kinks(points: &[[f64; 3]], kink_deg: f64) -> Vec<usize> {
         .collect()
 }
 
+/// Control-polygon turns sharper than this (degrees) become corners, by default.
+pub const DEFAULT_KINK_DEGREES: f64 = 40.0;
+
 /// The most control vertices a job may have, by default: the initial mesh built from
 /// boundary loops, and the mesh after `--level` refinements (about 1.1 KB each in `f64`:
 /// 1.1 GB). Settable with `--max-vertices`.

@@ -29,6 +29,10 @@ pub struct Exact {
     pub area: f64,
 }
 
+/// Boundary control points per loop of the analytic models, by default (`example`,
+/// `bench`).
+pub const DEFAULT_SEGMENTS: usize = 32;
+
 /// One of the paper's models.
 pub struct Model {
     /// The input: a control mesh (`faces`, for the analytic models) or boundary loops.

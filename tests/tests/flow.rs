@@ -39,6 +39,17 @@ fn band_turned(n: usize, rings: usize, radius: f64, h: f64, turn: f64) -> MeshDa
     MeshData { positions, faces }
 }
 
+/// The flow without Anderson acceleration, to a normal change of 1e-7: the iteration
+/// itself, which the tests of monotone area and of the conjugate rows are about (the
+/// defaults accelerate it and stop at 1e-6).
+fn plain() -> FlowOptions {
+    FlowOptions {
+        tol: 1e-7,
+        anderson: 0,
+        ..Default::default()
+    }
+}
+
 /// Why [`run`] failed: the operation and its error.
 #[derive(Debug)]
 #[allow(dead_code)] // read through Debug
@@ -129,7 +140,7 @@ fn area_never_increases() {
         let opts = FlowOptions {
             tau,
             max_steps: 40,
-            ..Default::default()
+            ..plain()
         };
         let (_, areas, _) = run(&mut mesh, opts).unwrap();
         println!("tau {tau:?}: areas {:?}", &areas[..areas.len().min(6)]);
@@ -351,7 +362,7 @@ fn conjugate_rows_remove_the_boundary_layer() {
                 let data = MeshData::of(m);
                 let mut s = Store::<f64>::new(&data);
                 let mut mesh = s.mesh(&TagOptions::default()).unwrap();
-                run(&mut mesh, FlowOptions::default()).unwrap();
+                run(&mut mesh, plain()).unwrap();
                 catenoid_error(&mesh, a)
             }));
         }

@@ -88,18 +88,21 @@ pub struct FlowOptions {
     pub quadrature: QuadratureOptions,
 }
 
+/// The defaults, the command line's too (`soapfilm` takes every flow default from here):
+/// the steady-state iteration with Anderson acceleration over 3 steps, stopping at a
+/// normal change of 1e-6 of the boundary's size for 2 steps in a row.
 impl Default for FlowOptions {
     fn default() -> Self {
         FlowOptions {
             tau: None,
-            tol: 1e-7,
+            tol: 1e-6,
             settle: 2,
             max_steps: 200,
             cg_tol: 1e-12,
             cg_max_iter: 5000,
             regularize: 0.0,
             normal_only: false,
-            anderson: 0,
+            anderson: 3,
             quadrature: QuadratureOptions::default(),
         }
     }
