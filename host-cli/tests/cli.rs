@@ -1206,3 +1206,30 @@ fn the_welding_note_is_prefixed_quiet_with_q_and_never_before_an_error() {
         assert!(err.starts_with("soapfilm: error: "), "{args:?}: {err}");
     }
 }
+
+/// A manifold fan of any valence past the supported one gets the valence message, not a
+/// non-manifold one (from valence 66 it used to say "its faces form more than one fan").
+#[test]
+fn a_fan_of_any_high_valence_names_its_valence() {
+    for n in [17usize, 65, 66, 200] {
+        let mut s = String::from("v 0 0 0.1\n");
+        for i in 0..n {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            s += &format!("v {} {} 0\n", a.cos(), a.sin());
+        }
+        for i in 0..n {
+            s += &format!("f 1 {} {}\n", i + 2, (i + 1) % n + 2);
+        }
+        let fan = tmp(&format!("fan-{n}.obj"), &s);
+        for cmd in ["limit", "solve"] {
+            let o = run(&[cmd, fan.to_str().unwrap()]);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(3), "{cmd} {n}: {err}");
+            assert_eq!(err.lines().count(), 1, "{cmd} {n}: {err}");
+            assert!(
+                err.contains(&format!("vertex 0 has {n} edges; supported: 3..=16")),
+                "{cmd} {n}: {err}"
+            );
+        }
+    }
+}
