@@ -19,7 +19,7 @@ use crate::buffer::Buffer;
 use crate::eval::EvalError;
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::quadrature::{for_each_patch_point, QuadratureOptions};
-use crate::region::{Region, REGION_VERTICES};
+use crate::region::{Region, REGION_FACES, REGION_VERTICES};
 use crate::rules::{Beta, VertexTag, REGULAR_GAMMA};
 use crate::scalar::Scalar;
 use crate::tables::{point_stencil, FacePoint, StencilWorkspace};
@@ -30,7 +30,7 @@ use crate::tables::{point_stencil, FacePoint, StencilWorkspace};
 pub const WEIGHTS: usize = 2;
 
 /// Longest key: a region's header, faces and vertices (see [`describe`]).
-pub const MAX_KEY_BYTES: usize = 6 + crate::region::REGION_FACES * (4 + 3 * 9) + REGION_VERTICES;
+pub const MAX_KEY_BYTES: usize = 6 + REGION_FACES * (4 + 3 * 9) + REGION_VERTICES;
 
 /// Why a class table could not be built or used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,13 +96,16 @@ pub fn describe<T: Scalar>(region: &Region<T>, grading: u8, mut sink: impl FnMut
     sink(0xa5);
     sink(0x5a);
     let regular = T::from_f64(REGULAR_GAMMA);
-    for f in 0..region.nf {
-        for k in 0..3 {
-            sink(region.faces[f][k]);
+    // `nf <= REGION_FACES` and `nv <= REGION_VERTICES` hold for every region (each push
+    // checks them), so the `min`s change nothing but let the loops go without checks.
+    let nf = region.nf.min(REGION_FACES);
+    let faces = region.faces[..nf].iter().zip(&region.crease[..nf]);
+    for ((face, &crease), gamma) in faces.zip(&region.gamma[..nf]) {
+        for &l in face {
+            sink(l);
         }
-        sink(region.crease[f]);
-        for k in 0..3 {
-            let g = region.gamma[f][k];
+        sink(crease);
+        for &g in gamma {
             if g == regular {
                 sink(0);
             } else {
@@ -113,14 +116,15 @@ pub fn describe<T: Scalar>(region: &Region<T>, grading: u8, mut sink: impl FnMut
             }
         }
     }
-    for v in 0..region.nv {
-        let tag = match region.tag[v] {
+    let nv = region.nv.min(REGION_VERTICES);
+    for (tag, &concave) in region.tag[..nv].iter().zip(&region.concave[..nv]) {
+        let tag = match tag {
             VertexTag::Smooth => 0,
             VertexTag::Dart => 1,
             VertexTag::Crease => 2,
             VertexTag::Corner => 3,
         };
-        sink(tag | (u8::from(region.concave[v]) << 4));
+        sink(tag | (u8::from(concave) << 4));
     }
 }
 
@@ -242,18 +246,20 @@ impl<'a, T: Scalar> StencilClasses<'a, T> {
     /// patch), compared key byte for key byte.
     pub fn find(&self, region: &Region<T>) -> Option<usize> {
         let (h, len) = key_hash(region, self.grading);
-        (0..self.hashes.len()).find(|&c| {
-            let (a, b) = (
-                self.key_offsets[c] as usize,
-                self.key_offsets[c + 1] as usize,
-            );
-            self.hashes[c] == h && b - a == len && {
-                let key = &self.keys[a..b];
-                let mut at = 0;
+        // Class `c`'s key is `keys[key_offsets[c]..key_offsets[c + 1]]`; a table whose
+        // offsets do not fit its keys has no class there (rather than a panic).
+        let spans = self.key_offsets.iter().zip(self.key_offsets.iter().skip(1));
+        self.hashes.iter().zip(spans).position(|(&hash, (&a, &b))| {
+            let (a, b) = (a as usize, b as usize);
+            hash == h && b.wrapping_sub(a) == len && {
+                let Some(key) = self.keys.get(a..b) else {
+                    return false;
+                };
+                // `key` holds exactly the `len` bytes `describe` gives.
+                let mut want = key.iter();
                 let mut same = true;
                 describe(region, self.grading, |x| {
-                    same &= key[at] == x;
-                    at += 1;
+                    same &= want.next() == Some(&x);
                 });
                 same
             }
