@@ -82,16 +82,16 @@ impl<'a, T: Scalar, I: MeshIndex> SymmetricMatrix<'a, T, I> {
     /// `y = A x`.
     pub fn apply(&self, x: &[T], y: &mut [T]) {
         let n = self.order();
-        for r in 0..n {
-            y[r] = self.diag[r] * x[r];
+        for ((yr, &d), &xr) in y[..n].iter_mut().zip(&*self.diag).zip(&x[..n]) {
+            *yr = d * xr;
         }
-        for r in 0..n {
-            let (a, b) = (self.offsets[r] as usize, self.offsets[r + 1] as usize);
-            let xr = x[r];
+        // Row `r`'s entries are `offsets[r]..offsets[r + 1]`.
+        let rows = self.offsets.iter().zip(self.offsets.iter().skip(1));
+        for (r, ((&a, &b), &xr)) in rows.zip(&x[..n]).enumerate() {
+            let (a, b) = (a as usize, b as usize);
             let mut acc = T::ZERO;
-            for k in a..b {
-                let c = self.cols[k].load() as usize;
-                let v = self.upper[k];
+            for (c, &v) in self.cols[a..b].iter().zip(&self.upper[a..b]) {
+                let c = c.load() as usize;
                 acc += v * x[c];
                 y[c] += v * xr;
             }
@@ -171,9 +171,10 @@ impl<T: Scalar> Cg<T> {
         let n = a.order();
         let CgWork { r, p, .. } = work;
         let diag = a.diagonal();
-        for i in 0..n {
-            x[i] = T::ZERO;
-            r[i] = b[i];
+        let (x, r, p) = (&mut x[..n], &mut r[..n], &mut p[..n]);
+        for ((xi, ri), &bi) in x.iter_mut().zip(r.iter_mut()).zip(&b[..n]) {
+            *xi = T::ZERO;
+            *ri = bi;
         }
         let bnorm = dot(b, b).sqrt();
         if !bnorm.is_finite() {
@@ -181,9 +182,9 @@ impl<T: Scalar> Cg<T> {
         }
         let mut rz = T::ZERO;
         if bnorm != T::ZERO {
-            for i in 0..n {
-                p[i] = precondition(r[i], diag[i]);
-                rz += r[i] * p[i];
+            for ((pi, &ri), &di) in p.iter_mut().zip(&*r).zip(diag) {
+                *pi = precondition(ri, di);
+                rz += ri * *pi;
             }
         }
         Ok(Cg {
@@ -226,18 +227,19 @@ impl<T: Scalar> Cg<T> {
             });
         }
         let alpha = self.rz / pq;
-        for i in 0..n {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
+        let (xs, rs, ps, qs) = (&mut x[..n], &mut r[..n], &mut p[..n], &q[..n]);
+        for (((xi, ri), &pi), &qi) in xs.iter_mut().zip(rs.iter_mut()).zip(&*ps).zip(qs) {
+            *xi += alpha * pi;
+            *ri -= alpha * qi;
         }
         let mut rz_new = T::ZERO;
-        for i in 0..n {
-            rz_new += r[i] * precondition(r[i], diag[i]);
+        for (&ri, &di) in rs.iter().zip(diag) {
+            rz_new += ri * precondition(ri, di);
         }
         let beta = rz_new / self.rz;
         self.rz = rz_new;
-        for i in 0..n {
-            p[i] = precondition(r[i], diag[i]) + beta * p[i];
+        for ((pi, &ri), &di) in ps.iter_mut().zip(&*rs).zip(diag) {
+            *pi = precondition(ri, di) + beta * *pi;
         }
         self.rnorm = dot(r, r).sqrt();
         self.iterations += 1;
