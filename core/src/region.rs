@@ -179,7 +179,9 @@ impl<T: Scalar> Region<T> {
         mesh: &ControlMesh<'_, T, I>,
         g: u32,
     ) -> Result<u8, RegionOverflow> {
-        if let Some(i) = (0..self.nv).find(|&i| self.origin[i] == g) {
+        // `nv <= REGION_VERTICES` (checked below): the `min` only spares the check.
+        let nv = self.nv.min(REGION_VERTICES);
+        if let Some(i) = self.origin[..nv].iter().position(|&o| o == g) {
             return Ok(i as u8);
         }
         if self.nv >= REGION_VERTICES {
@@ -242,7 +244,8 @@ impl<T: Scalar> Region<T> {
 
     /// Face and corner slot holding the directed edge `x -> y`.
     fn find_directed(&self, x: u8, y: u8) -> Option<(usize, usize)> {
-        for (fi, f) in self.faces[..self.nf].iter().enumerate() {
+        // `nf <= REGION_FACES` (every push checks): the `min` only spares the check.
+        for (fi, f) in self.faces[..self.nf.min(REGION_FACES)].iter().enumerate() {
             for k in 0..3 {
                 if f[k] == x && f[(k + 1) % 3] == y {
                     return Some((fi, k));
@@ -632,7 +635,11 @@ fn out_vertex<T: Scalar>(
     cv: ChildVertex,
     parent: &Region<T>,
 ) -> Result<u8, RegionOverflow> {
-    if let Some(i) = (0..out.nv).find(|&i| ids[i] == cv) {
+    // `nv <= REGION_VERTICES` (checked below): the `min` only spares the check.
+    if let Some(i) = ids[..out.nv.min(REGION_VERTICES)]
+        .iter()
+        .position(|&c| c == cv)
+    {
         return Ok(i as u8);
     }
     if out.nv >= REGION_VERTICES {
