@@ -348,6 +348,8 @@ pub struct ControlMesh<'a, T: Scalar, I: MeshIndex = u32> {
     positions: &'a mut [Vec3<T>],
     /// The caller's faces, flattened: half-edge `h` starts at `faces[h]`.
     faces: &'a [I],
+    /// The same faces as triangles: half-edge `h` is corner `h % 3` of `triangles[h / 3]`.
+    triangles: &'a [[I; 3]],
     twins: &'a mut [I],
     vertex_edge: &'a mut [I],
     tags: &'a mut [u8],
@@ -373,6 +375,13 @@ fn tag_from_u8(b: u8) -> VertexTag {
         3 => VertexTag::Corner,
         _ => VertexTag::Smooth,
     }
+}
+
+/// `s[i]` as `u32`; [`NONE`] past the end (where [`NONE`] itself is: every mesh has fewer
+/// elements, [`MeshLayout::fits`]).
+#[inline]
+fn load_at<I: MeshIndex>(s: &[I], i: u32) -> u32 {
+    s.get(i as usize).map_or(NONE, |x| x.load())
 }
 
 fn take<'b, X>(
@@ -515,13 +524,13 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// Whether face `f` is one regular box-spline patch of 12 control vertices (no
     /// refinement needed, no crease in its stencil).
     pub fn is_regular_face(&self, f: usize) -> bool {
-        self.face_class[f] == FACE_REGULAR
+        self.face_class.get(f) == Some(&FACE_REGULAR)
     }
 
     /// Whether face `f` is one box-spline patch: regular, or next to a regular crease
     /// with phantom points ([`Self::lattice_stencil`] gives its 12 lattice points).
     pub fn is_lattice_face(&self, f: usize) -> bool {
-        self.face_class[f] != FACE_IRREGULAR
+        self.face_class.get(f).is_some_and(|&c| c != FACE_IRREGULAR)
     }
 
     /// The 12 lattice points of face `f` in box-spline order, the face being the lattice
@@ -529,9 +538,10 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// box-spline patch: for a regular face its 12 control vertices; for a face with a
     /// regular crease edge, or a regular crease vertex, the points beyond the crease are
     /// phantoms `a + b - m` (the crease's cubic B-spline rule is Loop's rule on the
-    /// lattice reflected across it, so the patch is exact without refinement).
+    /// lattice reflected across it, so the patch is exact without refinement). `None`
+    /// for any other face, and if `f` is not a face.
     pub fn lattice_stencil(&self, f: usize) -> Option<[LatticePoint; 12]> {
-        match self.face_class[f] {
+        match *self.face_class.get(f)? {
             FACE_IRREGULAR => None,
             FACE_REGULAR => Some(self.regular_stencil(f).map(LatticePoint::real)),
             c if c < FACE_CREASE_VERTEX => {
@@ -781,7 +791,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let h1 = next(h0);
         let h2 = prev(h0);
         let o = |h: u32| self.origin(h);
-        let tw = |h: u32| self.twins[h as usize].load();
+        let tw = |h: u32| self.twin(h);
         let (t0, t1, t2) = (tw(h0), tw(h1), tw(h2));
         [
             o(prev(tw(next(t0)))),
@@ -809,6 +819,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         ControlMesh {
             positions: &mut *self.positions,
             faces: self.faces,
+            triangles: self.triangles,
             twins: &mut *self.twins,
             vertex_edge: &mut *self.vertex_edge,
             tags: &mut *self.tags,
@@ -826,7 +837,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     }
     /// Number of triangles.
     pub fn face_count(&self) -> usize {
-        self.faces.len() / 3
+        self.triangles.len()
     }
     /// The interior weight this mesh was built with.
     pub fn beta(&self) -> Beta {
@@ -862,52 +873,77 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         hash
     }
 
-    /// The three vertices of face `f`.
+    /// The three vertices of face `f` ([`NONE`] each if `f` is not a face).
     pub fn face(&self, f: usize) -> [u32; 3] {
-        [0, 1, 2].map(|k| self.faces[3 * f + k].load())
+        self.triangles
+            .get(f)
+            .map_or([NONE; 3], |t| t.map(MeshIndex::load))
     }
-    /// The tag of vertex `v`.
+    /// The tag of vertex `v` ([`VertexTag::Smooth`], untagged, if `v` is not a vertex).
     pub fn tag(&self, v: u32) -> VertexTag {
-        tag_from_u8(self.tags[v as usize])
+        tag_from_u8(self.tags.get(v as usize).copied().unwrap_or(0))
     }
     /// Whether half-edge `h` (corner `h % 3` of face `h / 3`, running to the next corner)
-    /// lies on a crease.
+    /// lies on a crease (false if `h` is not a half-edge).
     pub fn is_crease(&self, h: u32) -> bool {
-        self.flags[h as usize / 8] & (1 << (h % 8)) != 0
+        self.flags
+            .get(h as usize / 8)
+            .is_some_and(|b| b & (1 << (h % 8)) != 0)
     }
+    /// Marks half-edge `h` a crease (`h` a half-edge of this mesh: the only callers pass
+    /// one, and a number past the flags changes nothing).
     fn set_crease(&mut self, h: u32) {
-        self.flags[h as usize / 8] |= 1 << (h % 8);
+        if let Some(b) = self.flags.get_mut(h as usize / 8) {
+            *b |= 1 << (h % 8);
+        }
     }
 
-    /// The gamma of the sector holding face corner `h` (meaningful at tagged vertices).
+    /// The gamma of the sector holding face corner `h` (meaningful at tagged vertices;
+    /// the regular 3/8 of an untagged corner if `h` is not a face corner).
     pub fn corner_gamma(&self, h: u32) -> T {
-        self.gammas[h as usize]
+        self.gammas
+            .get(h as usize)
+            .copied()
+            .unwrap_or(T::from_f64(REGULAR_GAMMA))
     }
-    /// The twin of half-edge `h`, or [`NONE`] on the mesh boundary.
+    /// The twin of half-edge `h`, or [`NONE`] on the mesh boundary (and if `h` is not a
+    /// half-edge: every accessor answers [`NONE`] for "no such element", [`NONE`] itself
+    /// included, so a walk that steps off the mesh ends there).
     pub fn twin(&self, h: u32) -> u32 {
-        self.twins[h as usize].load()
+        load_at(self.twins, h)
     }
-    /// The vertex half-edge `h` starts from.
+    /// The vertex half-edge `h` starts from ([`NONE`] if `h` is not a half-edge).
     pub fn origin(&self, h: u32) -> u32 {
-        self.faces[h as usize].load()
+        load_at(self.faces, h)
     }
-    /// The vertex half-edge `h` points to.
+    /// The vertex half-edge `h` points to ([`NONE`] if `h` is not a half-edge).
     pub fn target(&self, h: u32) -> u32 {
-        self.origin(next(h))
+        // Through the face's triangle: `next(h)` of a number past the half-edges could
+        // wrap onto one.
+        let corner = [1, 2, 0][(h % 3) as usize];
+        self.triangles
+            .get((h / 3) as usize)
+            .map_or(NONE, |t| t[corner].load())
     }
-    /// The first outgoing half-edge of `v` (for a boundary vertex, its boundary edge).
+    /// The first outgoing half-edge of `v` (for a boundary vertex, its boundary edge;
+    /// [`NONE`] if `v` is not a vertex).
     pub fn vertex_edge(&self, v: u32) -> u32 {
-        self.vertex_edge[v as usize].load()
+        load_at(self.vertex_edge, v)
     }
-    /// Whether `v` lies on the mesh boundary.
+    /// Whether `v` lies on the mesh boundary (false if `v` is not a vertex).
     pub fn is_boundary_vertex(&self, v: u32) -> bool {
-        self.twins[self.vertex_edge[v as usize].load() as usize] == I::NONE
+        let h = self.vertex_edge(v);
+        self.twins.get(h as usize) == Some(&I::NONE)
     }
 
     /// Calls `f` for each outgoing half-edge of `v`, counter-clockwise, starting at
-    /// [`Self::vertex_edge`]; returns the number visited.
+    /// [`Self::vertex_edge`]; returns the number visited (none if `v` is not a vertex).
     pub fn for_each_outgoing(&self, v: u32, mut f: impl FnMut(&Self, u32)) -> usize {
+        // A vertex's start, and every twin, is a half-edge or NONE (validated when built).
         let start = self.vertex_edge(v);
+        if start == NONE {
+            return 0;
+        }
         let mut h = start;
         let mut count = 0;
         loop {
@@ -1254,6 +1290,7 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
             mesh: ControlMesh {
                 positions,
                 faces: faces.as_flattened(),
+                triangles: faces,
                 twins,
                 vertex_edge,
                 tags: vtags,

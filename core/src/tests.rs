@@ -197,6 +197,38 @@ fn u16_and_u32_meshes_have_the_same_topology() {
 }
 
 #[test]
+fn accessors_answer_none_past_the_mesh() {
+    let (p, f) = grid_mesh(3);
+    let l = MeshLayout::new(p.len(), f.len());
+    let mut p = p.clone();
+    let mut w = vec![0u16; l.words()];
+    let (mut b, mut s) = (vec![0u8; l.bytes()], vec![0.0; l.scalars()]);
+    let f16: Vec<[u16; 3]> = f.iter().map(|t| t.map(|x| x as u16)).collect();
+    let tags = TagOptions::default();
+    let m = ControlMesh::new(&mut p, &f16, &mut w, &mut b, &mut s, &tags).unwrap();
+    let (nv, nh) = (m.vertex_count() as u32, 3 * m.face_count() as u32);
+    for h in [nh, nh + 1, nh + 2, 1 << 20, NONE - 1, NONE] {
+        assert_eq!((m.twin(h), m.origin(h), m.target(h)), (NONE, NONE, NONE));
+        assert!(!m.is_crease(h));
+        assert_eq!(m.corner_gamma(h), 0.375);
+    }
+    for v in [nv, NONE] {
+        assert_eq!(m.vertex_edge(v), NONE);
+        assert_eq!(m.tag(v), crate::rules::VertexTag::Smooth);
+        assert!(!m.is_boundary_vertex(v));
+        assert_eq!(m.for_each_outgoing(v, |_, _| panic!("no outgoing edge")), 0);
+        assert_eq!(m.find_half_edge(v, 0), None);
+    }
+    let nf = m.face_count();
+    assert_eq!(m.face(nf), [NONE; 3]);
+    assert!(!m.is_regular_face(nf) && !m.is_lattice_face(nf));
+    assert_eq!(m.lattice_stencil(nf), None);
+    // The last real elements still answer.
+    assert_ne!(m.target(nh - 1), NONE);
+    assert!(m.is_boundary_vertex(nv - 1));
+}
+
+#[test]
 fn validation_names_the_problem() {
     let sq = [
         [0.0, 0.0, 0.0],
