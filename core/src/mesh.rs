@@ -459,10 +459,12 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             if crease(h) {
                 self.set_crease(h);
             }
-            self.gammas[h as usize] = gamma(h);
         }
-        for v in 0..self.tags.len() as u32 {
-            self.tags[v as usize] = tag_to_u8(tag(v));
+        for (h, g) in self.gammas.iter_mut().enumerate() {
+            *g = gamma(h as u32);
+        }
+        for (v, t) in self.tags.iter_mut().enumerate() {
+            *t = tag_to_u8(tag(v as u32));
         }
     }
 
@@ -481,12 +483,16 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
 
     /// Marks face `f` regular if its three corners are; returns whether it is.
     fn classify_regular(&mut self, f: usize) -> bool {
-        let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[3 * f + k].load()));
-        self.face_class[f] = if regular {
+        let regular = self
+            .face(f)
+            .iter()
+            .all(|&v| self.is_regular_smooth_vertex(v));
+        let class = if regular {
             FACE_REGULAR
         } else {
             FACE_IRREGULAR
         };
+        set(self.face_class, f, class);
         regular
     }
 
@@ -498,7 +504,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             } else {
                 FACE_CREASE_VERTEX
             };
-            self.face_class[f] = base + r as u8;
+            set(self.face_class, f, base + r as u8);
         }
     }
 
@@ -810,7 +816,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     }
 
     pub(crate) fn set_vertex_tag(&mut self, v: u32, tag: VertexTag) {
-        self.tags[v as usize] = tag_to_u8(tag);
+        set(self.tags, v as usize, tag_to_u8(tag));
     }
 
     /// The same mesh over the same storage, borrowed for a shorter life (to hand to a
@@ -1353,7 +1359,7 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                 // Items that do nothing cost next to nothing.
                 let idle = match self.stage {
                     SectorGammas => !self.mesh.tag(self.cursor as u32).is_tagged(),
-                    ClassifyCrease => self.mesh.face_class[self.cursor] != FACE_IRREGULAR,
+                    ClassifyCrease => self.mesh.is_lattice_face(self.cursor),
                     _ => false,
                 };
                 if !budget.take(if idle { cost::CHEAP } else { each }) {
@@ -1393,79 +1399,98 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
         Ok(true)
     }
 
-    /// Item `i` of the current stage.
+    /// Item `i` of the current stage (`i` below the stage's item count,
+    /// [`Self::advance`]).
     fn item(&mut self, i: usize, tags: &TagOptions<'_>) -> Result<(), MeshError> {
         use BuildStage::*;
         let mesh = &mut self.mesh;
         let nv = mesh.vertex_count();
         let faces = mesh.faces;
-        let origin = |h: usize| faces[h].load();
-        let target = |h: usize| faces[next(h as u32) as usize].load();
+        // Half-edge `h`'s ends, NONE past the half-edges. Every face index is checked
+        // below `nv` (stage Faces) before it indexes anything; the lookups that follow
+        // still name the face if one is not.
+        let origin = |h: usize| faces.get(h).map_or(NONE, |x| x.load());
+        let target = |h: usize| origin(next(h as u32) as usize);
+        let out_of_range = |h: usize| MeshError::IndexOutOfRange {
+            face: (h / 3) as u32,
+            index: origin(h),
+        };
         match self.stage {
             Positions => {
-                let p = mesh.positions[i];
-                if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
-                    return Err(MeshError::NonFinite { vertex: i as u32 });
+                if let Some(p) = mesh.positions.get(i) {
+                    if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
+                        return Err(MeshError::NonFinite { vertex: i as u32 });
+                    }
                 }
             }
             Faces => {
-                let tri = [faces[3 * i], faces[3 * i + 1], faces[3 * i + 2]];
-                for x in tri {
-                    if x.load() as usize >= nv {
-                        return Err(MeshError::IndexOutOfRange {
-                            face: i as u32,
-                            index: x.load(),
-                        });
+                if let Some(&tri) = mesh.triangles.get(i) {
+                    for x in tri {
+                        if x.load() as usize >= nv {
+                            return Err(MeshError::IndexOutOfRange {
+                                face: i as u32,
+                                index: x.load(),
+                            });
+                        }
                     }
-                }
-                if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-                    return Err(MeshError::RepeatedIndex { face: i as u32 });
+                    if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                        return Err(MeshError::RepeatedIndex { face: i as u32 });
+                    }
                 }
             }
             // Face corners per vertex (counted in the vertex array): a vertex in more
             // faces than a fan can be walked around is rejected before its list is
             // searched.
-            CountReset => mesh.vertex_edge[i] = I::store(0),
+            CountReset => set(mesh.vertex_edge, i, I::store(0)),
             Count => {
-                let v = origin(i) as usize;
-                mesh.vertex_edge[v] = I::store(mesh.vertex_edge[v].load() + 1);
+                let c = mesh
+                    .vertex_edge
+                    .get_mut(origin(i) as usize)
+                    .ok_or_else(|| out_of_range(i))?;
+                *c = I::store(c.load() + 1);
             }
             CountCheck => {
-                let c = mesh.vertex_edge[i].load();
-                if c as usize > FAN_LIMIT {
-                    return Err(MeshError::UnsupportedValence {
-                        vertex: i as u32,
-                        valence: c,
-                    });
+                if let Some(c) = mesh.vertex_edge.get(i) {
+                    if c.load() as usize > FAN_LIMIT {
+                        return Err(MeshError::UnsupportedValence {
+                            vertex: i as u32,
+                            valence: c.load(),
+                        });
+                    }
                 }
             }
             // Outgoing lists: head in `vertex_edge`, links in `twins`, in half-edge order
             // (threaded from the last half-edge back).
-            HeadsReset => mesh.vertex_edge[i] = I::NONE,
+            HeadsReset => set(mesh.vertex_edge, i, I::NONE),
             Lists => {
-                let h = mesh.faces.len() - 1 - i;
-                let v = origin(h) as usize;
-                mesh.twins[h] = mesh.vertex_edge[v];
-                mesh.vertex_edge[v] = I::store(h as u32);
+                let h = faces.len().wrapping_sub(1 + i);
+                let head = mesh
+                    .vertex_edge
+                    .get_mut(origin(h) as usize)
+                    .ok_or_else(|| out_of_range(h))?;
+                set(mesh.twins, h, *head);
+                *head = I::store(h as u32);
             }
             Match => {
                 let a = i;
                 let twins = &mut *mesh.twins;
                 let vertex_edge = &mut *mesh.vertex_edge;
-                let mut h = vertex_edge[a].load();
-                vertex_edge[a] = I::NONE;
-                while h != NONE {
+                let mut h = load_at(vertex_edge, a as u32);
+                set(vertex_edge, a, I::NONE);
+                // A list's links are half-edges, its end NONE: past every slice's end, so
+                // `get` is both the end test and the bounds check.
+                while let Some(&link) = twins.get(h as usize) {
                     let hu = h as usize;
-                    let next_h = twins[hu].load();
+                    let next_h = link.load();
                     let bb = target(hu);
                     // Other unmatched half-edges `a -> b` of this vertex.
                     let mut same = 0;
                     let mut g = next_h;
-                    while g != NONE {
+                    while let Some(&after) = twins.get(g as usize) {
                         if target(g as usize) == bb {
                             same += 1;
                         }
-                        g = twins[g as usize].load();
+                        g = after.load();
                     }
                     // Unmatched half-edges `b -> a`: the first becomes the twin, unlinked.
                     // `b`'s list was consumed if `b` came first; its entries left
@@ -1477,19 +1502,18 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                     let mut g = if (bb as usize) < a {
                         NONE
                     } else {
-                        vertex_edge[bb as usize].load()
+                        load_at(vertex_edge, bb)
                     };
-                    while g != NONE {
-                        let gu = g as usize;
-                        let after = twins[gu].load();
-                        if target(gu) == a as u32 {
+                    while let Some(&after) = twins.get(g as usize) {
+                        let after = after.load();
+                        if target(g as usize) == a as u32 {
                             reverse += 1;
                             if found == NONE {
                                 found = g;
                                 if prev_g == NONE {
-                                    vertex_edge[bb as usize] = I::store(after);
+                                    set(vertex_edge, bb as usize, I::store(after));
                                 } else {
-                                    twins[prev_g as usize] = I::store(after);
+                                    set(twins, prev_g as usize, I::store(after));
                                 }
                                 g = after;
                                 continue;
@@ -1504,31 +1528,35 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                         (1, 0) => return Err(MeshError::InconsistentOrientation { a: lo, b: hi }),
                         _ => return Err(MeshError::NonManifoldEdge { a: lo, b: hi }),
                     }
-                    twins[hu] = I::store(found);
-                    if found != NONE {
-                        twins[found as usize] = I::store(h);
-                    }
+                    set(twins, hu, I::store(found));
+                    // Nothing to link when no twin was found (NONE).
+                    set(twins, found as usize, I::store(h));
                     h = next_h;
                 }
             }
             // A start half-edge per vertex: a boundary vertex starts at its outgoing
             // boundary half-edge. Face corners per vertex again (in the tag bytes, at most
             // FAN_LIMIT).
-            StartReset => mesh.tags[i] = 0,
+            StartReset => set(mesh.tags, i, 0),
             Start => {
                 let v = origin(i) as usize;
-                mesh.tags[v] += 1;
-                if mesh.vertex_edge[v] == I::NONE || mesh.twins[i] == I::NONE {
-                    mesh.vertex_edge[v] = I::store(i as u32);
+                let (Some(count), Some(start)) =
+                    (mesh.tags.get_mut(v), mesh.vertex_edge.get_mut(v))
+                else {
+                    return Err(out_of_range(i));
+                };
+                *count += 1;
+                if *start == I::NONE || load_at(mesh.twins, i as u32) == NONE {
+                    *start = I::store(i as u32);
                 }
             }
             Fans => {
                 let v = i;
-                if mesh.vertex_edge[v] == I::NONE {
+                if load_at(mesh.vertex_edge, v as u32) == NONE {
                     return Err(MeshError::UnusedVertex { vertex: v as u32 });
                 }
                 let (faces_in_fan, boundary) = mesh.fan_size(v as u32);
-                if faces_in_fan != mesh.tags[v] as usize {
+                if mesh.tags.get(v).map(|&c| usize::from(c)) != Some(faces_in_fan) {
                     return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
                 }
                 let valence = faces_in_fan + usize::from(boundary);
@@ -1539,38 +1567,41 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                     });
                 }
             }
-            TagsReset => mesh.tags[i] = 0,
+            TagsReset => set(mesh.tags, i, 0),
             // Crease flags: boundary edges, then the caller's.
-            FlagsReset => mesh.flags[i] = 0,
+            FlagsReset => set(mesh.flags, i, 0),
             BoundaryCreases => {
                 if mesh.twin(i as u32) == NONE {
                     mesh.set_crease(i as u32);
                 }
             }
             CallerCreases => {
-                let [a, bb] = tags.creases[i];
-                let h = mesh
-                    .find_half_edge(a, bb)
-                    .ok_or(MeshError::NotAnEdge { a, b: bb })?;
-                mesh.set_crease(h);
-                let t = mesh.twin(h);
-                if t != NONE {
-                    mesh.set_crease(t);
+                if let Some(&[a, bb]) = tags.creases.get(i) {
+                    let h = mesh
+                        .find_half_edge(a, bb)
+                        .ok_or(MeshError::NotAnEdge { a, b: bb })?;
+                    mesh.set_crease(h);
+                    let t = mesh.twin(h);
+                    if t != NONE {
+                        mesh.set_crease(t);
+                    }
                 }
             }
             Corners => {
-                let c = tags.corners[i];
-                if c as usize >= nv {
-                    return Err(MeshError::NotAVertex { vertex: c });
+                if let Some(&c) = tags.corners.get(i) {
+                    if c as usize >= nv {
+                        return Err(MeshError::NotAVertex { vertex: c });
+                    }
                 }
             }
             Angles => {
-                let (c, ang) = tags.corner_angles[i];
-                if c as usize >= nv {
-                    return Err(MeshError::NotAVertex { vertex: c });
-                }
-                if !(ang > 0.0 && ang < 4.0 * core::f64::consts::PI) {
-                    return Err(MeshError::BadCornerAngle { vertex: c });
+                if let Some(&(c, ang)) = tags.corner_angles.get(i) {
+                    if c as usize >= nv {
+                        return Err(MeshError::NotAVertex { vertex: c });
+                    }
+                    if !(ang > 0.0 && ang < 4.0 * core::f64::consts::PI) {
+                        return Err(MeshError::BadCornerAngle { vertex: c });
+                    }
                 }
             }
             VertexTags => {
@@ -1599,14 +1630,15 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                 } else {
                     VertexTag::Smooth
                 };
-                mesh.tags[v] = tag_to_u8(tag);
+                set(mesh.tags, v, tag_to_u8(tag));
             }
             // Sector gammas per face corner.
-            GammasReset => mesh.gammas[i] = T::from_f64(REGULAR_GAMMA),
+            GammasReset => set(mesh.gammas, i, T::from_f64(REGULAR_GAMMA)),
             AnglesAtCorners => {
-                let (c, _) = tags.corner_angles[i];
-                if mesh.tag(c) != VertexTag::Corner {
-                    return Err(MeshError::AngleNotAtCorner { vertex: c });
+                if let Some(&(c, _)) = tags.corner_angles.get(i) {
+                    if mesh.tag(c) != VertexTag::Corner {
+                        return Err(MeshError::AngleNotAtCorner { vertex: c });
+                    }
                 }
             }
             SectorGammas => {
@@ -1622,18 +1654,24 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                 }
             }
             ClassifyRegular => {
-                if !mesh.classify_regular(i) {
-                    mesh.face_class[i] = FACE_IRREGULAR;
-                }
+                mesh.classify_regular(i);
             }
             ClassifyCrease => {
-                if mesh.face_class[i] == FACE_IRREGULAR {
+                if !mesh.is_lattice_face(i) {
                     mesh.classify_crease(i);
                 }
             }
             Done => {}
         }
         Ok(())
+    }
+}
+
+/// Sets `s[i]` (an `i` past the end, as [`NONE`] is, sets nothing).
+#[inline]
+fn set<X>(s: &mut [X], i: usize, x: X) {
+    if let Some(y) = s.get_mut(i) {
+        *y = x;
     }
 }
 
