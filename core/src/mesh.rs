@@ -663,7 +663,10 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let c = self.face(f);
         let hs = [0, 1, 2].map(|k| (3 * f + k) as u32);
         let smooth = c.map(|v| self.is_regular_smooth_vertex(v));
-        let crease = [0, 1, 2].map(|k| !smooth[k] && self.is_crease_regular(hs[k]));
+        let mut crease = [false; 3];
+        for ((c, &s), &h) in crease.iter_mut().zip(&smooth).zip(&hs) {
+            *c = !s && self.is_crease_regular(h);
+        }
         if !(0..3).all(|k| smooth[k] || crease[k]) || smooth.iter().all(|&s| s) {
             return None;
         }
@@ -726,6 +729,9 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// half-edges (every twin on the way exists: the classification checked it), in the
     /// face's own orientation.
     fn crease_lattice_at(&self, f: usize, edge: bool, r: usize) -> [LatticePoint; 12] {
+        // A face corner, below 3 already (from the face class or the classification's
+        // loop): the `%` only spares the checks.
+        let r = r % 3;
         let real = LatticePoint::real;
         let ph = LatticePoint::phantom;
         let h = |k: usize| (3 * f + k % 3) as u32;
@@ -783,8 +789,8 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let mut out = st;
         for _ in 0..r {
             let before = out;
-            for (i, &j) in LATTICE_ROTATION.iter().enumerate() {
-                out[j] = before[i];
+            for (&p, &j) in before.iter().zip(&LATTICE_ROTATION) {
+                set(&mut out, j, p);
             }
         }
         out
@@ -926,10 +932,12 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     pub fn target(&self, h: u32) -> u32 {
         // Through the face's triangle: `next(h)` of a number past the half-edges could
         // wrap onto one.
-        let corner = [1, 2, 0][(h % 3) as usize];
-        self.triangles
-            .get((h / 3) as usize)
-            .map_or(NONE, |t| t[corner].load())
+        let t = self.triangles.get((h / 3) as usize);
+        t.map_or(NONE, |[a, b, c]| match h % 3 {
+            0 => b.load(),
+            1 => c.load(),
+            _ => a.load(),
+        })
     }
     /// The first outgoing half-edge of `v` (for a boundary vertex, its boundary edge;
     /// [`NONE`] if `v` is not a vertex).
@@ -1000,54 +1008,67 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             return None;
         }
         let (ring, n) = self.sector_ring(v);
-        let ring = &ring[..n];
+        let mut rest = ring.get(..n).unwrap_or(&[]);
         let mut angle: Option<f64> = None;
-        let mut i = 0;
-        while i < n {
-            let j = self.sector_end(ring, i);
-            let alpha = (j - i) as f64 * theta_of_gamma(self.corner_gamma(ring[i]).to_f64());
+        while let Some((first, sector, tail)) = self.split_sector(rest) {
+            let alpha = sector.len() as f64 * theta_of_gamma(self.corner_gamma(first).to_f64());
             match angle {
                 None => angle = Some(alpha),
                 Some(a) if (a - alpha).abs() <= 1e-9 * a => {}
                 Some(_) => return None,
             }
-            i = j;
+            rest = tail;
         }
         angle
     }
 
     /// The outgoing half-edges of `v` (the first `n` of the array), counter-clockwise
     /// from a crease half-edge (from [`Self::vertex_edge`] if none): the sectors are
-    /// contiguous runs, each from a crease half-edge to the next ([`Self::sector_end`]).
+    /// contiguous runs, each from a crease half-edge to the next ([`Self::split_sector`]).
     fn sector_ring(&self, v: u32) -> ([u32; 4 * MAX_VALENCE], usize) {
         let mut ring = [NONE; 4 * MAX_VALENCE];
         let mut n = 0;
         self.for_each_outgoing(v, |_, h| {
-            if n < ring.len() {
-                ring[n] = h;
+            if let Some(slot) = ring.get_mut(n) {
+                *slot = h;
                 n += 1;
             }
         });
-        let start = (0..n).find(|&i| self.is_crease(ring[i])).unwrap_or(0);
-        ring[..n].rotate_left(start);
+        // `n` stops at the ring's length: the `min` only spares the check.
+        let live = &mut ring[..n.min(4 * MAX_VALENCE)];
+        if let Some(start) = live.iter().position(|&h| self.is_crease(h)) {
+            if let Some(run) = live.get_mut(start..) {
+                // Rotating left by `start`: the run from `start` first.
+                run.reverse();
+            }
+            if let Some(before) = live.get_mut(..start) {
+                before.reverse();
+            }
+            live.reverse();
+        }
         (ring, n)
     }
 
-    /// The end (exclusive) of the sector that starts at `ring[i]`.
-    fn sector_end(&self, ring: &[u32], i: usize) -> usize {
-        let mut j = i + 1;
-        while j < ring.len() && !self.is_crease(ring[j]) {
-            j += 1;
-        }
-        j
+    /// The first sector of `ring` (from [`Self::sector_ring`]), up to the next crease
+    /// half-edge after its first: its first half-edge, the sector, and the rest of the
+    /// ring; `None` for an empty ring.
+    fn split_sector<'r>(&self, ring: &'r [u32]) -> Option<(u32, &'r [u32], &'r [u32])> {
+        let (&first, rest) = ring.split_first()?;
+        let k = rest.iter().take_while(|&&h| !self.is_crease(h)).count();
+        let (sector, tail) = ring.split_at_checked(1 + k)?;
+        Some((first, sector, tail))
     }
 
-    fn assign_sector_gammas(&mut self, v: u32, tag: VertexTag, override_angle: Option<f64>) {
+    fn assign_sector_gammas(
+        &mut self,
+        v: u32,
+        tag: VertexTag,
+        override_angle: Option<f64>,
+    ) -> Result<(), MeshError> {
         let (ring, n) = self.sector_ring(v);
-        let mut i = 0;
-        while i < n {
-            let j = self.sector_end(&ring[..n], i);
-            let k = j - i;
+        let mut rest = ring.get(..n).unwrap_or(&[]);
+        while let Some((_, sector, tail)) = self.split_sector(rest) {
+            let k = sector.len();
             // A crease sector of three faces is the regular case: exactly Loop's 3/8. A
             // crease sector's angle parameter is pi / k; only a corner without a given
             // angle needs the one measured on the control mesh.
@@ -1058,8 +1079,8 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
                     (VertexTag::Corner, Some(a)) => a,
                     (VertexTag::Corner, None) => {
                         let mut alpha = 0.0f64;
-                        for &h in &ring[i..j] {
-                            alpha += self.corner_angle(h);
+                        for &h in sector {
+                            alpha += self.corner_angle(h)?;
                         }
                         alpha
                     }
@@ -1067,11 +1088,12 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
                 };
                 T::from_f64(gamma_of_theta(sector_theta(tag, k, alpha)))
             };
-            for &h in &ring[i..j] {
-                self.gammas[h as usize] = gamma;
+            for &h in sector {
+                set(self.gammas, h as usize, gamma);
             }
-            i = j;
+            rest = tail;
         }
+        Ok(())
     }
 
     /// The sector of `origin(h)` holding the non-crease half-edge `h`, if that vertex is a
@@ -1106,34 +1128,36 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             crease[n] = true;
             n += 1;
         }
-        if j == usize::MAX || n < 3 {
+        // `n <= CAP` (filled only below it): the `min` only spares the checks.
+        let n = n.min(CAP);
+        let (spokes, crease) = (&spokes[..n], &crease[..n]);
+        // `j < n` (unset, usize::MAX, fails it) makes the splits below in range.
+        if j >= n || n < 3 {
             return None;
         }
+        let is = |c: &bool| *c;
         let (s, k) = if open {
-            let mut s = j;
-            while s > 0 && !crease[s] {
-                s -= 1;
-            }
-            let mut t = j;
-            while t + 1 < n && !crease[t] {
-                t += 1;
-            }
+            // Back to the last crease at or before `j` (or the first spoke), on to the
+            // first crease at or after it (or the last spoke).
+            let s = crease[..=j].iter().rposition(is).unwrap_or(0);
+            let t = crease[j..n - 1]
+                .iter()
+                .position(is)
+                .map_or(n - 1, |p| j + p);
             (s, t - s)
         } else {
-            // A closed fan: walk both ways modulo n to the bounding creases.
-            let mut s = j;
-            let mut steps = 0;
-            while !crease[s] && steps < n {
-                s = (s + n - 1) % n;
-                steps += 1;
-            }
-            if !crease[s] {
-                return None;
-            }
-            let mut k = 1;
-            while !crease[(s + k) % n] && k < n {
-                k += 1;
-            }
+            // A closed fan: both ways modulo n to the bounding creases.
+            let s = match crease[..=j].iter().rposition(is) {
+                Some(s) => s,
+                None => j + 1 + crease[j + 1..].iter().rposition(is)?,
+            };
+            // The next crease after `s`, `s` itself after a whole turn (`s < n`: the
+            // split cannot fail).
+            let (upto, after) = crease.split_at_checked(s + 1)?;
+            let k = match after.iter().position(is) {
+                Some(p) => p + 1,
+                None => n - s + upto.iter().position(is).unwrap_or(s),
+            };
             (s, k)
         };
         if !is_concave_sector(k, self.corner_gamma(h).to_f64()) {
@@ -1162,16 +1186,23 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         found
     }
 
-    /// The angle of face corner `h` on the control mesh (radians).
-    fn corner_angle(&self, h: u32) -> f64 {
-        let p = |i: u32| {
-            let q = self.positions[i as usize];
-            [q[0].to_f64(), q[1].to_f64(), q[2].to_f64()]
+    /// The angle of face corner `h` on the control mesh (radians); an error names the
+    /// face if one of its vertices has no position (stage Faces rejects that first).
+    fn corner_angle(&self, h: u32) -> Result<f64, MeshError> {
+        let p = |v: u32| {
+            let q = self
+                .positions
+                .get(v as usize)
+                .ok_or(MeshError::IndexOutOfRange {
+                    face: h / 3,
+                    index: v,
+                })?;
+            Ok([q[0].to_f64(), q[1].to_f64(), q[2].to_f64()])
         };
-        let o = p(self.origin(h));
-        let e1 = sub(p(self.target(h)), o);
-        let e2 = sub(p(self.origin(prev(h))), o);
-        libm::atan2(norm(cross(e1, e2)), dot(e1, e2))
+        let o = p(self.origin(h))?;
+        let e1 = sub(p(self.target(h))?, o);
+        let e2 = sub(p(self.origin(prev(h)))?, o);
+        Ok(libm::atan2(norm(cross(e1, e2)), dot(e1, e2)))
     }
 }
 
@@ -1650,7 +1681,7 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                         .iter()
                         .find(|(c, _)| *c == v)
                         .map(|(_, a)| *a);
-                    mesh.assign_sector_gammas(v, tag, override_angle);
+                    mesh.assign_sector_gammas(v, tag, override_angle)?;
                 }
             }
             ClassifyRegular => {
