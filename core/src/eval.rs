@@ -182,7 +182,7 @@ impl<T: Scalar> LocalBasis<T> {
     }
     /// Zero weights for `n` vertices.
     fn reset(&mut self, n: usize, singular: bool) {
-        for w in self.w[..n].iter_mut() {
+        for w in self.w.iter_mut().take(n) {
             *w = [T::ZERO; 6];
         }
         self.n = n;
@@ -200,7 +200,8 @@ pub(crate) enum Src {
 
 impl<T: Scalar> Region<T> {
     fn is_smooth_regular(&self, x: u8) -> bool {
-        if self.tag[x as usize] != VertexTag::Smooth {
+        // (Not a local vertex, which cannot be, is not regular either.)
+        if self.tag.get(x as usize) != Some(&VertexTag::Smooth) {
             return false;
         }
         let (ring, len, faces) = self.ring(x);
@@ -211,7 +212,7 @@ impl<T: Scalar> Region<T> {
     /// Loop's rule on the sector's interior edges.
     fn is_crease_regular(&self, slot: usize) -> bool {
         let x = self.faces[0][slot];
-        if self.tag[x as usize] != VertexTag::Crease
+        if self.tag.get(x as usize) != Some(&VertexTag::Crease)
             || self.gamma[0][slot] != T::from_f64(REGULAR_GAMMA)
         {
             return false;
@@ -238,7 +239,9 @@ impl<T: Scalar> Region<T> {
     pub(crate) fn regular_stencil(&self) -> Option<(usize, [Src; 12])> {
         let (r, st) = self.regular_stencil_of_tags()?;
         // A concave corner's spokes follow the flatness rule, not the box spline's.
-        let concave = |v: u8| self.concave[v as usize];
+        // A local vertex past the region (there is none) would count as concave: the
+        // general path, which reports it.
+        let concave = |v: u8| self.concave.get(v as usize).copied().unwrap_or(true);
         let touches_concave = st.iter().any(|s| match *s {
             Src::Real(a) => concave(a),
             Src::Phantom(a, b, m) => concave(a) || concave(b) || concave(m),
@@ -248,8 +251,11 @@ impl<T: Scalar> Region<T> {
 
     fn regular_stencil_of_tags(&self) -> Option<(usize, [Src; 12])> {
         use Src::{Phantom, Real};
-        let smooth = [0, 1, 2].map(|k| self.is_smooth_regular(self.faces[0][k]));
-        let crease = [0, 1, 2].map(|k| !smooth[k] && self.is_crease_regular(k));
+        let smooth = self.faces[0].map(|x| self.is_smooth_regular(x));
+        let mut crease = [false; 3];
+        for (k, (c, &s)) in crease.iter_mut().zip(&smooth).enumerate() {
+            *c = !s && self.is_crease_regular(k);
+        }
         if !(0..3).all(|k| smooth[k] || crease[k]) {
             return None;
         }
@@ -340,36 +346,51 @@ impl<T: Scalar> Region<T> {
     /// Whether face 0's corner `slot` is a vertex that local refinement never makes
     /// regular: extraordinary, dart, irregular crease sector, or corner.
     fn is_singular_corner(&self, slot: usize) -> bool {
-        let x = self.faces[0][slot];
-        match self.tag[x as usize] {
+        let x = self.faces[0][slot % 3];
+        // A local vertex past the region (there is none) is singular: its masks report it.
+        match self
+            .tag
+            .get(x as usize)
+            .copied()
+            .unwrap_or(VertexTag::Corner)
+        {
             VertexTag::Corner | VertexTag::Dart => true,
             VertexTag::Smooth => {
                 let (_, len, _) = self.ring(x);
                 len != 6
             }
-            VertexTag::Crease => self.gamma[0][slot] != T::from_f64(REGULAR_GAMMA),
+            VertexTag::Crease => self.gamma[0][slot % 3] != T::from_f64(REGULAR_GAMMA),
         }
     }
 
     /// Limit-mask weights at face 0's corner `slot`: position, and the tangents toward
     /// the face's next and previous corners (`D_a`, `D_b`), as `[w, D_a, D_b]` rows.
-    pub(crate) fn vertex_masks(&self, slot: usize, out: &mut [[T; 3]; REGION_VERTICES]) {
+    ///
+    /// A local vertex past the region's capacity (a region never holds one) is
+    /// [`RegionOverflow`].
+    pub(crate) fn vertex_masks(
+        &self,
+        slot: usize,
+        out: &mut [[T; 3]; REGION_VERTICES],
+    ) -> Result<(), RegionOverflow> {
         for o in out.iter_mut() {
             *o = [T::ZERO; 3];
         }
+        let slot = slot % 3;
         let x = self.faces[0][slot];
-        let xi = x as usize;
+        let xi = local(x)?;
         let pi = core::f64::consts::PI;
         match self.tag[xi] {
             VertexTag::Smooth | VertexTag::Dart => {
                 let (ring, n, _) = self.ring(x);
+                let ring = ring.get(..n).ok_or(RegionOverflow)?;
                 let y = self.faces[0][(slot + 1) % 3];
-                let j0 = ring[..n].iter().position(|&p| p == y).unwrap_or(0);
+                let j0 = ring.iter().position(|&p| p == y).unwrap_or(0);
                 let w: T = self.beta.limit_ring_weight(n);
                 out[xi][0] = T::ONE - T::from_usize(n) * w;
                 let c = 2.0 / n as f64;
                 for m in 0..n {
-                    let p = ring[(j0 + m) % n] as usize;
+                    let p = local(ring[(j0 + m) % n])?;
                     out[p][0] += w;
                     let ang = 2.0 * pi * m as f64 / n as f64;
                     out[p][1] += T::from_f64(c * libm::cos(ang));
@@ -379,15 +400,15 @@ impl<T: Scalar> Region<T> {
             VertexTag::Crease | VertexTag::Corner => {
                 let (p, k, j) = self.sector(slot);
                 let tag = self.tag[xi];
-                let p0 = p[0] as usize;
-                let pk = p[k] as usize;
+                let p0 = local(p[0])?;
+                let pk = local(*p.get(k).ok_or(RegionOverflow)?)?;
                 if tag == VertexTag::Crease {
                     // Position: the B-spline limit of the crease through x.
                     let (ring, len, _) = self.ring(x);
                     out[xi][0] = T::from_f64(2.0 / 3.0);
-                    for &q in &ring[..len] {
+                    for &q in ring.get(..len).ok_or(RegionOverflow)? {
                         if self.is_crease(x, q) {
-                            out[q as usize][0] += T::from_f64(1.0 / 6.0);
+                            out[local(q)?][0] += T::from_f64(1.0 / 6.0);
                         }
                     }
                 } else {
@@ -419,11 +440,11 @@ impl<T: Scalar> Region<T> {
                     };
                     let (a1, b1) = tangent(j as f64 * theta);
                     let (a2, b2) = tangent((j + 1) as f64 * theta);
-                    for q in 0..self.nv {
-                        out[q][1] = T::from_f64(a1 * la[q] + b1 * lc[q]);
-                        out[q][2] = T::from_f64(a2 * la[q] + b2 * lc[q]);
+                    for ((o, &a), &c) in out.iter_mut().zip(&la).zip(&lc).take(self.nv) {
+                        o[1] = T::from_f64(a1 * a + b1 * c);
+                        o[2] = T::from_f64(a2 * a + b2 * c);
                     }
-                    return;
+                    return Ok(());
                 }
                 theta = pi / k as f64;
                 la[p0] += 0.5;
@@ -439,12 +460,12 @@ impl<T: Scalar> Region<T> {
                     lc[xi] += -st * nrm;
                     lc[p0] += e * nrm;
                     lc[pk] += e * nrm;
-                    for i in 1..k {
-                        lc[p[i] as usize] += libm::sin(i as f64 * theta) * nrm;
+                    for (i, &q) in p.iter().enumerate().take(k).skip(1) {
+                        lc[local(q)?] += libm::sin(i as f64 * theta) * nrm;
                     }
                 } else {
                     // A one-face sector has no interior: its far corner gives the direction.
-                    let y = self.faces[0][(slot + 2) % 3] as usize;
+                    let y = local(self.faces[0][(slot + 2) % 3])?;
                     lc[y] += 1.0;
                     lc[xi] -= 1.0;
                 }
@@ -453,12 +474,25 @@ impl<T: Scalar> Region<T> {
                     libm::cos((j + 1) as f64 * theta),
                     libm::sin((j + 1) as f64 * theta),
                 );
-                for q in 0..self.nv {
-                    out[q][1] = T::from_f64(c1 * la[q] + s1 * lc[q]);
-                    out[q][2] = T::from_f64(c2 * la[q] + s2 * lc[q]);
+                for ((o, &a), &c) in out.iter_mut().zip(&la).zip(&lc).take(self.nv) {
+                    o[1] = T::from_f64(c1 * a + s1 * c);
+                    o[2] = T::from_f64(c2 * a + s2 * c);
                 }
             }
         }
+        Ok(())
+    }
+}
+
+/// Local vertex `x` as an index into the region's arrays, checked once against their
+/// capacity (every local vertex is below it: [`RegionOverflow`] otherwise).
+#[inline]
+fn local(x: u8) -> Result<usize, RegionOverflow> {
+    let i = usize::from(x);
+    if i < REGION_VERTICES {
+        Ok(i)
+    } else {
+        Err(RegionOverflow)
     }
 }
 
@@ -483,11 +517,18 @@ fn locate<T: Scalar>(u: T, v: T) -> (usize, T, T, T) {
 /// The refinement rules are affine, so data relative to a nearby point refine the same
 /// way; keeping rows small keeps round-off small where derivatives are scaled by `2^L`.
 fn recenter<T: Scalar>(data: &mut [T], n: usize, dim: usize, offset: &mut [T]) {
-    for d in 0..dim {
-        let r = data[d];
-        offset[d] += r;
-        for q in 0..n {
-            data[q * dim + d] -= r;
+    if dim == 0 {
+        return;
+    }
+    // Column `d` of the rows: every `dim`-th entry from `d` (the callers' buffers hold
+    // `n` rows and `dim` offsets, so no `take` stops short).
+    for (d, o) in offset.iter_mut().enumerate().take(dim) {
+        let Some(&r) = data.get(d) else {
+            return;
+        };
+        *o += r;
+        for x in data.iter_mut().skip(d).step_by(dim).take(n) {
+            *x -= r;
         }
     }
 }
@@ -525,7 +566,7 @@ pub(crate) fn evaluate_local<T: Scalar>(
             (&second[0], &mut first[0])
         };
         if let Some((r, st)) = cur.regular_stencil() {
-            box_basis(cur, r, &st, u, v, factor, basis);
+            box_basis(cur, r, &st, u, v, factor, basis)?;
             return Ok(in_b);
         }
         // The point is exactly on an irregular corner, or too close to tell apart.
@@ -553,7 +594,7 @@ pub(crate) fn evaluate_local<T: Scalar>(
                     2
                 }
             });
-            vertex_basis(cur, slot, factor, basis);
+            vertex_basis(cur, slot, factor, basis)?;
             return Ok(in_b);
         }
         let (child, cu, cv, f) = locate(u, v);
@@ -581,7 +622,7 @@ fn box_basis<T: Scalar>(
     v: T,
     factor: T,
     out: &mut LocalBasis<T>,
-) {
+) -> Result<(), RegionOverflow> {
     // Lattice coordinates of the rotated patch and the Jacobian d(s, t) / d(u, v).
     let one = T::ONE;
     let z = T::ZERO;
@@ -593,8 +634,7 @@ fn box_basis<T: Scalar>(
     let b = boxspline::basis(s, t);
     let f2 = factor * factor;
     out.reset(region.nv, false);
-    for i in 0..12 {
-        let [w, ws, wt, wss, wst, wtt] = b[i];
+    for (&[w, ws, wt, wss, wst, wtt], &src) in b.iter().zip(st) {
         let row = [
             w,
             factor * (su * ws + tu * wt),
@@ -603,40 +643,58 @@ fn box_basis<T: Scalar>(
             f2 * (su * sv * wss + (su * tv + sv * tu) * wst + tu * tv * wtt),
             f2 * (sv * sv * wss + T::from_f64(2.0) * sv * tv * wst + tv * tv * wtt),
         ];
-        match st[i] {
+        match src {
             Src::Real(a) => {
+                let a = local(a)?;
                 for k in 0..6 {
-                    out.w[a as usize][k] += row[k];
+                    out.w[a][k] += row[k];
                 }
             }
             Src::Phantom(a, bb, m) => {
+                let (a, bb, m) = (local(a)?, local(bb)?, local(m)?);
                 for k in 0..6 {
-                    out.w[a as usize][k] += row[k];
-                    out.w[bb as usize][k] += row[k];
-                    out.w[m as usize][k] -= row[k];
+                    out.w[a][k] += row[k];
+                    out.w[bb][k] += row[k];
+                    out.w[m][k] -= row[k];
                 }
             }
         }
     }
+    Ok(())
 }
 
-fn vertex_basis<T: Scalar>(region: &Region<T>, slot: usize, factor: T, out: &mut LocalBasis<T>) {
+fn vertex_basis<T: Scalar>(
+    region: &Region<T>,
+    slot: usize,
+    factor: T,
+    out: &mut LocalBasis<T>,
+) -> Result<(), RegionOverflow> {
     let mut m = [[T::ZERO; 3]; REGION_VERTICES];
-    region.vertex_masks(slot, &mut m);
+    region.vertex_masks(slot, &mut m)?;
     out.reset(region.nv, true);
     // D_a, D_b are derivatives along the edges toward the next and previous corners;
     // express them as d/du, d/dv of the face (see the module docs for the convention).
-    for q in 0..region.nv {
-        let (da, db) = (m[q][1], m[q][2]);
+    for (w, mq) in out.w.iter_mut().zip(&m).take(region.nv) {
+        let (da, db) = (mq[1], mq[2]);
         let (fu, fv) = match slot {
             0 => (da, db),
             1 => (-db, da - db),
             _ => (db - da, -da),
         };
-        out.w[q][0] = m[q][0];
-        out.w[q][1] = factor * fu;
-        out.w[q][2] = factor * fv;
+        w[0] = mq[0];
+        w[1] = factor * fu;
+        w[2] = factor * fv;
     }
+    Ok(())
+}
+
+/// Control point `v` (the mesh's stencils name only its vertices; a number past them is
+/// [`EvalError::VertexOutOfRange`]).
+#[inline]
+fn position<T: Scalar>(pos: &[Vec3<T>], v: u32) -> Result<Vec3<T>, EvalError> {
+    pos.get(v as usize)
+        .copied()
+        .ok_or(EvalError::VertexOutOfRange { vertex: v })
 }
 
 fn check_point<T: Scalar>(u: T, v: T) -> Result<(), EvalError> {
@@ -672,13 +730,13 @@ pub fn evaluate<T: Scalar, I: MeshIndex>(
         // f32 second derivatives keep their precision on fine meshes.
         let st = mesh.regular_stencil(face);
         let b = boxspline::basis(u, v);
-        let origin = pos[st[0] as usize];
+        let origin = position(pos, st[0])?;
         let mut acc = [[T::ZERO; 3]; 6];
-        for i in 0..12 {
-            let x = sub(pos[st[i] as usize], origin);
+        for (bi, &c) in b.iter().zip(&st) {
+            let x = sub(position(pos, c)?, origin);
             for k in 0..6 {
                 for d in 0..3 {
-                    acc[k][d] += b[i][k] * x[d];
+                    acc[k][d] += bi[k] * x[d];
                 }
             }
         }
@@ -690,13 +748,15 @@ pub fn evaluate<T: Scalar, I: MeshIndex>(
         // first control vertex in the same way.
         let b = boxspline::basis(u, v);
         let first = st.iter().find(|p| !p.is_phantom()).map_or(st[4].a, |p| p.a);
-        let origin = pos[first as usize];
+        let origin = position(pos, first)?;
         let mut acc = [[T::ZERO; 3]; 6];
-        for i in 0..12 {
-            let x = st[i].relative_to(pos, origin);
+        for (bi, p) in b.iter().zip(&st) {
+            let x = p
+                .checked_relative_to(pos, origin)
+                .map_err(|vertex| EvalError::VertexOutOfRange { vertex })?;
             for k in 0..6 {
                 for d in 0..3 {
-                    acc[k][d] += b[i][k] * x[d];
+                    acc[k][d] += bi[k] * x[d];
                 }
             }
         }
@@ -724,8 +784,12 @@ pub fn evaluate_refined<T: Scalar, I: MeshIndex>(
     regions[0].build(mesh, face)?;
     let mut a = [T::ZERO; 3 * REGION_VERTICES];
     let mut b = [T::ZERO; 3 * REGION_VERTICES];
-    for i in 0..regions[0].vertex_count() {
-        a[3 * i..3 * i + 3].copy_from_slice(&pos[regions[0].origin(i) as usize]);
+    for (i, row) in a
+        .chunks_exact_mut(3)
+        .enumerate()
+        .take(regions[0].vertex_count())
+    {
+        row.copy_from_slice(&position(pos, regions[0].origin(i))?);
     }
     let mut offset = [T::ZERO; 3];
     let mut basis = LocalBasis::new();
@@ -786,7 +850,7 @@ pub fn vertex_limit_stencil<T: Scalar, I: MeshIndex>(
     let mut child = Region::empty(mesh.beta());
     let children = region.refine_into(slot, &mut child)?;
     let mut m = [[T::ZERO; 3]; REGION_VERTICES];
-    child.vertex_masks(slot, &mut m);
+    child.vertex_masks(slot, &mut m)?;
     let mut acc = [[T::ZERO; 3]; REGION_VERTICES];
     for q in 0..child.vertex_count() {
         let rule = region.rule(&children, q);

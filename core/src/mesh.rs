@@ -67,6 +67,19 @@ impl LatticePoint {
             d(self.a)
         }
     }
+    /// [`Self::relative_to`], or `Err(v)` naming a vertex `v` that has no position.
+    pub fn checked_relative_to<T: Scalar>(
+        &self,
+        positions: &[Vec3<T>],
+        origin: Vec3<T>,
+    ) -> Result<Vec3<T>, u32> {
+        let d = |v: u32| positions.get(v as usize).map(|&p| sub(p, origin)).ok_or(v);
+        if self.is_phantom() {
+            Ok(sub(add(d(self.a)?, d(self.b)?), d(self.m)?))
+        } else {
+            d(self.a)
+        }
+    }
     /// Calls `f(vertex, coefficient)` for the control vertices it is made of.
     pub fn for_each_term(&self, mut f: impl FnMut(u32, i8)) {
         f(self.a, 1);
@@ -516,7 +529,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let n = self.for_each_outgoing(v, |m, h| {
             let p = m.target(h);
             // The gamma of p's sector holding this edge is at p's corner of face h / 3.
-            if m.tag(p).is_tagged() && m.gammas[next(h) as usize] != T::from_f64(REGULAR_GAMMA) {
+            if m.tag(p).is_tagged() && m.corner_gamma(next(h)) != T::from_f64(REGULAR_GAMMA) {
                 ok = false;
             }
             // A concave corner's spokes get the flatness modification at every level.

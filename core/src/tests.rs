@@ -223,6 +223,13 @@ fn accessors_answer_none_past_the_mesh() {
     assert_eq!(m.face(nf), [NONE; 3]);
     assert!(!m.is_regular_face(nf) && !m.is_lattice_face(nf));
     assert_eq!(m.lattice_stencil(nf), None);
+    // A lattice point names a vertex with no position: the vertex, not a panic.
+    let pos = m.positions();
+    let o = pos[0];
+    let ok = crate::mesh::LatticePoint::phantom(1, 2, 0);
+    assert_eq!(ok.checked_relative_to(pos, o), Ok(ok.relative_to(pos, o)));
+    let bad = crate::mesh::LatticePoint::phantom(1, nv, 0);
+    assert_eq!(bad.checked_relative_to(pos, o), Err(nv));
     // The last real elements still answer.
     assert_ne!(m.target(nh - 1), NONE);
     assert!(m.is_boundary_vertex(nv - 1));
