@@ -183,6 +183,7 @@ impl core::fmt::Display for HeightError {
                     "conjugate gradients broke down at iteration {iteration}: the Hessian is not positive definite"
                 ),
                 CgError::NonFinite => write!(f, "conjugate gradients produced a NaN or infinite value"),
+                CgError::Pattern => write!(f, "the Hessian's pattern does not fit its order"),
             },
             HeightError::NonFinite => write!(f, "a height became NaN or infinite"),
             HeightError::NoDescent { step } => {

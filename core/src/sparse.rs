@@ -79,24 +79,33 @@ impl<'a, T: Scalar, I: MeshIndex> SymmetricMatrix<'a, T, I> {
         self.diag
     }
 
-    /// `y = A x`.
-    pub fn apply(&self, x: &[T], y: &mut [T]) {
+    /// `y = A x`; [`CgError::Pattern`] where the pattern's offsets or columns, or a
+    /// vector, do not fit the matrix's order.
+    pub fn apply(&self, x: &[T], y: &mut [T]) -> Result<(), CgError> {
         let n = self.order();
-        for ((yr, &d), &xr) in y[..n].iter_mut().zip(&*self.diag).zip(&x[..n]) {
+        let x = x.get(..n).ok_or(CgError::Pattern)?;
+        let y = y.get_mut(..n).ok_or(CgError::Pattern)?;
+        for ((yr, &d), &xr) in y.iter_mut().zip(&*self.diag).zip(x) {
             *yr = d * xr;
         }
         // Row `r`'s entries are `offsets[r]..offsets[r + 1]`.
         let rows = self.offsets.iter().zip(self.offsets.iter().skip(1));
-        for (r, ((&a, &b), &xr)) in rows.zip(&x[..n]).enumerate() {
+        for (r, ((&a, &b), &xr)) in rows.zip(x).enumerate() {
             let (a, b) = (a as usize, b as usize);
+            let cols = self.cols.get(a..b).ok_or(CgError::Pattern)?;
+            let vals = self.upper.get(a..b).ok_or(CgError::Pattern)?;
             let mut acc = T::ZERO;
-            for (c, &v) in self.cols[a..b].iter().zip(&self.upper[a..b]) {
+            for (c, &v) in cols.iter().zip(vals) {
                 let c = c.load() as usize;
-                acc += v * x[c];
-                y[c] += v * xr;
+                acc += v * *x.get(c).ok_or(CgError::Pattern)?;
+                *y.get_mut(c).ok_or(CgError::Pattern)? += v * xr;
             }
-            y[r] += acc;
+            // `r < n`: the rows are zipped with `x`.
+            if let Some(yr) = y.get_mut(r) {
+                *yr += acc;
+            }
         }
+        Ok(())
     }
 }
 
@@ -121,6 +130,8 @@ pub enum CgError {
     },
     /// A value became NaN or infinite.
     NonFinite,
+    /// The matrix's pattern (offsets, columns) or a vector does not fit its order.
+    Pattern,
 }
 
 /// The vectors conjugate gradients work in: each of the matrix's order.
@@ -171,8 +182,14 @@ impl<T: Scalar> Cg<T> {
         let n = a.order();
         let CgWork { r, p, .. } = work;
         let diag = a.diagonal();
-        let (x, r, p) = (&mut x[..n], &mut r[..n], &mut p[..n]);
-        for ((xi, ri), &bi) in x.iter_mut().zip(r.iter_mut()).zip(&b[..n]) {
+        let fit = |v: Option<_>| v.ok_or(CgError::Pattern);
+        let (x, r, p) = (
+            fit(x.get_mut(..n))?,
+            fit(r.get_mut(..n))?,
+            fit(p.get_mut(..n))?,
+        );
+        let b = b.get(..n).ok_or(CgError::Pattern)?;
+        for ((xi, ri), &bi) in x.iter_mut().zip(r.iter_mut()).zip(b) {
             *xi = T::ZERO;
             *ri = bi;
         }
@@ -216,8 +233,16 @@ impl<T: Scalar> Cg<T> {
         let n = a.order();
         let CgWork { r, p, q } = work;
         let diag = a.diagonal();
-        a.apply(p, q);
-        let pq = dot(p, q);
+        let fit = |v: Option<_>| v.ok_or(CgError::Pattern);
+        let (xs, rs, ps, qs) = (
+            fit(x.get_mut(..n))?,
+            fit(r.get_mut(..n))?,
+            fit(p.get_mut(..n))?,
+            fit(q.get_mut(..n))?,
+        );
+        a.apply(ps, qs)?;
+        let qs = &*qs;
+        let pq = dot(ps, qs);
         if pq.partial_cmp(&T::ZERO) != Some(core::cmp::Ordering::Greater) {
             if !pq.is_finite() {
                 return Err(CgError::NonFinite);
@@ -227,7 +252,6 @@ impl<T: Scalar> Cg<T> {
             });
         }
         let alpha = self.rz / pq;
-        let (xs, rs, ps, qs) = (&mut x[..n], &mut r[..n], &mut p[..n], &q[..n]);
         for (((xi, ri), &pi), &qi) in xs.iter_mut().zip(rs.iter_mut()).zip(&*ps).zip(qs) {
             *xi += alpha * pi;
             *ri -= alpha * qi;
@@ -241,7 +265,7 @@ impl<T: Scalar> Cg<T> {
         for ((pi, &ri), &di) in ps.iter_mut().zip(&*rs).zip(diag) {
             *pi = precondition(ri, di) + beta * *pi;
         }
-        self.rnorm = dot(r, r).sqrt();
+        self.rnorm = dot(rs, rs).sqrt();
         self.iterations += 1;
         if !self.rnorm.is_finite() {
             return Err(CgError::NonFinite);
@@ -286,11 +310,12 @@ pub fn conjugate_gradients<T: Scalar, I: MeshIndex>(
     Ok(cg.report())
 }
 
-/// `a . b` in index order.
+/// `a . b` in index order, over slices of one length (the solver's vectors, each cut to
+/// the matrix's order).
 pub fn dot<T: Scalar>(a: &[T], b: &[T]) -> T {
     let mut s = T::ZERO;
-    for i in 0..a.len() {
-        s += a[i] * b[i];
+    for (&ai, &bi) in a.iter().zip(b) {
+        s += ai * bi;
     }
     s
 }
@@ -320,7 +345,7 @@ mod tests {
         assert!(!a.add(0, 2, 1.0), "not in the pattern");
         let want: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
         let mut b = vec![0.0; n];
-        a.apply(&want, &mut b);
+        a.apply(&want, &mut b).unwrap();
         // Against the dense product.
         for i in 0..n {
             let mut s = 2.1 * want[i];
@@ -359,5 +384,22 @@ mod tests {
             conjugate_gradients(&a, &e, &mut x, work, 1e-12, 200),
             Err(CgError::NotPositiveDefinite { iteration: 0 })
         );
+    }
+
+    /// A pattern whose column or offsets leave the order is an error, not a panic.
+    #[test]
+    fn a_pattern_outside_the_order_is_reported() {
+        let mut diag = [1.0f64; 2];
+        let mut upper = [1.0f64; 1];
+        let x = [1.0f64; 2];
+        let mut y = [0.0f64; 2];
+        let a = SymmetricMatrix::new(&[0, 1, 1], &[2u16], &mut diag, &mut upper);
+        assert_eq!(a.apply(&x, &mut y), Err(CgError::Pattern));
+        let a = SymmetricMatrix::new(&[0, 2, 2], &[1u16], &mut diag, &mut upper);
+        assert_eq!(a.apply(&x, &mut y), Err(CgError::Pattern));
+        let a = SymmetricMatrix::new(&[0, 1, 1], &[1u16], &mut diag, &mut upper);
+        assert_eq!(a.apply(&x[..1], &mut y), Err(CgError::Pattern));
+        assert_eq!(a.apply(&x, &mut y), Ok(()));
+        assert_eq!(y, [2.0, 2.0]);
     }
 }
