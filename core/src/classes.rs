@@ -53,6 +53,12 @@ pub enum ClassError {
         /// The face.
         face: u32,
     },
+    /// A class's offsets or entries do not fit the table's parts (a table assembled
+    /// from inconsistent parts with [`StencilClasses::from_parts`]).
+    Corrupt {
+        /// The class.
+        class: u32,
+    },
 }
 
 impl From<EvalError> for ClassError {
@@ -76,6 +82,10 @@ impl core::fmt::Display for ClassError {
             ClassError::Missing { face } => write!(
                 f,
                 "face {face}: its neighbourhood has no stencil class in the table (made for another job class)"
+            ),
+            ClassError::Corrupt { class } => write!(
+                f,
+                "class {class}: its offsets or entries do not fit the class table's parts"
             ),
         }
     }
@@ -157,12 +167,17 @@ pub struct StencilClasses<'a, T> {
 /// One class's quadrature points: weight, and entries (region-local vertex, `w_u, w_v`).
 #[derive(Clone, Copy, Debug)]
 pub struct ClassPoints<'t, T> {
+    class: u32,
     offsets: &'t [u32],
     weights: &'t [T],
     local: &'t [u8],
     basis: &'t [[T; WEIGHTS]],
     first: usize,
 }
+
+/// One quadrature point of a class: its weight, the region-local vertices of its
+/// entries and their weights `w_u, w_v` (as many as vertices).
+pub type ClassPoint<'t, T> = (T, &'t [u8], &'t [[T; WEIGHTS]]);
 
 impl<'t, T: Copy> ClassPoints<'t, T> {
     /// Number of points.
@@ -174,13 +189,36 @@ impl<'t, T: Copy> ClassPoints<'t, T> {
         self.weights.is_empty()
     }
     /// Point `p`: its quadrature weight (summing to 1/2 over the face), the region-local
-    /// vertices of its entries and their weights.
-    pub fn point(&self, p: usize) -> (T, &'t [u8], &'t [[T; WEIGHTS]]) {
+    /// vertices of its entries and their weights ([`ClassError::Corrupt`] where the
+    /// table's offsets do not fit its entries; `p` below [`Self::len`]).
+    pub fn point(&self, p: usize) -> Result<ClassPoint<'t, T>, ClassError> {
+        let corrupt = ClassError::Corrupt { class: self.class };
+        match (
+            self.offsets.get(p),
+            self.offsets.get(p + 1),
+            self.weights.get(p),
+        ) {
+            (Some(&a), Some(&b), Some(&w)) => self.entries(w, a, b).ok_or(corrupt),
+            _ => Err(corrupt),
+        }
+    }
+    /// The points in order, as [`Self::point`] gives them.
+    pub fn iter(&self) -> impl Iterator<Item = Result<ClassPoint<'t, T>, ClassError>> + '_ {
+        let corrupt = ClassError::Corrupt { class: self.class };
+        // Point `p`'s entries are `offsets[p]..offsets[p + 1]`.
+        let spans = self.offsets.iter().zip(self.offsets.iter().skip(1));
+        spans
+            .zip(self.weights)
+            .map(move |((&a, &b), &w)| self.entries(w, a, b).ok_or(corrupt))
+    }
+    /// The entries between table offsets `a` and `b`.
+    fn entries(&self, w: T, a: u32, b: u32) -> Option<ClassPoint<'t, T>> {
+        // The offsets count from the table's first entry, `local` from the class's.
         let (a, b) = (
-            self.offsets[p] as usize - self.first,
-            self.offsets[p + 1] as usize - self.first,
+            (a as usize).wrapping_sub(self.first),
+            (b as usize).wrapping_sub(self.first),
         );
-        (self.weights[p], &self.local[a..b], &self.basis[a..b])
+        Some((w, self.local.get(a..b)?, self.basis.get(a..b)?))
     }
 }
 
@@ -266,23 +304,36 @@ impl<'a, T: Scalar> StencilClasses<'a, T> {
         })
     }
 
-    /// The quadrature points of class `c`.
-    pub fn class_points(&self, c: usize) -> ClassPoints<'a, T> {
-        let (pa, pb) = (
-            self.point_offsets[c] as usize,
-            self.point_offsets[c + 1] as usize,
+    /// The quadrature points of class `c` ([`ClassError::Corrupt`] where the table's
+    /// offsets do not fit its parts).
+    pub fn class_points(&self, c: usize) -> Result<ClassPoints<'a, T>, ClassError> {
+        let corrupt = ClassError::Corrupt { class: c as u32 };
+        let span = |offsets: &[u32], i: usize| match (offsets.get(i), offsets.get(i + 1)) {
+            (Some(&a), Some(&b)) => Ok((a as usize, b as usize)),
+            _ => Err(corrupt),
+        };
+        let (pa, pb) = span(self.point_offsets, c)?;
+        let (ea, eb) = match (self.entry_offsets.get(pa), self.entry_offsets.get(pb)) {
+            (Some(&a), Some(&b)) => (a as usize, b as usize),
+            _ => return Err(corrupt),
+        };
+        let parts = (
+            self.entry_offsets.get(pa..=pb),
+            self.point_weights.get(pa..pb),
+            self.entry_local.get(ea..eb),
+            self.entry_weights.get(ea..eb),
         );
-        let (ea, eb) = (
-            self.entry_offsets[pa] as usize,
-            self.entry_offsets[pb] as usize,
-        );
-        ClassPoints {
-            offsets: &self.entry_offsets[pa..=pb],
-            weights: &self.point_weights[pa..pb],
-            local: &self.entry_local[ea..eb],
-            basis: &self.entry_weights[ea..eb],
+        let (Some(offsets), Some(weights), Some(local), Some(basis)) = parts else {
+            return Err(corrupt);
+        };
+        Ok(ClassPoints {
+            class: c as u32,
+            offsets,
+            weights,
+            local,
+            basis,
             first: ea,
-        }
+        })
     }
 
     /// Writes the table as Rust `static` items (`{name}_HASHES` and so on, and the table
@@ -732,12 +783,12 @@ mod tests {
                     let c = table
                         .find(&region)
                         .unwrap_or_else(|| panic!("grid {g} face {f}"));
-                    let pts = table.class_points(c);
+                    let pts = table.class_points(c).unwrap();
                     let mut k = 0;
                     let mut vs = [0u32; REGION_VERTICES];
                     let mut wt = [[0.0; 6]; REGION_VERTICES];
                     for_each_patch_point(mesh, f, q, |u, v, wq| {
-                        let (w, local, basis) = pts.point(k);
+                        let (w, local, basis) = pts.point(k).unwrap();
                         assert_eq!(w, wq);
                         let p = FacePoint {
                             face: f as u32,

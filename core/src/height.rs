@@ -134,6 +134,9 @@ pub enum HeightError {
     },
     /// [`HeightSetup::finish`] before the setup was done.
     Unfinished,
+    /// An index the solve made itself (an unknown's number, a row's offsets) is out of
+    /// range: a bug, reported instead of a panic.
+    Internal,
 }
 
 impl From<EvalError> for HeightError {
@@ -190,6 +193,7 @@ impl core::fmt::Display for HeightError {
                 write!(f, "step {step}: halving the step does not lower the area")
             }
             HeightError::Unfinished => write!(f, "the solve's setup is not finished"),
+            HeightError::Internal => write!(f, "internal error: an index of the solve is out of range"),
         }
     }
 }
@@ -254,7 +258,7 @@ impl HeightLayout {
         let mut cols = [0u32; ROW_CAPACITY];
         for v in 0..nv as u32 {
             if is_free(mesh, v) {
-                nonzeros += upper_columns(mesh, v, &mut cols, |w| is_free(mesh, w) && w > v)?;
+                nonzeros += upper_columns(mesh, v, &mut cols, |w| Ok(is_free(mesh, w) && w > v))?;
             }
         }
         Ok(HeightLayout {
@@ -322,14 +326,20 @@ pub fn is_free<T: Scalar, I: MeshIndex>(mesh: &ControlMesh<'_, T, I>, v: u32) ->
 
 /// Adds `x` to the sorted set `buf[..*n]`; false when full.
 fn insert_sorted(buf: &mut [u32], n: &mut usize, x: u32) -> bool {
-    match buf[..*n].binary_search(&x) {
+    let Some(set) = buf.get(..*n) else {
+        return false;
+    };
+    match set.binary_search(&x) {
         Ok(_) => true,
         Err(at) => {
-            if *n == buf.len() {
+            // `at <= *n`: no room when `*n == buf.len()`. Shifts `buf[at..*n]` up by one.
+            let Some(moved) = buf.get_mut(at..=*n) else {
                 return false;
+            };
+            let mut carry = x;
+            for slot in moved {
+                core::mem::swap(slot, &mut carry);
             }
-            buf.copy_within(at..*n, at + 1);
-            buf[at] = x;
             *n += 1;
             true
         }
@@ -345,7 +355,7 @@ fn upper_columns<T: Scalar, I: MeshIndex>(
     mesh: &ControlMesh<'_, T, I>,
     v: u32,
     out: &mut [u32; ROW_CAPACITY],
-    keep: impl Fn(u32) -> bool,
+    keep: impl Fn(u32) -> Result<bool, HeightError>,
 ) -> Result<usize, HeightError> {
     // The 3-ring, grown one ring at a time in a sorted set (`all`), then filtered.
     let mut all = [0u32; ROW_CAPACITY];
@@ -391,8 +401,8 @@ fn upper_columns<T: Scalar, I: MeshIndex>(
                 }
                 match Region::from_mesh(m, f) {
                     Ok(r) => {
-                        for i in 0..r.vertex_count() {
-                            if !insert_sorted(&mut all, &mut n_all, r.origin(i)) {
+                        for &o in r.origins() {
+                            if !insert_sorted(&mut all, &mut n_all, o) {
                                 err = Some(full);
                             }
                         }
@@ -407,19 +417,22 @@ fn upper_columns<T: Scalar, I: MeshIndex>(
     }
     let mut n = 0;
     for &w in &all[..n_all] {
-        if keep(w) {
-            out[n] = w;
+        if keep(w)? {
+            // `n` counts kept vertices of `all`: never beyond its ROW_CAPACITY.
+            *out.get_mut(n).ok_or(full)? = w;
             n += 1;
         }
     }
     Ok(n)
 }
 
-fn take<'b, X>(buf: &mut &'b mut [X], n: usize) -> &'b mut [X] {
+/// The first `n` elements of `buf`, cut off ([`HeightError::Internal`] if it is shorter:
+/// the layout's checks came first).
+fn take<'b, X>(buf: &mut &'b mut [X], n: usize) -> Result<&'b mut [X], HeightError> {
     let b = core::mem::take(buf);
-    let (head, tail) = b.split_at_mut(n);
+    let (head, tail) = b.split_at_mut_checked(n).ok_or(HeightError::Internal)?;
     *buf = tail;
-    head
+    Ok(head)
 }
 
 /// What one step did.
@@ -504,7 +517,7 @@ pub struct HeightFlow<'a, 'c, 'b, T: Scalar, I: MeshIndex> {
     r: &'b mut [T],
     p: &'b mut [T],
     q: &'b mut [T],
-    block: &'b mut [T],
+    block: &'b mut [T; BLOCK],
     boundary_size: T,
     steps: u32,
     /// The last step's length (1, or halved), the area before it and `g . dz`.
@@ -535,6 +548,24 @@ fn packed(a: usize, b: usize) -> usize {
     b * (b + 1) / 2 + a
 }
 
+/// The position of control vertex `v` ([`EvalError::VertexOutOfRange`] past the mesh).
+fn position<T: Scalar>(pos: &[Vec3<T>], v: u32) -> Result<Vec3<T>, HeightError> {
+    pos.get(v as usize)
+        .copied()
+        .ok_or(HeightError::Eval(EvalError::VertexOutOfRange { vertex: v }))
+}
+
+/// `s[i]` for an index the solve made itself ([`HeightError::Internal`] if out of range).
+fn at<X: Copy>(s: &[X], i: usize) -> Result<X, HeightError> {
+    s.get(i).copied().ok_or(HeightError::Internal)
+}
+
+/// `&mut s[i]` for an index the solve made itself ([`HeightError::Internal`] if out of
+/// range).
+fn at_mut<X>(s: &mut [X], i: usize) -> Result<&mut X, HeightError> {
+    s.get_mut(i).ok_or(HeightError::Internal)
+}
+
 impl<T: Scalar> Element<T> {
     fn new() -> Self {
         Element {
@@ -545,48 +576,57 @@ impl<T: Scalar> Element<T> {
             g: [T::ZERO; ELEMENT_VERTICES],
         }
     }
+    /// Vertices so far: `n <= ELEMENT_VERTICES` (`local` checks), the `min` only spares
+    /// the checks.
+    fn count(&self) -> usize {
+        self.n.min(ELEMENT_VERTICES)
+    }
     fn clear(&mut self) {
-        for x in self.h[..packed(0, self.n)].iter_mut() {
+        let n = self.count();
+        for x in self.h[..packed(0, n)].iter_mut() {
             *x = T::ZERO;
         }
-        for x in self.g[..self.n].iter_mut() {
+        for x in self.g[..n].iter_mut() {
             *x = T::ZERO;
         }
         self.n = 0;
     }
-    /// The local number of control vertex `v`, added if new (`None` when full).
-    fn local(&mut self, v: u32, pos: &[Vec3<T>]) -> Option<usize> {
-        if let Some(i) = self.verts[..self.n].iter().position(|&x| x == v) {
-            return Some(i);
+    /// The local number of control vertex `v` (at `pos`), added if new (`None` when
+    /// full).
+    fn local(&mut self, v: u32, pos: &[Vec3<T>]) -> Result<Option<usize>, HeightError> {
+        let n = self.count();
+        if let Some(i) = self.verts[..n].iter().position(|&x| x == v) {
+            return Ok(Some(i));
         }
-        if self.n == ELEMENT_VERTICES {
-            return None;
+        if n == ELEMENT_VERTICES {
+            return Ok(None);
         }
-        let i = self.n;
-        self.verts[i] = v;
-        self.x[i] = if i == 0 {
+        let x = position(pos, v)?;
+        self.verts[n] = v;
+        self.x[n] = if n == 0 {
             [T::ZERO; 3]
         } else {
-            sub(pos[v as usize], pos[self.verts[0] as usize])
+            sub(x, position(pos, self.verts[0])?)
         };
-        self.n += 1;
-        Some(i)
+        self.n = n + 1;
+        Ok(Some(n))
     }
 }
 
 /// The geometry at one quadrature point from its derivative weights over local
-/// positions `x`: `(x_u, x_v)` relative to the face.
-fn tangents<T: Scalar>(x: &[Vec3<T>], local: &[u8], w: &[[T; 2]]) -> (Vec3<T>, Vec3<T>) {
+/// positions `x`: `(x_u, x_v)` relative to the face (`None` where an entry's local
+/// vertex is not in `x`). A class point has as many weights as entries.
+fn tangents<T: Scalar>(x: &[Vec3<T>], local: &[u8], w: &[[T; 2]]) -> Option<(Vec3<T>, Vec3<T>)> {
     let mut xu = [T::ZERO; 3];
     let mut xv = [T::ZERO; 3];
-    for (e, &l) in local.iter().enumerate() {
-        let p = x[l as usize];
+    for (&l, we) in local.iter().zip(w) {
+        let p = x.get(l as usize)?;
         for d in 0..3 {
-            xu[d] += w[e][0] * p[d];
-            xv[d] += w[e][1] * p[d];
+            xu[d] += we[0] * p[d];
+            xv[d] += we[1] * p[d];
         }
     }
-    (xu, xv)
+    Some((xu, xv))
 }
 
 /// What a quadrature point contributes: the area weight `wq sqrt(det g)`, and per entry
@@ -706,17 +746,24 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
         } = storage;
         need(Buffer::Offsets, n + 1, offsets.len())?;
         need(Buffer::Indices, nv, indices.len())?;
-        let (unknown_of, cols_all) = indices.split_at_mut(nv);
+        let Some((unknown_of, cols_all)) = indices.split_at_mut_checked(nv) else {
+            return Err(HeightError::Internal);
+        };
+        let Some((offsets, _)) = offsets.split_at_mut_checked(n + 1) else {
+            return Err(HeightError::Internal);
+        };
         let mut k = 0u32;
-        for v in 0..nv as u32 {
-            unknown_of[v as usize] = if is_free(&mesh, v) {
+        for (v, u) in (0..nv as u32).zip(unknown_of.iter_mut()) {
+            *u = if is_free(&mesh, v) {
                 k += 1;
                 I::store(k - 1)
             } else {
                 I::NONE
             };
         }
-        offsets[0] = 0;
+        if let Some(first) = offsets.first_mut() {
+            *first = 0;
+        }
         Ok(HeightSetup {
             mesh,
             classes,
@@ -741,8 +788,11 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
         while self.vertex < nv {
             let v = self.vertex as u32;
             let unknown_of = &*self.unknown_of;
-            let unknown = |w: u32| unknown_of[w as usize].load();
-            let r = unknown(v);
+            let unknown = |w: u32| match unknown_of.get(w as usize) {
+                Some(u) => Ok(u.load()),
+                None => Err(HeightError::Eval(EvalError::VertexOutOfRange { vertex: w })),
+            };
+            let r = unknown(v)?;
             if r == NONE {
                 if !budget.take(cost::CHEAP) {
                     return Ok(false);
@@ -754,17 +804,18 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
                 return Ok(false);
             }
             let c = upper_columns(&self.mesh, v, &mut buf, |w| {
-                let u = unknown(w);
-                u != NONE && u > r
+                let u = unknown(w)?;
+                Ok(u != NONE && u > r)
             })?;
             for &w in &buf[..c] {
-                if self.at < self.cols_all.len() {
-                    self.cols_all[self.at] = I::store(unknown(w));
+                let u = unknown(w)?;
+                if let Some(col) = self.cols_all.get_mut(self.at) {
+                    *col = I::store(u);
                 }
                 self.at += 1;
             }
             self.row += 1;
-            self.offsets[self.row] = self.at.min(u32::MAX as usize) as u32;
+            *at_mut(self.offsets, self.row)? = self.at.min(u32::MAX as usize) as u32;
             self.vertex += 1;
         }
         Ok(true)
@@ -801,18 +852,22 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
             nonzeros: at,
         };
         need(Buffer::Scalars, layout.scalars(), scalars.len())?;
-        let (cols, _) = cols_all.split_at_mut(at);
+        let (cols, _) = cols_all
+            .split_at_mut_checked(at)
+            .ok_or(HeightError::Internal)?;
         // The columns were found in vertex order; unknowns are numbered in vertex order
         // too, so each row is already increasing.
         let mut s: &mut [T] = scalars;
-        let diag = take(&mut s, n);
-        let upper = take(&mut s, at);
-        let grad = take(&mut s, n);
-        let delta = take(&mut s, n);
-        let r = take(&mut s, n);
-        let p = take(&mut s, n);
-        let q = take(&mut s, n);
-        let block = take(&mut s, BLOCK);
+        let diag = take(&mut s, n)?;
+        let upper = take(&mut s, at)?;
+        let grad = take(&mut s, n)?;
+        let delta = take(&mut s, n)?;
+        let r = take(&mut s, n)?;
+        let p = take(&mut s, n)?;
+        let q = take(&mut s, n)?;
+        let Some((block, _)) = s.split_first_chunk_mut::<BLOCK>() else {
+            return Err(HeightError::Internal);
+        };
         for (pt, (b, wq)) in RULE7.iter().enumerate() {
             let bs = boxspline::basis(T::from_f64(b[1]), T::from_f64(b[2]));
             for i in 0..12 {
@@ -824,9 +879,11 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
         // Boundary size: the diagonal of the fixed vertices' bounding box.
         let pos = mesh.positions();
         let boundary_size = bounding_diagonal(
-            (0..nv)
-                .filter(|&v| unknown_of[v] == I::NONE)
-                .map(|v| pos[v]),
+            unknown_of
+                .iter()
+                .zip(pos)
+                .filter(|&(&u, _)| u == I::NONE)
+                .map(|(_, &p)| p),
         );
         let unknown_of: &'b [I] = unknown_of;
         let offsets: &'b [u32] = offsets;
@@ -837,7 +894,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
             opts,
             layout,
             unknown_of,
-            offsets: &offsets[..n + 1],
+            offsets,
             cols,
             diag,
             upper,
@@ -1037,15 +1094,14 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                 let retreat = self.mu < T::ONE;
                 let back = if retreat { t } else { t * T::from_f64(0.5) };
                 let mut max_change = T::ZERO;
-                let nv = self.layout.vertices;
                 let pos = self.mesh.positions_mut();
-                for v in 0..nv {
-                    let r = self.unknown_of[v].load();
+                for (p, u) in pos.iter_mut().zip(self.unknown_of) {
+                    let r = u.load();
                     if r == NONE {
                         continue;
                     }
-                    let d = back * self.delta[r as usize];
-                    pos[v][2] -= d;
+                    let d = back * at(self.delta, r as usize)?;
+                    p[2] -= d;
                     if d.abs() > max_change {
                         max_change = d.abs();
                     }
@@ -1067,10 +1123,9 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
         }
         self.halvings = 0;
-        let n = self.layout.unknowns;
         // The right-hand side `b = -g`, in `grad`'s place (the slope below reads it).
-        for i in 0..n {
-            self.grad[i] = -self.grad[i];
+        for g in self.grad.iter_mut() {
+            *g = -*g;
         }
         let (tol, max_iter) = (T::from_f64(self.opts.cg_tol), self.opts.cg_max_iter);
         let (matrix, b, delta, work) = self.system();
@@ -1093,29 +1148,26 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
 
     /// The Newton step solved: moves the heights, decides convergence, moves the blend.
     fn update(&mut self, area: T, cg_iterations: u32) -> Result<HeightStep<T>, HeightError> {
-        let n = self.layout.unknowns;
         let step = self.steps;
         // g . dz = -(b . dz).
         let mut slope = T::ZERO;
-        for i in 0..n {
-            slope -= self.grad[i] * self.delta[i];
+        for (&g, &d) in self.grad.iter().zip(&*self.delta) {
+            slope -= g * d;
         }
         let mut max_change = T::ZERO;
-        let nv = self.layout.vertices;
         let pos = self.mesh.positions_mut();
-        for v in 0..nv {
-            let r = self.unknown_of[v].load();
+        for (p, u) in pos.iter_mut().zip(self.unknown_of) {
+            let r = u.load();
             if r == NONE {
                 continue;
             }
-            let r = r as usize;
-            let z = pos[v][2];
-            let d = self.delta[r];
+            let z = p[2];
+            let d = at(self.delta, r as usize)?;
             let z_new = z + d;
             if !z_new.is_finite() {
                 return Err(HeightError::NonFinite);
             }
-            pos[v][2] = z_new;
+            p[2] = z_new;
             if d.abs() > max_change {
                 max_change = d.abs();
             }
@@ -1179,7 +1231,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         if let Some(st) = self.mesh.lattice_stencil(f) {
             // The 12 lattice points relative to the face's first corner, the element
             // over them from the shared block, folded onto control vertices once.
-            let origin = pos[st[4].a as usize];
+            let origin = position(pos, st[4].a)?;
             let mut x = [[T::ZERO; 3]; 12];
             for i in 0..12 {
                 x[i] = st[i].relative_to(pos, origin);
@@ -1187,9 +1239,9 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             let mut k = [T::ZERO; LATTICE_PACKED];
             let mut g = [T::ZERO; 12];
             let mut points = [None; 7];
-            for (pt, point) in points.iter_mut().enumerate() {
-                let w = &self.block[pt * 24..pt * 24 + 24];
-                let wq = self.block[7 * 24 + pt];
+            let (grads, weights) = self.block.split_at(7 * 24);
+            let (grads, _) = grads.as_chunks::<24>();
+            for ((point, w), &wq) in points.iter_mut().zip(grads).zip(weights) {
                 *point = add_lattice_point(&mut k, &mut g, &x, w, wq, self.mu);
             }
             for point in points {
@@ -1197,12 +1249,12 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             }
             if st.iter().all(|p| !p.is_phantom()) {
                 let verts = st.map(|p| p.a);
-                self.scatter(&verts, &k, &g);
+                self.scatter(&verts, &k, &g)?;
             } else {
                 fold_lattice(el, &st, &k, &g, self.mesh.positions())?;
-                let n = el.n;
+                let n = el.count();
                 let verts = el.verts;
-                self.scatter(&verts[..n], &el.h, &el.g);
+                self.scatter(&verts[..n], &el.h, &el.g)?;
             }
             return Ok(area);
         }
@@ -1214,36 +1266,41 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             .classes
             .find(&region)
             .ok_or(ClassError::Missing { face: f as u32 })?;
-        let pts = self.classes.class_points(c);
-        let nr = region.vertex_count();
-        if nr <= ELEMENT_VERTICES {
+        let pts = self.classes.class_points(c)?;
+        let corrupt = ClassError::Corrupt { class: c as u32 };
+        let origins = region.origins();
+        if origins.len() <= ELEMENT_VERTICES {
             // Region vertex i is local vertex i.
-            for i in 0..nr {
-                el.local(region.origin(i), pos);
+            for &o in origins {
+                el.local(o, pos)?;
             }
-            for k in 0..pts.len() {
-                let (wq, local, w) = pts.point(k);
-                area += self.checked(f, add_point(el, local, w, wq, self.mu))?;
+            for point in pts.iter() {
+                let (wq, local, w) = point?;
+                let point = add_point(el, local, w, wq, self.mu).ok_or(corrupt)?;
+                area += self.checked(f, point)?;
             }
-            let (n, verts) = (el.n, el.verts);
-            self.scatter(&verts[..n], &el.h, &el.g);
+            let (n, verts) = (el.count(), el.verts);
+            self.scatter(&verts[..n], &el.h, &el.g)?;
             return Ok(area);
         }
         // A large neighbourhood: each point as its own element of its entries.
-        for k in 0..pts.len() {
-            let (wq, local, w) = pts.point(k);
+        for point in pts.iter() {
+            let (wq, local, w) = point?;
             el.clear();
             let mut map = [0u8; REGION_VERTICES];
+            let map = map.get_mut(..local.len()).ok_or(corrupt)?;
             let pos = self.mesh.positions();
-            for (e, &l) in local.iter().enumerate() {
-                match el.local(region.origin(l as usize), pos) {
-                    Some(i) => map[e] = i as u8,
+            for (m, &l) in map.iter_mut().zip(local) {
+                let o = *origins.get(l as usize).ok_or(corrupt)?;
+                match el.local(o, pos)? {
+                    Some(i) => *m = i as u8,
                     None => return Err(HeightError::Eval(EvalError::RegionOverflow)),
                 }
             }
-            area += self.checked(f, add_point(el, &map[..local.len()], w, wq, self.mu))?;
-            let (n, verts) = (el.n, el.verts);
-            self.scatter(&verts[..n], &el.h, &el.g);
+            let point = add_point(el, map, w, wq, self.mu).ok_or(corrupt)?;
+            area += self.checked(f, point)?;
+            let (n, verts) = (el.count(), el.verts);
+            self.scatter(&verts[..n], &el.h, &el.g)?;
         }
         Ok(area)
     }
@@ -1265,40 +1322,66 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
     /// Adds an element (its vertices, packed upper Hessian and gradient over them) into
     /// the Hessian and the gradient at its free vertices: its unknowns sorted, each row
     /// merged once along the pattern's (sorted) columns.
-    fn scatter(&mut self, verts: &[u32], h: &[T], g: &[T]) {
+    fn scatter(&mut self, verts: &[u32], h: &[T], g: &[T]) -> Result<(), HeightError> {
         let mut order = [(0u32, 0u8); ELEMENT_VERTICES];
         let mut cnt = 0;
         for (a, &v) in verts.iter().enumerate() {
-            let r = self.unknown_of[v as usize].load();
+            let r = at(self.unknown_of, v as usize)?.load();
             if r == NONE {
                 continue;
             }
             // Insertion by row: at most ELEMENT_VERTICES of them.
+            if cnt >= ELEMENT_VERTICES {
+                return Err(HeightError::Internal);
+            }
             let mut at = cnt;
-            while at > 0 && order[at - 1].0 > r {
-                order[at] = order[at - 1];
-                at -= 1;
+            for i in (0..cnt).rev() {
+                if order[i].0 <= r {
+                    break;
+                }
+                order[i + 1] = order[i];
+                at = i;
             }
             order[at] = (r, a as u8);
             cnt += 1;
         }
-        for ai in 0..cnt {
-            let (ra, a) = (order[ai].0 as usize, order[ai].1 as usize);
-            self.grad[ra] += g[a];
-            self.diag[ra] += h[packed(a, a)];
-            let (mut k, end) = (self.offsets[ra] as usize, self.offsets[ra + 1] as usize);
-            for &(rb, b) in &order[ai + 1..cnt] {
+        let mut rest = order.get(..cnt).ok_or(HeightError::Internal)?;
+        while let Some((&(ra, a), later)) = rest.split_first() {
+            rest = later;
+            let (ra, a) = (ra as usize, a as usize);
+            *at_mut(self.grad, ra)? += at(g, a)?;
+            *at_mut(self.diag, ra)? += at(h, packed(a, a))?;
+            // Row `ra`'s columns and values.
+            let (start, end) = (
+                at(self.offsets, ra)? as usize,
+                at(self.offsets, ra + 1)? as usize,
+            );
+            let cols = self.cols.get(start..end).ok_or(HeightError::Internal)?;
+            let vals = self
+                .upper
+                .get_mut(start..end)
+                .ok_or(HeightError::Internal)?;
+            // The entries of the row, walked once along the later (greater) rows.
+            let mut entries = cols.iter().zip(vals.iter_mut());
+            let mut entry = entries.next();
+            for &(rb, b) in later {
                 let rb = I::store(rb);
-                while k < end && self.cols[k] < rb {
-                    k += 1;
+                while let Some((&c, _)) = entry {
+                    if c >= rb {
+                        break;
+                    }
+                    entry = entries.next();
                 }
                 // Every pair of one face's vertices is in the pattern (within three edges).
-                if k < end && self.cols[k] == rb {
-                    let b = b as usize;
-                    self.upper[k] += h[if a <= b { packed(a, b) } else { packed(b, a) }];
+                if let Some((&c, ref mut v)) = entry {
+                    if c == rb {
+                        let b = b as usize;
+                        **v += at(h, if a <= b { packed(a, b) } else { packed(b, a) })?;
+                    }
                 }
             }
         }
+        Ok(())
     }
 
     /// Area and `max |H|` of the current limit surface: the area by the assembly's
@@ -1338,7 +1421,11 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         }
         let (rows, _) = self.upper[..LEN].as_chunks::<6>();
         let (knots, _) = rows.as_chunks::<12>();
-        self.measure_with(m, budget, knots)
+        match <&[[[T; 6]; 12]; 7]>::try_from(knots) {
+            Ok(knots) => self.measure_with(m, budget, knots),
+            // Not reached: `LEN` is seven knots' worth.
+            Err(_) => self.measure_with(m, budget, &knot_basis::<T>()),
+        }
     }
 
     /// [`Self::measure`] with the basis functions at the knots given.
@@ -1346,7 +1433,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         &self,
         m: &mut HeightMeasuring<T>,
         budget: &mut Budget,
-        knots: &[[[T; 6]; 12]],
+        knots: &[[[T; 6]; 12]; 7],
     ) -> Result<Option<HeightMeasures<T>>, HeightError> {
         let mesh = &self.mesh;
         let pos = mesh.positions();
@@ -1372,10 +1459,11 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                 m.knot = 1;
                 continue;
             }
-            let pt = m.knot - 1;
+            // `knot` is in `1..=7` here: the `min` only spares the checks.
+            let pt = (m.knot - 1).min(RULE7.len() - 1);
             let (b, _) = RULE7[pt];
             let lp = match &m.stencil {
-                Some(st) => lattice_point(pos, st, &knots[pt]),
+                Some(st) => lattice_point(pos, st, &knots[pt])?,
                 None => evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))?,
             };
             let h = lp
@@ -1386,9 +1474,9 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
                 m.sum.max_abs_h = h;
             }
             if h > m.sum.max_abs_h_interior {
-                let far = (0..pos.len()).all(|w| {
-                    self.unknown_of[w] != I::NONE || {
-                        let e = sub(pos[w], lp.position);
+                let far = self.unknown_of.iter().zip(pos).all(|(&u, &p)| {
+                    u != I::NONE || {
+                        let e = sub(p, lp.position);
                         dot(e, e) >= min_d2
                     }
                 });
@@ -1412,7 +1500,7 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         let pos = self.mesh.positions();
         let mut area = T::ZERO;
         if let Some(st) = self.mesh.lattice_stencil(f) {
-            let origin = pos[st[4].a as usize];
+            let origin = position(pos, st[4].a)?;
             let mut x = [[T::ZERO; 3]; 12];
             for i in 0..12 {
                 x[i] = st[i].relative_to(pos, origin);
@@ -1441,15 +1529,16 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             .classes
             .find(&region)
             .ok_or(ClassError::Missing { face: f as u32 })?;
-        let pts = self.classes.class_points(c);
+        let pts = self.classes.class_points(c)?;
         let mut x = [[T::ZERO; 3]; REGION_VERTICES];
-        let origin = pos[region.origin(0) as usize];
-        for i in 0..region.vertex_count() {
-            x[i] = sub(pos[region.origin(i) as usize], origin);
+        let origins = region.origins();
+        let origin = position(pos, region.origin(0))?;
+        for (xi, &o) in x.iter_mut().zip(origins) {
+            *xi = sub(position(pos, o)?, origin);
         }
-        for k in 0..pts.len() {
-            let (wq, local, w) = pts.point(k);
-            let (xu, xv) = tangents(&x, local, w);
+        for point in pts.iter() {
+            let (wq, local, w) = point?;
+            let (xu, xv) = tangents(&x, local, w).ok_or(ClassError::Corrupt { class: c as u32 })?;
             let g = point_geometry(xu, xv, wq).ok_or(HeightError::Collapsed { face: f as u32 })?;
             area += g.area;
         }
@@ -1487,7 +1576,7 @@ fn add_lattice_point<T: Scalar>(
     k: &mut [T; LATTICE_PACKED],
     g: &mut [T; 12],
     x: &[Vec3<T>; 12],
-    w: &[T],
+    w: &[T; 24],
     wq: T,
     mu: T,
 ) -> Option<(T, T)> {
@@ -1510,12 +1599,12 @@ fn add_lattice_point<T: Scalar>(
         g[i] += ga[0] * geo.zu + ga[1] * geo.zv;
         h[i] = [weight * ga[0], weight * ga[1]];
     }
-    let mut at = 0;
+    // Row `j` of the packed triangle, its `j + 1` entries, follows row `j - 1`.
+    let mut entries = k.iter_mut();
     for j in 0..12 {
         let (pu, pv) = (w[2 * j], w[2 * j + 1]);
-        for hi in &h[..=j] {
-            k[at] += hi[0] * pu + hi[1] * pv;
-            at += 1;
+        for (hi, kij) in h[..=j].iter().zip(entries.by_ref()) {
+            *kij += hi[0] * pu + hi[1] * pv;
         }
     }
     Some((geo.area, geo.cz))
@@ -1535,40 +1624,45 @@ fn fold_lattice<T: Scalar>(
     let mut terms = [[(0u8, 0i8); 3]; 12];
     let mut count = [0usize; 12];
     for i in 0..12 {
-        let mut full = false;
+        let mut err = None;
+        let (ts, n) = (&mut terms[i], &mut count[i]);
         st[i].for_each_term(|v, c| match el.local(v, pos) {
-            Some(l) => {
-                terms[i][count[i]] = (l as u8, c);
-                count[i] += 1;
-            }
-            None => full = true,
+            Ok(Some(l)) => match ts.get_mut(*n) {
+                Some(t) => {
+                    *t = (l as u8, c);
+                    *n += 1;
+                }
+                None => err = Some(HeightError::Internal),
+            },
+            Ok(None) => err = Some(HeightError::Eval(EvalError::RegionOverflow)),
+            Err(e) => err = Some(e),
         });
-        if full {
-            return Err(HeightError::Eval(EvalError::RegionOverflow));
+        if let Some(e) = err {
+            return Err(e);
         }
     }
+    // A lattice point has at most three terms (the `get_mut` above): the `min`s only
+    // spare the checks.
+    let terms_of = |i: usize| &terms[i][..count[i].min(3)];
     for i in 0..12 {
-        for &(a, ca) in &terms[i][..count[i]] {
+        for &(a, ca) in terms_of(i) {
+            let ga = at_mut(&mut el.g, a as usize)?;
             if ca > 0 {
-                el.g[a as usize] += g[i];
+                *ga += g[i];
             } else {
-                el.g[a as usize] -= g[i];
+                *ga -= g[i];
             }
         }
         for j in 0..12 {
-            let kij = if i <= j {
-                k[packed(i, j)]
-            } else {
-                k[packed(j, i)]
-            };
-            for &(a, ca) in &terms[i][..count[i]] {
-                for &(b, cb) in &terms[j][..count[j]] {
+            let kij = at(k, if i <= j { packed(i, j) } else { packed(j, i) })?;
+            for &(a, ca) in terms_of(i) {
+                for &(b, cb) in terms_of(j) {
                     if a <= b {
-                        let at = packed(a as usize, b as usize);
+                        let hab = at_mut(&mut el.h, packed(a as usize, b as usize))?;
                         if ca == cb {
-                            el.h[at] += kij;
+                            *hab += kij;
                         } else {
-                            el.h[at] -= kij;
+                            *hab -= kij;
                         }
                     }
                 }
@@ -1579,34 +1673,42 @@ fn fold_lattice<T: Scalar>(
 }
 
 /// Adds one quadrature point to the element: entries `local` (element-local vertices)
-/// with weights `w` (`phi_u, phi_v`). Returns the point's area and `(x_u x x_v)_z`,
-/// `None` where the metric degenerates.
+/// with weights `w` (`phi_u, phi_v`, one per entry). Returns the point's area and
+/// `(x_u x x_v)_z`, `Some(None)` where the metric degenerates, `None` where an entry's
+/// vertex is not in the element (a corrupt class table).
 fn add_point<T: Scalar>(
     el: &mut Element<T>,
     local: &[u8],
     w: &[[T; 2]],
     wq: T,
     mu: T,
-) -> Option<(T, T)> {
-    let (xu, xv) = tangents(&el.x, local, w);
-    let g = point_geometry(xu, xv, wq)?;
+) -> Option<Option<(T, T)>> {
+    if local.len() > ELEMENT_VERTICES {
+        return None;
+    }
+    let (xu, xv) = tangents(&el.x, local, w)?;
+    let Some(g) = point_geometry(xu, xv, wq) else {
+        return Some(None);
+    };
     let weight = hessian_weight(g.nz2, mu);
     let (a, b, c) = g.inv;
+    // At most ELEMENT_VERTICES entries (checked above): `ga` holds one per entry.
     let mut ga = [[T::ZERO; 2]; ELEMENT_VERTICES];
-    for (e, &l) in local.iter().enumerate() {
-        let (pu, pv) = (w[e][0], w[e][1]);
-        ga[e] = [a * pu + b * pv, b * pu + c * pv];
-        el.g[l as usize] += ga[e][0] * g.zu + ga[e][1] * g.zv;
+    let entries = local.iter().zip(w);
+    for ((&l, we), gae) in entries.clone().zip(ga.iter_mut()) {
+        let (pu, pv) = (we[0], we[1]);
+        *gae = [a * pu + b * pv, b * pu + c * pv];
+        *el.g.get_mut(l as usize)? += gae[0] * g.zu + gae[1] * g.zv;
     }
-    for (e, &le) in local.iter().enumerate() {
-        let h = [weight * ga[e][0], weight * ga[e][1]];
-        for (k, &lk) in local.iter().enumerate().skip(e) {
-            let x = h[0] * w[k][0] + h[1] * w[k][1];
+    for (e, ((&le, _), gae)) in entries.clone().zip(&ga).enumerate() {
+        let h = [weight * gae[0], weight * gae[1]];
+        for (&lk, wk) in entries.clone().skip(e) {
+            let x = h[0] * wk[0] + h[1] * wk[1];
             let (lo, hi) = if le <= lk { (le, lk) } else { (lk, le) };
-            el.h[packed(lo as usize, hi as usize)] += x;
+            *el.h.get_mut(packed(lo as usize, hi as usize))? += x;
         }
     }
-    Some((g.area, g.cz))
+    Some(Some((g.area, g.cz)))
 }
 
 /// The limit point of a box-spline face from its lattice stencil and the basis at the
@@ -1615,9 +1717,9 @@ fn lattice_point<T: Scalar>(
     pos: &[Vec3<T>],
     st: &[LatticePoint; 12],
     b: &[[T; 6]; 12],
-) -> LimitPoint<T> {
+) -> Result<LimitPoint<T>, HeightError> {
     let first = st.iter().find(|p| !p.is_phantom()).map_or(st[4].a, |p| p.a);
-    let origin = pos[first as usize];
+    let origin = position(pos, first)?;
     let mut acc = [[T::ZERO; 3]; 6];
     for i in 0..12 {
         let x = st[i].relative_to(pos, origin);
@@ -1630,7 +1732,7 @@ fn lattice_point<T: Scalar>(
     for d in 0..3 {
         acc[0][d] += origin[d];
     }
-    LimitPoint::from_rows(acc, false)
+    Ok(LimitPoint::from_rows(acc, false))
 }
 
 #[cfg(test)]
@@ -2212,6 +2314,34 @@ mod tests {
                     flow.step(),
                     Err(HeightError::Classes(ClassError::Missing { .. }))
                 ));
+                // A table whose entries name vertices outside their regions, and one
+                // whose offsets run past its entries: errors, not panics.
+                let q = QuadratureOptions::default();
+                let mut bad = Classes::of(mesh, q);
+                for l in bad.entry_local.iter_mut() {
+                    *l = 200;
+                }
+                let mut short = Classes::of(mesh, q);
+                short.entry_local.truncate(1);
+                short.entry_weights.truncate(1);
+                for table in [bad.table(q.grading), short.table(q.grading)] {
+                    let storage = HeightStorage {
+                        indices: &mut a,
+                        offsets: &mut b,
+                        scalars: &mut c,
+                    };
+                    let mut flow =
+                        HeightFlow::new(mesh.reborrow(), &table, HeightOptions::default(), storage)
+                            .unwrap();
+                    assert!(matches!(
+                        flow.step(),
+                        Err(HeightError::Classes(ClassError::Corrupt { .. }))
+                    ));
+                    assert!(matches!(
+                        flow.measures(),
+                        Err(HeightError::Classes(ClassError::Corrupt { .. }))
+                    ));
+                }
             },
         );
     }

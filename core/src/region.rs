@@ -229,6 +229,11 @@ impl<T: Scalar> Region<T> {
     pub fn origin(&self, i: usize) -> u32 {
         self.origin[i]
     }
+    /// The global control vertex of each local vertex (meaningful at level 0).
+    pub fn origins(&self) -> &[u32] {
+        // `nv <= REGION_VERTICES` (every push checks): the `min` only spares the check.
+        &self.origin[..self.nv.min(REGION_VERTICES)]
+    }
 
     /// The vertex `z` of the face `(x, y, z)` holding the directed edge `x -> y`.
     pub(crate) fn opp(&self, x: u8, y: u8) -> Option<u8> {
