@@ -559,10 +559,10 @@ pub(crate) fn evaluate_local<T: Scalar>(
         let (child, cu, cv, f) = locate(u, v);
         let children = cur.refine_into(child, next)?;
         if in_b {
-            cur.apply(&children, buf_b, buf_a, dim);
+            cur.apply(&children, buf_b, buf_a, dim)?;
             recenter(buf_a, next.vertex_count(), dim, offset);
         } else {
-            cur.apply(&children, buf_a, buf_b, dim);
+            cur.apply(&children, buf_a, buf_b, dim)?;
             recenter(buf_b, next.vertex_count(), dim, offset);
         }
         in_b = !in_b;

@@ -14,6 +14,11 @@ pub const REGION_VERTICES: usize = 3 * MAX_VALENCE + 4;
 pub const REGION_FACES: usize = 3 * MAX_VALENCE;
 /// Most parents one refined vertex depends on (an interior vertex and its ring).
 pub const MAX_RULE: usize = MAX_VALENCE + 1;
+/// Slots of the per-vertex flags looked up by a local vertex number: a power of two
+/// above [`REGION_VERTICES`], so `number & (VERTEX_SLOTS - 1)` is a visible bound (local
+/// numbers are below `REGION_VERTICES` by construction, the mask changes none).
+const VERTEX_SLOTS: usize = 64;
+const _: () = assert!(REGION_VERTICES <= VERTEX_SLOTS && VERTEX_SLOTS.is_power_of_two());
 
 /// A face's neighbourhood. Face 0 is the face itself, with local vertices 0, 1, 2 as its
 /// corners in order; those three have complete one-rings, outer vertices need not.
@@ -26,10 +31,10 @@ pub struct Region<T: Scalar> {
     pub(crate) crease: [u8; REGION_FACES],
     /// Sector gamma at each face corner.
     pub(crate) gamma: [[T; 3]; REGION_FACES],
-    pub(crate) tag: [VertexTag; REGION_VERTICES],
+    pub(crate) tag: [VertexTag; VERTEX_SLOTS],
     /// The vertex is a corner with a concave sector: its spokes get Biermann's flatness
     /// modification, and the region holds its whole fan.
-    pub(crate) concave: [bool; REGION_VERTICES],
+    pub(crate) concave: [bool; VERTEX_SLOTS],
     /// Global control vertex of each local vertex (level 0 only).
     pub(crate) origin: [u32; REGION_VERTICES],
     /// Global face of each local face (level 0 only).
@@ -101,8 +106,8 @@ impl<T: Scalar> Region<T> {
             faces: [[0; 3]; REGION_FACES],
             crease: [0; REGION_FACES],
             gamma: [[T::ZERO; 3]; REGION_FACES],
-            tag: [VertexTag::Smooth; REGION_VERTICES],
-            concave: [false; REGION_VERTICES],
+            tag: [VertexTag::Smooth; VERTEX_SLOTS],
+            concave: [false; VERTEX_SLOTS],
             origin: [0; REGION_VERTICES],
             face_origin: [u32::MAX; REGION_FACES],
             beta,
@@ -114,6 +119,24 @@ impl<T: Scalar> Region<T> {
         self.nv = 0;
         self.nf = 0;
         self.beta = beta;
+    }
+
+    /// The tag of local vertex `x`.
+    pub(crate) fn vertex_tag(&self, x: u8) -> VertexTag {
+        self.tag[x as usize & (VERTEX_SLOTS - 1)]
+    }
+    /// Whether local vertex `x` is a corner with a concave sector.
+    pub(crate) fn is_concave(&self, x: u8) -> bool {
+        self.concave[x as usize & (VERTEX_SLOTS - 1)]
+    }
+    /// Local vertices: `nv <= REGION_VERTICES` (every push checks), so the `min` changes
+    /// nothing but spares the checks of the loops over them.
+    fn vertices(&self) -> usize {
+        self.nv.min(REGION_VERTICES)
+    }
+    /// Local faces: `nf <= REGION_FACES` (every push checks), the `min` as above.
+    fn face_slots(&self) -> usize {
+        self.nf.min(REGION_FACES)
     }
 
     /// The neighbourhood of `face` in `mesh`: all faces touching one of its corners.
@@ -142,7 +165,7 @@ impl<T: Scalar> Region<T> {
             self.push_fan(mesh, c)?;
         }
         // The flatness rule of a concave corner's spoke needs the corner's whole sector.
-        let around_corners = self.nv;
+        let around_corners = self.vertices();
         for i in 0..around_corners {
             if self.concave[i] {
                 self.push_fan(mesh, self.origin[i])?;
@@ -171,7 +194,7 @@ impl<T: Scalar> Region<T> {
     }
 
     fn has_global_face<I: MeshIndex>(&self, _mesh: &ControlMesh<'_, T, I>, f: u32) -> bool {
-        self.face_origin[..self.nf].contains(&f)
+        self.face_origin[..self.face_slots()].contains(&f)
     }
 
     fn local_vertex<I: MeshIndex>(
@@ -179,19 +202,18 @@ impl<T: Scalar> Region<T> {
         mesh: &ControlMesh<'_, T, I>,
         g: u32,
     ) -> Result<u8, RegionOverflow> {
-        // `nv <= REGION_VERTICES` (checked below): the `min` only spares the check.
-        let nv = self.nv.min(REGION_VERTICES);
-        if let Some(i) = self.origin[..nv].iter().position(|&o| o == g) {
+        let nv = self.nv;
+        if let Some(i) = self.origin[..self.vertices()].iter().position(|&o| o == g) {
             return Ok(i as u8);
         }
-        if self.nv >= REGION_VERTICES {
+        if nv >= REGION_VERTICES {
             return Err(RegionOverflow);
         }
-        self.origin[self.nv] = g;
-        self.tag[self.nv] = mesh.tag(g);
-        self.concave[self.nv] = mesh.is_concave_corner(g);
-        self.nv += 1;
-        Ok((self.nv - 1) as u8)
+        self.origin[nv] = g;
+        self.tag[nv] = mesh.tag(g);
+        self.concave[nv] = mesh.is_concave_corner(g);
+        self.nv = nv + 1;
+        Ok(nv as u8)
     }
 
     fn push_face<I: MeshIndex>(
@@ -199,7 +221,8 @@ impl<T: Scalar> Region<T> {
         mesh: &ControlMesh<'_, T, I>,
         h0: u32,
     ) -> Result<(), RegionOverflow> {
-        if self.nf >= REGION_FACES {
+        let nf = self.nf;
+        if nf >= REGION_FACES {
             return Err(RegionOverflow);
         }
         let g = mesh.face((h0 / 3) as usize);
@@ -213,11 +236,12 @@ impl<T: Scalar> Region<T> {
             }
             gam[k] = mesh.corner_gamma(h0 + k as u32);
         }
-        self.faces[self.nf] = l;
-        self.crease[self.nf] = bits;
-        self.gamma[self.nf] = gam;
-        self.face_origin[self.nf] = h0 / 3;
-        self.nf += 1;
+        // `local_vertex` leaves `nf` as it is.
+        self.faces[nf] = l;
+        self.crease[nf] = bits;
+        self.gamma[nf] = gam;
+        self.face_origin[nf] = h0 / 3;
+        self.nf = nf + 1;
         Ok(())
     }
 
@@ -231,13 +255,12 @@ impl<T: Scalar> Region<T> {
     }
     /// The global control vertex of each local vertex (meaningful at level 0).
     pub fn origins(&self) -> &[u32] {
-        // `nv <= REGION_VERTICES` (every push checks): the `min` only spares the check.
-        &self.origin[..self.nv.min(REGION_VERTICES)]
+        &self.origin[..self.vertices()]
     }
 
     /// The vertex `z` of the face `(x, y, z)` holding the directed edge `x -> y`.
     pub(crate) fn opp(&self, x: u8, y: u8) -> Option<u8> {
-        for f in &self.faces[..self.nf] {
+        for f in &self.faces[..self.face_slots()] {
             for k in 0..3 {
                 if f[k] == x && f[(k + 1) % 3] == y {
                     return Some(f[(k + 2) % 3]);
@@ -247,13 +270,15 @@ impl<T: Scalar> Region<T> {
         None
     }
 
-    /// Face and corner slot holding the directed edge `x -> y`.
-    fn find_directed(&self, x: u8, y: u8) -> Option<(usize, usize)> {
-        // `nf <= REGION_FACES` (every push checks): the `min` only spares the check.
-        for (fi, f) in self.faces[..self.nf.min(REGION_FACES)].iter().enumerate() {
+    /// The face holding the directed edge `x -> y`: its crease bits, its corners'
+    /// gammas, and the corner slot of `x`.
+    fn find_directed(&self, x: u8, y: u8) -> Option<(u8, [T; 3], usize)> {
+        let nf = self.face_slots();
+        let faces = self.faces[..nf].iter().zip(&self.crease[..nf]);
+        for ((f, &crease), gamma) in faces.zip(&self.gamma[..nf]) {
             for k in 0..3 {
                 if f[k] == x && f[(k + 1) % 3] == y {
-                    return Some((fi, k));
+                    return Some((crease, *gamma, k));
                 }
             }
         }
@@ -262,11 +287,11 @@ impl<T: Scalar> Region<T> {
 
     /// Whether edge `{x, y}` is a crease (false if it is not in the region).
     pub(crate) fn is_crease(&self, x: u8, y: u8) -> bool {
-        if let Some((f, k)) = self
+        if let Some((crease, _, k)) = self
             .find_directed(x, y)
             .or_else(|| self.find_directed(y, x))
         {
-            self.crease[f] & (1 << k) != 0
+            crease & (1 << k) != 0
         } else {
             false
         }
@@ -274,11 +299,11 @@ impl<T: Scalar> Region<T> {
 
     /// Gamma of the sector of `x` holding edge `{x, y}`.
     pub(crate) fn gamma_at(&self, x: u8, y: u8) -> T {
-        if let Some((f, k)) = self.find_directed(x, y) {
-            return self.gamma[f][k];
+        if let Some((_, gamma, k)) = self.find_directed(x, y) {
+            return gamma[k % 3];
         }
-        if let Some((f, k)) = self.find_directed(y, x) {
-            return self.gamma[f][(k + 1) % 3];
+        if let Some((_, gamma, k)) = self.find_directed(y, x) {
+            return gamma[(k + 1) % 3];
         }
         T::from_f64(REGULAR_GAMMA)
     }
@@ -290,7 +315,7 @@ impl<T: Scalar> Region<T> {
         let mut ring = [0u8; MAX_VALENCE + 1];
         // Any neighbour to begin with.
         let mut first = None;
-        for f in &self.faces[..self.nf] {
+        for f in &self.faces[..self.face_slots()] {
             for k in 0..3 {
                 if f[k] == x {
                     first = Some(f[(k + 1) % 3]);
@@ -358,8 +383,8 @@ impl<T: Scalar> Region<T> {
             let h = T::from_f64(0.5);
             return (h, h, None, None);
         }
-        let ta = self.tag[a as usize].is_tagged();
-        let tb = self.tag[b as usize].is_tagged();
+        let ta = self.vertex_tag(a).is_tagged();
+        let tb = self.vertex_tag(b).is_tagged();
         let (wa, wb) = interior_edge_weights(ta, self.gamma_at(a, b), tb, self.gamma_at(b, a));
         (wa, wb, c, d)
     }
@@ -377,7 +402,7 @@ impl<T: Scalar> Region<T> {
     /// If `x` is a concave corner and `{x, y}` an interior spoke of a concave sector of
     /// it: how the spoke's edge point is flattened.
     pub(crate) fn flat_spoke(&self, x: u8, y: u8) -> Option<FlatSpoke> {
-        if !self.concave[x as usize] || self.is_crease(x, y) {
+        if !self.is_concave(x) || self.is_crease(x, y) {
             return None;
         }
         let (p, k, i) = self.sector_at(x, y);
@@ -389,7 +414,8 @@ impl<T: Scalar> Region<T> {
             flatness: CONCAVE_FLATNESS,
             weights: concave_flat_weights(k, i, gamma),
             p0: p[0],
-            pk: p[k],
+            // `k <= MAX_VALENCE` (`sector_at` caps it): the `min` only spares the check.
+            pk: p[k.min(MAX_VALENCE)],
         })
     }
 
@@ -397,6 +423,8 @@ impl<T: Scalar> Region<T> {
     /// `k`, and the index of `y` (of the face `(x, y, next)` when `y` is a crease spoke).
     pub(crate) fn sector_at(&self, x: u8, y: u8) -> ([u8; MAX_VALENCE + 1], usize, usize) {
         let (ring, len, faces) = self.ring(x);
+        // `len <= MAX_VALENCE + 1` (the ring's size): the `min` only spares the checks.
+        let len = len.min(MAX_VALENCE + 1);
         // The fan as a list of `faces + 1` spokes (a closed fan repeats its first spoke).
         let mut e = [0u8; MAX_VALENCE + 2];
         e[..len].copy_from_slice(&ring[..len]);
@@ -420,7 +448,10 @@ impl<T: Scalar> Region<T> {
         let t = t.min(ne.saturating_sub(1)).max(s);
         let k = (t - s).min(MAX_VALENCE);
         let mut out = [0u8; MAX_VALENCE + 1];
-        out[..=k].copy_from_slice(&e[s..=s + k]);
+        // `s + k <= t < ne`: the `k + 1` spokes from `s` are all in `e`.
+        for (o, &p) in out.iter_mut().zip(e.iter().skip(s)).take(k + 1) {
+            *o = p;
+        }
         (out, k, face_at - s)
     }
 
@@ -453,7 +484,7 @@ impl<T: Scalar> Region<T> {
         push_child(self, out, &mut ids, vs, cbits, gam)?;
         let mut pushed = [0u8; REGION_FACES];
         pushed[0] = 1 << child;
-        for fi in 0..self.nf {
+        for fi in 0..self.face_slots() {
             for ci in 0..4 {
                 if fi == 0 && ci == child {
                     continue;
@@ -467,11 +498,11 @@ impl<T: Scalar> Region<T> {
         }
         // A concave corner that made it into the child brings its whole fan (its corner
         // children), so that its spokes' flatness rule can be formed at the next level.
-        for z in 0..self.nv {
-            if !self.concave[z] || !ids[..out.nv].contains(&vp(z as u8)) {
+        for z in 0..self.vertices() {
+            if !self.concave[z] || !ids[..out.vertices()].contains(&vp(z as u8)) {
                 continue;
             }
-            for fi in 0..self.nf {
+            for fi in 0..self.face_slots() {
                 for ci in 0..3 {
                     if self.faces[fi][ci] as usize != z || pushed[fi] & (1 << ci) != 0 {
                         continue;
@@ -486,41 +517,59 @@ impl<T: Scalar> Region<T> {
     }
 
     /// Applies the rules of `children` to per-vertex data of `dim` scalars each:
-    /// `new[i] = sum w old[j]` for every child vertex `i`.
-    pub fn apply(&self, children: &Children, old: &[T], new: &mut [T], dim: usize) {
-        for i in 0..children.n {
-            let rule = self.rule(children, i);
-            let row = &mut new[i * dim..(i + 1) * dim];
+    /// `new[i] = sum w old[j]` for every child vertex `i` ([`RegionOverflow`] where `old`
+    /// does not hold this region's vertices or `new` the children's).
+    pub fn apply(
+        &self,
+        children: &Children,
+        old: &[T],
+        new: &mut [T],
+        dim: usize,
+    ) -> Result<(), RegionOverflow> {
+        if dim == 0 {
+            return Ok(());
+        }
+        // `n <= REGION_VERTICES` (every push checks): the `min` only spares the check.
+        let ids = &children.ids[..children.n.min(REGION_VERTICES)];
+        let rows = new.get_mut(..ids.len() * dim).ok_or(RegionOverflow)?;
+        for (&cv, row) in ids.iter().zip(rows.chunks_exact_mut(dim)) {
+            let rule = self.rule_of(cv);
             for x in row.iter_mut() {
                 *x = T::ZERO;
             }
-            for k in 0..rule.len {
-                let j = rule.idx[k] as usize;
-                let w = rule.w[k];
-                let src = &old[j * dim..(j + 1) * dim];
-                for d in 0..dim {
-                    row[d] += w * src[d];
+            for (&j, &w) in rule.idx.iter().zip(&rule.w).take(rule.len) {
+                let j = j as usize;
+                let src = old.get(j * dim..(j + 1) * dim).ok_or(RegionOverflow)?;
+                for (x, &s) in row.iter_mut().zip(src) {
+                    *x += w * s;
                 }
             }
         }
+        Ok(())
     }
 
-    /// The rule of child vertex `i` of `children` over this region's vertices.
-    pub fn rule(&self, children: &Children, i: usize) -> Rule<T> {
+    /// The rule of child vertex `cv` over this region's vertices.
+    fn rule_of(&self, cv: ChildVertex) -> Rule<T> {
         let mut rule = Rule {
             len: 0,
             idx: [0; MAX_RULE],
             w: [T::ZERO; MAX_RULE],
         };
-        self.rule_for(children.ids[i], &mut rule);
+        self.rule_for(cv, &mut rule);
         rule
+    }
+
+    /// The rule of child vertex `i` of `children` over this region's vertices.
+    pub fn rule(&self, children: &Children, i: usize) -> Rule<T> {
+        self.rule_of(children.ids[i])
     }
 
     fn rule_for(&self, cv: ChildVertex, rules: &mut Rule<T>) {
         let push = |rules: &mut Rule<T>, j: u8, w: T| {
             let n = rules.len;
-            if let Some(m) = (0..n).find(|&m| rules.idx[m] == j) {
-                rules.w[m] += w;
+            let parents = rules.idx.iter().zip(rules.w.iter_mut()).take(n);
+            if let Some((_, wm)) = parents.into_iter().find(|(&i, _)| i == j) {
+                *wm += w;
             } else if n < MAX_RULE {
                 rules.idx[n] = j;
                 rules.w[n] = w;
@@ -529,10 +578,12 @@ impl<T: Scalar> Region<T> {
         };
         if cv.a == cv.b {
             let a = cv.a;
-            match self.tag[a as usize] {
+            match self.vertex_tag(a) {
                 VertexTag::Corner => push(rules, a, T::ONE),
                 VertexTag::Crease => {
                     let (ring, len, _) = self.ring(a);
+                    // `len <= MAX_VALENCE + 1` (the ring's size): the `min` spares the check.
+                    let len = len.min(MAX_VALENCE + 1);
                     let mut ends = [a; 2];
                     let mut m = 0;
                     for &p in &ring[..len] {
@@ -547,6 +598,7 @@ impl<T: Scalar> Region<T> {
                 }
                 VertexTag::Smooth | VertexTag::Dart => {
                     let (ring, len, _) = self.ring(a);
+                    let len = len.min(MAX_VALENCE + 1);
                     let beta: T = self.beta.weight(len);
                     push(rules, a, T::ONE - T::from_usize(len) * beta);
                     for &p in &ring[..len] {
@@ -590,6 +642,8 @@ fn child_face<T: Scalar>(
     fi: usize,
     ci: usize,
 ) -> ([ChildVertex; 3], u8, [T; 3]) {
+    // Face numbers come from loops below `nf`: the `min` only spares the checks.
+    let fi = fi.min(REGION_FACES - 1);
     let f = parent.faces[fi];
     let bits = parent.crease[fi];
     let cr = |k: usize| (bits >> k) & 1;
@@ -619,18 +673,20 @@ fn push_child<T: Scalar>(
     cbits: u8,
     gam: [T; 3],
 ) -> Result<(), RegionOverflow> {
-    if out.nf >= REGION_FACES {
+    let nf = out.nf;
+    if nf >= REGION_FACES {
         return Err(RegionOverflow);
     }
     let mut l = [0u8; 3];
     for k in 0..3 {
         l[k] = out_vertex(out, ids, vs[k], parent)?;
     }
-    out.faces[out.nf] = l;
-    out.crease[out.nf] = cbits;
-    out.gamma[out.nf] = gam;
-    out.face_origin[out.nf] = u32::MAX;
-    out.nf += 1;
+    // `out_vertex` leaves `nf` as it is.
+    out.faces[nf] = l;
+    out.crease[nf] = cbits;
+    out.gamma[nf] = gam;
+    out.face_origin[nf] = u32::MAX;
+    out.nf = nf + 1;
     Ok(())
 }
 
@@ -640,26 +696,23 @@ fn out_vertex<T: Scalar>(
     cv: ChildVertex,
     parent: &Region<T>,
 ) -> Result<u8, RegionOverflow> {
-    // `nv <= REGION_VERTICES` (checked below): the `min` only spares the check.
-    if let Some(i) = ids[..out.nv.min(REGION_VERTICES)]
-        .iter()
-        .position(|&c| c == cv)
-    {
+    let nv = out.nv;
+    if let Some(i) = ids[..out.vertices()].iter().position(|&c| c == cv) {
         return Ok(i as u8);
     }
-    if out.nv >= REGION_VERTICES {
+    if nv >= REGION_VERTICES {
         return Err(RegionOverflow);
     }
-    ids[out.nv] = cv;
-    out.tag[out.nv] = if cv.a == cv.b {
-        parent.tag[cv.a as usize]
+    ids[nv] = cv;
+    out.tag[nv] = if cv.a == cv.b {
+        parent.vertex_tag(cv.a)
     } else if parent.is_crease(cv.a, cv.b) {
         VertexTag::Crease
     } else {
         VertexTag::Smooth
     };
-    out.concave[out.nv] = cv.a == cv.b && parent.concave[cv.a as usize];
-    out.origin[out.nv] = u32::MAX;
-    out.nv += 1;
-    Ok((out.nv - 1) as u8)
+    out.concave[nv] = cv.a == cv.b && parent.is_concave(cv.a);
+    out.origin[nv] = u32::MAX;
+    out.nv = nv + 1;
+    Ok(nv as u8)
 }
