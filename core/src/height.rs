@@ -336,9 +336,11 @@ fn insert_sorted(buf: &mut [u32], n: &mut usize, x: u32) -> bool {
             let Some(moved) = buf.get_mut(at..=*n) else {
                 return false;
             };
-            let mut carry = x;
-            for slot in moved {
-                core::mem::swap(slot, &mut carry);
+            if let Some(last) = moved.len().checked_sub(1) {
+                moved.copy_within(..last, 1);
+            }
+            if let Some(first) = moved.first_mut() {
+                *first = x;
             }
             *n += 1;
             true
@@ -1686,6 +1688,8 @@ fn add_point<T: Scalar>(
     if local.len() > ELEMENT_VERTICES {
         return None;
     }
+    // A class point has a weight per entry.
+    let w = w.get(..local.len())?;
     let (xu, xv) = tangents(&el.x, local, w)?;
     let Some(g) = point_geometry(xu, xv, wq) else {
         return Some(None);
@@ -1694,19 +1698,21 @@ fn add_point<T: Scalar>(
     let (a, b, c) = g.inv;
     // At most ELEMENT_VERTICES entries (checked above): `ga` holds one per entry.
     let mut ga = [[T::ZERO; 2]; ELEMENT_VERTICES];
-    let entries = local.iter().zip(w);
-    for ((&l, we), gae) in entries.clone().zip(ga.iter_mut()) {
+    for ((&l, we), gae) in local.iter().zip(w).zip(ga.iter_mut()) {
         let (pu, pv) = (we[0], we[1]);
         *gae = [a * pu + b * pv, b * pu + c * pv];
         *el.g.get_mut(l as usize)? += gae[0] * g.zu + gae[1] * g.zv;
     }
-    for (e, ((&le, _), gae)) in entries.clone().zip(&ga).enumerate() {
+    // The entries from the outer loop's on, its own included.
+    let mut from_e = local.iter().zip(w);
+    for (&le, gae) in local.iter().zip(&ga) {
         let h = [weight * gae[0], weight * gae[1]];
-        for (&lk, wk) in entries.clone().skip(e) {
+        for (&lk, wk) in from_e.clone() {
             let x = h[0] * wk[0] + h[1] * wk[1];
             let (lo, hi) = if le <= lk { (le, lk) } else { (lk, le) };
             *el.h.get_mut(packed(lo as usize, hi as usize))? += x;
         }
+        from_e.next();
     }
     Some(Some((g.area, g.cz)))
 }
