@@ -253,37 +253,46 @@ pub fn grid_from<T: Scalar, I: MeshIndex>(
     if !g.mesh_layout().fits::<I>() {
         return Err(GridError::TooLarge);
     }
-    if positions.len() < g.vertices() {
-        return Err(GridError::Capacity {
-            buffer: Buffer::Positions,
-            needed: g.vertices(),
-            provided: positions.len(),
-        });
-    }
+    let short_positions = GridError::Capacity {
+        buffer: Buffer::Positions,
+        needed: g.vertices(),
+        provided: positions.len(),
+    };
+    let short_faces = GridError::Capacity {
+        buffer: Buffer::Faces,
+        needed: g.faces(),
+        provided: faces.len(),
+    };
+    let Some((positions, _)) = positions.split_at_mut_checked(g.vertices()) else {
+        return Err(short_positions);
+    };
     if faces.len() < g.faces() {
-        return Err(GridError::Capacity {
-            buffer: Buffer::Faces,
-            needed: g.faces(),
-            provided: faces.len(),
-        });
+        return Err(short_faces);
     }
     let (m, n) = (g.m, g.n);
+    // Vertex `(i, j)` of the grid (`i <= m`, `j <= n`: below `g.vertices()`, the length
+    // of `positions`; the error is not reached).
+    let vertex = |i: usize, j: usize| g.vertex(i, j) as usize;
     for k in 0..g.boundary_points() {
         let p = boundary(k);
         if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
             return Err(GridError::NonFinite { point: k as u32 });
         }
         let (i, j) = g.boundary_coordinates(k);
-        positions[g.vertex(i, j) as usize] = p;
+        *positions.get_mut(vertex(i, j)).ok_or(short_positions)? = p;
     }
-    let at = |positions: &[Vec3<T>], i: usize, j: usize| positions[g.vertex(i, j) as usize];
-    let [c00, cm0, cmn, c0n] = g.corners().map(|c| positions[c as usize]);
+    let at = |positions: &[Vec3<T>], i: usize, j: usize| {
+        positions.get(vertex(i, j)).copied().ok_or(short_positions)
+    };
+    let corner = |c: u32| positions.get(c as usize).copied().ok_or(short_positions);
+    let [c00, cm0, cmn, c0n] = g.corners().map(corner);
+    let (c00, cm0, cmn, c0n) = (c00?, cm0?, cmn?, c0n?);
     for j in 1..n {
         let t = T::from_usize(j) / T::from_usize(n);
-        let (left, right) = (at(positions, 0, j), at(positions, m, j));
+        let (left, right) = (at(positions, 0, j)?, at(positions, m, j)?);
         for i in 1..m {
             let s = T::from_usize(i) / T::from_usize(m);
-            let (bottom, top) = (at(positions, i, 0), at(positions, i, n));
+            let (bottom, top) = (at(positions, i, 0)?, at(positions, i, n)?);
             let (rs, rt) = (T::ONE - s, T::ONE - t);
             let ruled = add(
                 add(scale(rs, left), scale(s, right)),
@@ -293,15 +302,18 @@ pub fn grid_from<T: Scalar, I: MeshIndex>(
                 add(scale(rs * rt, c00), scale(s * rt, cm0)),
                 add(scale(rs * t, c0n), scale(s * t, cmn)),
             );
-            positions[g.vertex(i, j) as usize] = sub(ruled, bilinear);
+            *positions.get_mut(vertex(i, j)).ok_or(short_positions)? = sub(ruled, bilinear);
         }
     }
     let id = |i: usize, j: usize| I::store(g.vertex(i, j));
+    // Square `(i, j)`'s two faces are `2 (j m + i)` and the next: squares in row order.
+    let (squares, _) = faces.as_chunks_mut::<2>();
+    let mut squares = squares.iter_mut();
     for j in 0..n {
         for i in 0..m {
-            let f = 2 * (j * m + i);
-            faces[f] = [id(i, j), id(i + 1, j), id(i + 1, j + 1)];
-            faces[f + 1] = [id(i, j), id(i + 1, j + 1), id(i, j + 1)];
+            let square = squares.next().ok_or(short_faces)?;
+            square[0] = [id(i, j), id(i + 1, j), id(i + 1, j + 1)];
+            square[1] = [id(i, j), id(i + 1, j + 1), id(i, j + 1)];
         }
     }
     Ok(())

@@ -367,7 +367,8 @@ fn upper_columns<T: Scalar, I: MeshIndex>(
         return Err(full);
     }
     for _ in 0..3 {
-        let before = n_all;
+        // `insert_sorted` keeps `n_all <= ROW_CAPACITY`: the `min` only spares the check.
+        let before = n_all.min(ROW_CAPACITY);
         let mut frontier = [0u32; ROW_CAPACITY];
         frontier[..before].copy_from_slice(&all[..before]);
         for &x in &frontier[..before] {
@@ -394,7 +395,7 @@ fn upper_columns<T: Scalar, I: MeshIndex>(
             insert_sorted(&mut ring, &mut n_ring, m.target(h));
         });
         insert_sorted(&mut ring, &mut n_ring, v);
-        for &x in &ring[..n_ring] {
+        for &x in &ring[..n_ring.min(ROW_CAPACITY)] {
             let mut err = None;
             mesh.for_each_outgoing(x, |m, h| {
                 let f = (h / 3) as usize;
@@ -418,7 +419,7 @@ fn upper_columns<T: Scalar, I: MeshIndex>(
         }
     }
     let mut n = 0;
-    for &w in &all[..n_all] {
+    for &w in &all[..n_all.min(ROW_CAPACITY)] {
         if keep(w)? {
             // `n` counts kept vertices of `all`: never beyond its ROW_CAPACITY.
             *out.get_mut(n).ok_or(full)? = w;
@@ -809,7 +810,8 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightSetup<'a, 'c, 'b, T, I> {
                 let u = unknown(w)?;
                 Ok(u != NONE && u > r)
             })?;
-            for &w in &buf[..c] {
+            // `c <= ROW_CAPACITY` (the columns written): the `min` only spares the check.
+            for &w in &buf[..c.min(ROW_CAPACITY)] {
                 let u = unknown(w)?;
                 if let Some(col) = self.cols_all.get_mut(self.at) {
                     *col = I::store(u);

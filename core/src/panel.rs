@@ -165,11 +165,12 @@ pub struct Panel<'a, T: Scalar> {
     flow: HeightFlow<'a, 'a, 'a, T, u16>,
 }
 
-fn split<'b, X>(buf: &mut &'b mut [X], n: usize) -> &'b mut [X] {
+/// The first `n` elements of `buf`, cut off (`None` if it is shorter).
+fn split<'b, X>(buf: &mut &'b mut [X], n: usize) -> Option<&'b mut [X]> {
     let b = core::mem::take(buf);
-    let (head, tail) = b.split_at_mut(n);
+    let (head, tail) = b.split_at_mut_checked(n)?;
     *buf = tail;
-    head
+    Some(head)
 }
 
 impl<'a, T: Scalar> Panel<'a, T> {
@@ -394,18 +395,28 @@ impl<'a, T: Scalar> PanelJob<'a, T> {
                 });
             }
         }
+        // The arenas were checked above: a `short` error is not reached.
+        let short = |buffer, needed, provided| PanelError::Capacity {
+            buffer,
+            needed,
+            provided,
+        };
+        let e16 = short(Buffer::U16s, l.u16s(), u16s.len());
+        let e8 = short(Buffer::U8s, l.u8s(), u8s.len());
+        let e32 = short(Buffer::U32s, l.u32s(), u32s.len());
+        let es = short(Buffer::Scalars, l.scalars(), scalars.len());
         let mut w: &mut [u16] = u16s;
-        let faces = split(&mut w, 3 * grid.faces());
-        let mesh_words = split(&mut w, l.mesh.words());
-        let height_indices = split(&mut w, l.height.indices());
+        let faces = split(&mut w, 3 * grid.faces()).ok_or(e16)?;
+        let mesh_words = split(&mut w, l.mesh.words()).ok_or(e16)?;
+        let height_indices = split(&mut w, l.height.indices()).ok_or(e16)?;
         let mut b: &mut [u8] = u8s;
-        let mesh_bytes = split(&mut b, l.mesh.bytes());
+        let mesh_bytes = split(&mut b, l.mesh.bytes()).ok_or(e8)?;
         let mut o: &mut [u32] = u32s;
-        let height_offsets = split(&mut o, l.height.offsets());
+        let height_offsets = split(&mut o, l.height.offsets()).ok_or(e32)?;
         let mut s: &mut [T] = scalars;
-        let positions = split(&mut s, 3 * grid.vertices());
-        let mesh_scalars = split(&mut s, l.mesh.scalars());
-        let height_scalars = split(&mut s, l.height.scalars());
+        let positions = split(&mut s, 3 * grid.vertices()).ok_or(es)?;
+        let mesh_scalars = split(&mut s, l.mesh.scalars()).ok_or(es)?;
+        let height_scalars = split(&mut s, l.height.scalars()).ok_or(es)?;
         let (positions, _) = positions.as_chunks_mut::<3>();
         let (faces, _) = faces.as_chunks_mut::<3>();
         grid_from(grid, boundary, positions, faces).map_err(PanelError::Grid)?;

@@ -716,3 +716,52 @@ fn out_vertex<T: Scalar>(
     out.nv = nv + 1;
     Ok(nv as u8)
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::mesh::{MeshLayout, TagOptions};
+    use std::vec;
+    use std::vec::Vec;
+
+    /// Data too short for the region or its children is an error, not a panic.
+    #[test]
+    fn apply_reports_short_data() {
+        let n = 4;
+        let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+        let mut p: Vec<[f64; 3]> = vec![];
+        for j in 0..=n {
+            for i in 0..=n {
+                p.push([i as f64, j as f64, 0.0]);
+            }
+        }
+        let mut f = vec![];
+        for j in 0..n {
+            for i in 0..n {
+                f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        let l = MeshLayout::new(p.len(), f.len());
+        let (mut w, mut b) = (vec![0u32; l.words()], vec![0u8; l.bytes()]);
+        let mut s = vec![0.0f64; l.scalars()];
+        let tags = TagOptions::default();
+        let mesh = ControlMesh::new(&mut p, &f, &mut w, &mut b, &mut s, &tags).unwrap();
+        let region = Region::from_mesh(&mesh, 12).unwrap();
+        let mut child = Region::empty(mesh.beta());
+        let children = region.refine_into(3, &mut child).unwrap();
+        let (nv, nc) = (region.vertex_count(), child.vertex_count());
+        let old: Vec<f64> = (0..3 * nv).map(|i| i as f64).collect();
+        let mut new = vec![0.0; 3 * nc];
+        assert_eq!(region.apply(&children, &old, &mut new, 3), Ok(()));
+        assert_eq!(
+            region.apply(&children, &old, &mut new[..3 * nc - 1], 3),
+            Err(RegionOverflow)
+        );
+        assert_eq!(
+            region.apply(&children, &old[..3], &mut new, 3),
+            Err(RegionOverflow)
+        );
+    }
+}
