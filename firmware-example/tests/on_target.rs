@@ -216,7 +216,10 @@ fn flash_classes_are_what_the_device_computes(f: &mut Fixture) -> Outcome {
         flash.entries()
     );
     for c in 0..built.len() {
-        let (a, b) = (built.class_points(c), flash.class_points(c));
+        let (a, b) = (
+            built.class_points(c).map_err(msg)?,
+            flash.class_points(c).map_err(msg)?,
+        );
         ensure!(
             a.len() == b.len(),
             "class {c}: {} points, {} in flash",
@@ -224,7 +227,7 @@ fn flash_classes_are_what_the_device_computes(f: &mut Fixture) -> Outcome {
             b.len()
         );
         for p in 0..a.len() {
-            let ((wa, la, xa), (wb, lb, xb)) = (a.point(p), b.point(p));
+            let ((wa, la, xa), (wb, lb, xb)) = (a.point(p).map_err(msg)?, b.point(p).map_err(msg)?);
             let same = wa.to_bits() == wb.to_bits()
                 && la == lb
                 && xa.iter().zip(xb).all(|(x, y)| {
