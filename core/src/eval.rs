@@ -805,12 +805,12 @@ pub fn evaluate_refined<T: Scalar, I: MeshIndex>(
     )?;
     let data = if in_b { &b } else { &a };
     let mut acc = [[T::ZERO; 3]; 6];
-    for q in 0..basis.n {
+    // The basis's first `n` points against the data's (zipped: no index to check).
+    for (w, x) in basis.w.iter().zip(data.chunks_exact(3)).take(basis.n) {
         for k in 0..6 {
-            let w = basis.w[q][k];
-            if w != T::ZERO {
+            if w[k] != T::ZERO {
                 for d in 0..3 {
-                    acc[k][d] += w * data[3 * q + d];
+                    acc[k][d] += w[k] * x[d];
                 }
             }
         }

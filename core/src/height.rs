@@ -558,6 +558,17 @@ fn position<T: Scalar>(pos: &[Vec3<T>], v: u32) -> Result<Vec3<T>, HeightError> 
         .ok_or(HeightError::Eval(EvalError::VertexOutOfRange { vertex: v }))
 }
 
+/// A lattice point's position relative to `origin` (a vertex with no position is
+/// [`EvalError::VertexOutOfRange`]).
+fn relative<T: Scalar>(
+    pos: &[Vec3<T>],
+    p: &LatticePoint,
+    origin: Vec3<T>,
+) -> Result<Vec3<T>, HeightError> {
+    p.checked_relative_to(pos, origin)
+        .map_err(|vertex| HeightError::Eval(EvalError::VertexOutOfRange { vertex }))
+}
+
 /// `s[i]` for an index the solve made itself ([`HeightError::Internal`] if out of range).
 fn at<X: Copy>(s: &[X], i: usize) -> Result<X, HeightError> {
     s.get(i).copied().ok_or(HeightError::Internal)
@@ -1237,8 +1248,8 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
             // over them from the shared block, folded onto control vertices once.
             let origin = position(pos, st[4].a)?;
             let mut x = [[T::ZERO; 3]; 12];
-            for i in 0..12 {
-                x[i] = st[i].relative_to(pos, origin);
+            for (x, p) in x.iter_mut().zip(&st) {
+                *x = relative(pos, p, origin)?;
             }
             let mut k = [T::ZERO; LATTICE_PACKED];
             let mut g = [T::ZERO; 12];
@@ -1506,8 +1517,8 @@ impl<'a, 'c, 'b, T: Scalar, I: MeshIndex> HeightFlow<'a, 'c, 'b, T, I> {
         if let Some(st) = self.mesh.lattice_stencil(f) {
             let origin = position(pos, st[4].a)?;
             let mut x = [[T::ZERO; 3]; 12];
-            for i in 0..12 {
-                x[i] = st[i].relative_to(pos, origin);
+            for (x, p) in x.iter_mut().zip(&st) {
+                *x = relative(pos, p, origin)?;
             }
             for pt in 0..7 {
                 let mut xu = [T::ZERO; 3];
@@ -1729,8 +1740,8 @@ fn lattice_point<T: Scalar>(
     let first = st.iter().find(|p| !p.is_phantom()).map_or(st[4].a, |p| p.a);
     let origin = position(pos, first)?;
     let mut acc = [[T::ZERO; 3]; 6];
-    for i in 0..12 {
-        let x = st[i].relative_to(pos, origin);
+    for (i, p) in st.iter().enumerate() {
+        let x = relative(pos, p, origin)?;
         for k in 0..6 {
             for d in 0..3 {
                 acc[k][d] += b[i][k] * x[d];

@@ -58,16 +58,8 @@ impl LatticePoint {
     pub const fn is_phantom(&self) -> bool {
         self.m != NONE
     }
-    /// Its position, relative to `origin` (phantoms as `(a - o) + (b - o) - (m - o)`).
-    pub fn relative_to<T: Scalar>(&self, positions: &[Vec3<T>], origin: Vec3<T>) -> Vec3<T> {
-        let d = |v: u32| sub(positions[v as usize], origin);
-        if self.is_phantom() {
-            sub(add(d(self.a), d(self.b)), d(self.m))
-        } else {
-            d(self.a)
-        }
-    }
-    /// [`Self::relative_to`], or `Err(v)` naming a vertex `v` that has no position.
+    /// Its position, relative to `origin` (phantoms as `(a - o) + (b - o) - (m - o)`), or
+    /// `Err(v)` naming a vertex `v` that has no position.
     pub fn checked_relative_to<T: Scalar>(
         &self,
         positions: &[Vec3<T>],

@@ -227,7 +227,9 @@ fn accessors_answer_none_past_the_mesh() {
     let pos = m.positions();
     let o = pos[0];
     let ok = crate::mesh::LatticePoint::phantom(1, 2, 0);
-    assert_eq!(ok.checked_relative_to(pos, o), Ok(ok.relative_to(pos, o)));
+    let d = |v: usize| crate::scalar::sub(pos[v], o);
+    let want = crate::scalar::sub(crate::scalar::add(d(1), d(2)), d(0));
+    assert_eq!(ok.checked_relative_to(pos, o), Ok(want));
     let bad = crate::mesh::LatticePoint::phantom(1, nv, 0);
     assert_eq!(bad.checked_relative_to(pos, o), Err(nv));
     // The last real elements still answer.
