@@ -19,7 +19,7 @@ use crate::buffer::Buffer;
 use crate::eval::EvalError;
 use crate::mesh::{ControlMesh, MeshIndex};
 use crate::quadrature::{for_each_patch_point, QuadratureOptions};
-use crate::region::{Region, REGION_VERTICES};
+use crate::region::{Region, REGION_FACES, REGION_VERTICES};
 use crate::rules::{Beta, VertexTag, REGULAR_GAMMA};
 use crate::scalar::Scalar;
 use crate::tables::{point_stencil, FacePoint, StencilWorkspace};
@@ -30,7 +30,7 @@ use crate::tables::{point_stencil, FacePoint, StencilWorkspace};
 pub const WEIGHTS: usize = 2;
 
 /// Longest key: a region's header, faces and vertices (see [`describe`]).
-pub const MAX_KEY_BYTES: usize = 6 + crate::region::REGION_FACES * (4 + 3 * 9) + REGION_VERTICES;
+pub const MAX_KEY_BYTES: usize = 6 + REGION_FACES * (4 + 3 * 9) + REGION_VERTICES;
 
 /// Why a class table could not be built or used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,6 +52,12 @@ pub enum ClassError {
     Missing {
         /// The face.
         face: u32,
+    },
+    /// A class's offsets or entries do not fit the table's parts (a table assembled
+    /// from inconsistent parts with [`StencilClasses::from_parts`]).
+    Corrupt {
+        /// The class.
+        class: u32,
     },
 }
 
@@ -77,6 +83,10 @@ impl core::fmt::Display for ClassError {
                 f,
                 "face {face}: its neighbourhood has no stencil class in the table (made for another job class)"
             ),
+            ClassError::Corrupt { class } => write!(
+                f,
+                "class {class}: its offsets or entries do not fit the class table's parts"
+            ),
         }
     }
 }
@@ -96,13 +106,16 @@ pub fn describe<T: Scalar>(region: &Region<T>, grading: u8, mut sink: impl FnMut
     sink(0xa5);
     sink(0x5a);
     let regular = T::from_f64(REGULAR_GAMMA);
-    for f in 0..region.nf {
-        for k in 0..3 {
-            sink(region.faces[f][k]);
+    // `nf <= REGION_FACES` and `nv <= REGION_VERTICES` hold for every region (each push
+    // checks them), so the `min`s change nothing but let the loops go without checks.
+    let nf = region.nf.min(REGION_FACES);
+    let faces = region.faces[..nf].iter().zip(&region.crease[..nf]);
+    for ((face, &crease), gamma) in faces.zip(&region.gamma[..nf]) {
+        for &l in face {
+            sink(l);
         }
-        sink(region.crease[f]);
-        for k in 0..3 {
-            let g = region.gamma[f][k];
+        sink(crease);
+        for &g in gamma {
             if g == regular {
                 sink(0);
             } else {
@@ -113,14 +126,15 @@ pub fn describe<T: Scalar>(region: &Region<T>, grading: u8, mut sink: impl FnMut
             }
         }
     }
-    for v in 0..region.nv {
-        let tag = match region.tag[v] {
+    let nv = region.nv.min(REGION_VERTICES);
+    for (tag, &concave) in region.tag[..nv].iter().zip(&region.concave[..nv]) {
+        let tag = match tag {
             VertexTag::Smooth => 0,
             VertexTag::Dart => 1,
             VertexTag::Crease => 2,
             VertexTag::Corner => 3,
         };
-        sink(tag | (u8::from(region.concave[v]) << 4));
+        sink(tag | (u8::from(concave) << 4));
     }
 }
 
@@ -153,12 +167,17 @@ pub struct StencilClasses<'a, T> {
 /// One class's quadrature points: weight, and entries (region-local vertex, `w_u, w_v`).
 #[derive(Clone, Copy, Debug)]
 pub struct ClassPoints<'t, T> {
+    class: u32,
     offsets: &'t [u32],
     weights: &'t [T],
     local: &'t [u8],
     basis: &'t [[T; WEIGHTS]],
     first: usize,
 }
+
+/// One quadrature point of a class: its weight, the region-local vertices of its
+/// entries and their weights `w_u, w_v` (as many as vertices).
+pub type ClassPoint<'t, T> = (T, &'t [u8], &'t [[T; WEIGHTS]]);
 
 impl<'t, T: Copy> ClassPoints<'t, T> {
     /// Number of points.
@@ -170,13 +189,36 @@ impl<'t, T: Copy> ClassPoints<'t, T> {
         self.weights.is_empty()
     }
     /// Point `p`: its quadrature weight (summing to 1/2 over the face), the region-local
-    /// vertices of its entries and their weights.
-    pub fn point(&self, p: usize) -> (T, &'t [u8], &'t [[T; WEIGHTS]]) {
+    /// vertices of its entries and their weights ([`ClassError::Corrupt`] where the
+    /// table's offsets do not fit its entries; `p` below [`Self::len`]).
+    pub fn point(&self, p: usize) -> Result<ClassPoint<'t, T>, ClassError> {
+        let corrupt = ClassError::Corrupt { class: self.class };
+        match (
+            self.offsets.get(p),
+            self.offsets.get(p + 1),
+            self.weights.get(p),
+        ) {
+            (Some(&a), Some(&b), Some(&w)) => self.entries(w, a, b).ok_or(corrupt),
+            _ => Err(corrupt),
+        }
+    }
+    /// The points in order, as [`Self::point`] gives them.
+    pub fn iter(&self) -> impl Iterator<Item = Result<ClassPoint<'t, T>, ClassError>> + '_ {
+        let corrupt = ClassError::Corrupt { class: self.class };
+        // Point `p`'s entries are `offsets[p]..offsets[p + 1]`.
+        let spans = self.offsets.iter().zip(self.offsets.iter().skip(1));
+        spans
+            .zip(self.weights)
+            .map(move |((&a, &b), &w)| self.entries(w, a, b).ok_or(corrupt))
+    }
+    /// The entries between table offsets `a` and `b`.
+    fn entries(&self, w: T, a: u32, b: u32) -> Option<ClassPoint<'t, T>> {
+        // The offsets count from the table's first entry, `local` from the class's.
         let (a, b) = (
-            self.offsets[p] as usize - self.first,
-            self.offsets[p + 1] as usize - self.first,
+            (a as usize).wrapping_sub(self.first),
+            (b as usize).wrapping_sub(self.first),
         );
-        (self.weights[p], &self.local[a..b], &self.basis[a..b])
+        Some((w, self.local.get(a..b)?, self.basis.get(a..b)?))
     }
 }
 
@@ -242,41 +284,56 @@ impl<'a, T: Scalar> StencilClasses<'a, T> {
     /// patch), compared key byte for key byte.
     pub fn find(&self, region: &Region<T>) -> Option<usize> {
         let (h, len) = key_hash(region, self.grading);
-        (0..self.hashes.len()).find(|&c| {
-            let (a, b) = (
-                self.key_offsets[c] as usize,
-                self.key_offsets[c + 1] as usize,
-            );
-            self.hashes[c] == h && b - a == len && {
-                let key = &self.keys[a..b];
-                let mut at = 0;
+        // Class `c`'s key is `keys[key_offsets[c]..key_offsets[c + 1]]`; a table whose
+        // offsets do not fit its keys has no class there (rather than a panic).
+        let spans = self.key_offsets.iter().zip(self.key_offsets.iter().skip(1));
+        self.hashes.iter().zip(spans).position(|(&hash, (&a, &b))| {
+            let (a, b) = (a as usize, b as usize);
+            hash == h && b.wrapping_sub(a) == len && {
+                let Some(key) = self.keys.get(a..b) else {
+                    return false;
+                };
+                // `key` holds exactly the `len` bytes `describe` gives.
+                let mut want = key.iter();
                 let mut same = true;
                 describe(region, self.grading, |x| {
-                    same &= key[at] == x;
-                    at += 1;
+                    same &= want.next() == Some(&x);
                 });
                 same
             }
         })
     }
 
-    /// The quadrature points of class `c`.
-    pub fn class_points(&self, c: usize) -> ClassPoints<'a, T> {
-        let (pa, pb) = (
-            self.point_offsets[c] as usize,
-            self.point_offsets[c + 1] as usize,
+    /// The quadrature points of class `c` ([`ClassError::Corrupt`] where the table's
+    /// offsets do not fit its parts).
+    pub fn class_points(&self, c: usize) -> Result<ClassPoints<'a, T>, ClassError> {
+        let corrupt = ClassError::Corrupt { class: c as u32 };
+        let span = |offsets: &[u32], i: usize| match (offsets.get(i), offsets.get(i + 1)) {
+            (Some(&a), Some(&b)) => Ok((a as usize, b as usize)),
+            _ => Err(corrupt),
+        };
+        let (pa, pb) = span(self.point_offsets, c)?;
+        let (ea, eb) = match (self.entry_offsets.get(pa), self.entry_offsets.get(pb)) {
+            (Some(&a), Some(&b)) => (a as usize, b as usize),
+            _ => return Err(corrupt),
+        };
+        let parts = (
+            self.entry_offsets.get(pa..=pb),
+            self.point_weights.get(pa..pb),
+            self.entry_local.get(ea..eb),
+            self.entry_weights.get(ea..eb),
         );
-        let (ea, eb) = (
-            self.entry_offsets[pa] as usize,
-            self.entry_offsets[pb] as usize,
-        );
-        ClassPoints {
-            offsets: &self.entry_offsets[pa..=pb],
-            weights: &self.point_weights[pa..pb],
-            local: &self.entry_local[ea..eb],
-            basis: &self.entry_weights[ea..eb],
+        let (Some(offsets), Some(weights), Some(local), Some(basis)) = parts else {
+            return Err(corrupt);
+        };
+        Ok(ClassPoints {
+            class: c as u32,
+            offsets,
+            weights,
+            local,
+            basis,
             first: ea,
-        }
+        })
     }
 
     /// Writes the table as Rust `static` items (`{name}_HASHES` and so on, and the table
@@ -726,12 +783,12 @@ mod tests {
                     let c = table
                         .find(&region)
                         .unwrap_or_else(|| panic!("grid {g} face {f}"));
-                    let pts = table.class_points(c);
+                    let pts = table.class_points(c).unwrap();
                     let mut k = 0;
                     let mut vs = [0u32; REGION_VERTICES];
                     let mut wt = [[0.0; 6]; REGION_VERTICES];
                     for_each_patch_point(mesh, f, q, |u, v, wq| {
-                        let (w, local, basis) = pts.point(k);
+                        let (w, local, basis) = pts.point(k).unwrap();
                         assert_eq!(w, wq);
                         let p = FacePoint {
                             face: f as u32,

@@ -58,11 +58,16 @@ impl LatticePoint {
     pub const fn is_phantom(&self) -> bool {
         self.m != NONE
     }
-    /// Its position, relative to `origin` (phantoms as `(a - o) + (b - o) - (m - o)`).
-    pub fn relative_to<T: Scalar>(&self, positions: &[Vec3<T>], origin: Vec3<T>) -> Vec3<T> {
-        let d = |v: u32| sub(positions[v as usize], origin);
+    /// Its position, relative to `origin` (phantoms as `(a - o) + (b - o) - (m - o)`), or
+    /// `Err(v)` naming a vertex `v` that has no position.
+    pub fn checked_relative_to<T: Scalar>(
+        &self,
+        positions: &[Vec3<T>],
+        origin: Vec3<T>,
+    ) -> Result<Vec3<T>, u32> {
+        let d = |v: u32| positions.get(v as usize).map(|&p| sub(p, origin)).ok_or(v);
         if self.is_phantom() {
-            sub(add(d(self.a), d(self.b)), d(self.m))
+            Ok(sub(add(d(self.a)?, d(self.b)?), d(self.m)?))
         } else {
             d(self.a)
         }
@@ -348,6 +353,8 @@ pub struct ControlMesh<'a, T: Scalar, I: MeshIndex = u32> {
     positions: &'a mut [Vec3<T>],
     /// The caller's faces, flattened: half-edge `h` starts at `faces[h]`.
     faces: &'a [I],
+    /// The same faces as triangles: half-edge `h` is corner `h % 3` of `triangles[h / 3]`.
+    triangles: &'a [[I; 3]],
     twins: &'a mut [I],
     vertex_edge: &'a mut [I],
     tags: &'a mut [u8],
@@ -373,6 +380,13 @@ fn tag_from_u8(b: u8) -> VertexTag {
         3 => VertexTag::Corner,
         _ => VertexTag::Smooth,
     }
+}
+
+/// `s[i]` as `u32`; [`NONE`] past the end (where [`NONE`] itself is: every mesh has fewer
+/// elements, [`MeshLayout::fits`]).
+#[inline]
+fn load_at<I: MeshIndex>(s: &[I], i: u32) -> u32 {
+    s.get(i as usize).map_or(NONE, |x| x.load())
 }
 
 fn take<'b, X>(
@@ -450,10 +464,12 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             if crease(h) {
                 self.set_crease(h);
             }
-            self.gammas[h as usize] = gamma(h);
         }
-        for v in 0..self.tags.len() as u32 {
-            self.tags[v as usize] = tag_to_u8(tag(v));
+        for (h, g) in self.gammas.iter_mut().enumerate() {
+            *g = gamma(h as u32);
+        }
+        for (v, t) in self.tags.iter_mut().enumerate() {
+            *t = tag_to_u8(tag(v as u32));
         }
     }
 
@@ -472,12 +488,16 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
 
     /// Marks face `f` regular if its three corners are; returns whether it is.
     fn classify_regular(&mut self, f: usize) -> bool {
-        let regular = (0..3).all(|k| self.is_regular_smooth_vertex(self.faces[3 * f + k].load()));
-        self.face_class[f] = if regular {
+        let regular = self
+            .face(f)
+            .iter()
+            .all(|&v| self.is_regular_smooth_vertex(v));
+        let class = if regular {
             FACE_REGULAR
         } else {
             FACE_IRREGULAR
         };
+        set(self.face_class, f, class);
         regular
     }
 
@@ -489,7 +509,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             } else {
                 FACE_CREASE_VERTEX
             };
-            self.face_class[f] = base + r as u8;
+            set(self.face_class, f, base + r as u8);
         }
     }
 
@@ -501,7 +521,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let n = self.for_each_outgoing(v, |m, h| {
             let p = m.target(h);
             // The gamma of p's sector holding this edge is at p's corner of face h / 3.
-            if m.tag(p).is_tagged() && m.gammas[next(h) as usize] != T::from_f64(REGULAR_GAMMA) {
+            if m.tag(p).is_tagged() && m.corner_gamma(next(h)) != T::from_f64(REGULAR_GAMMA) {
                 ok = false;
             }
             // A concave corner's spokes get the flatness modification at every level.
@@ -515,13 +535,13 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// Whether face `f` is one regular box-spline patch of 12 control vertices (no
     /// refinement needed, no crease in its stencil).
     pub fn is_regular_face(&self, f: usize) -> bool {
-        self.face_class[f] == FACE_REGULAR
+        self.face_class.get(f) == Some(&FACE_REGULAR)
     }
 
     /// Whether face `f` is one box-spline patch: regular, or next to a regular crease
     /// with phantom points ([`Self::lattice_stencil`] gives its 12 lattice points).
     pub fn is_lattice_face(&self, f: usize) -> bool {
-        self.face_class[f] != FACE_IRREGULAR
+        self.face_class.get(f).is_some_and(|&c| c != FACE_IRREGULAR)
     }
 
     /// The 12 lattice points of face `f` in box-spline order, the face being the lattice
@@ -529,9 +549,10 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// box-spline patch: for a regular face its 12 control vertices; for a face with a
     /// regular crease edge, or a regular crease vertex, the points beyond the crease are
     /// phantoms `a + b - m` (the crease's cubic B-spline rule is Loop's rule on the
-    /// lattice reflected across it, so the patch is exact without refinement).
+    /// lattice reflected across it, so the patch is exact without refinement). `None`
+    /// for any other face, and if `f` is not a face.
     pub fn lattice_stencil(&self, f: usize) -> Option<[LatticePoint; 12]> {
-        match self.face_class[f] {
+        match *self.face_class.get(f)? {
             FACE_IRREGULAR => None,
             FACE_REGULAR => Some(self.regular_stencil(f).map(LatticePoint::real)),
             c if c < FACE_CREASE_VERTEX => {
@@ -647,7 +668,10 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let c = self.face(f);
         let hs = [0, 1, 2].map(|k| (3 * f + k) as u32);
         let smooth = c.map(|v| self.is_regular_smooth_vertex(v));
-        let crease = [0, 1, 2].map(|k| !smooth[k] && self.is_crease_regular(hs[k]));
+        let mut crease = [false; 3];
+        for ((c, &s), &h) in crease.iter_mut().zip(&smooth).zip(&hs) {
+            *c = !s && self.is_crease_regular(h);
+        }
         if !(0..3).all(|k| smooth[k] || crease[k]) || smooth.iter().all(|&s| s) {
             return None;
         }
@@ -710,6 +734,9 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     /// half-edges (every twin on the way exists: the classification checked it), in the
     /// face's own orientation.
     fn crease_lattice_at(&self, f: usize, edge: bool, r: usize) -> [LatticePoint; 12] {
+        // A face corner, below 3 already (from the face class or the classification's
+        // loop): the `%` only spares the checks.
+        let r = r % 3;
         let real = LatticePoint::real;
         let ph = LatticePoint::phantom;
         let h = |k: usize| (3 * f + k % 3) as u32;
@@ -767,8 +794,8 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let mut out = st;
         for _ in 0..r {
             let before = out;
-            for (i, &j) in LATTICE_ROTATION.iter().enumerate() {
-                out[j] = before[i];
+            for (&p, &j) in before.iter().zip(&LATTICE_ROTATION) {
+                set(&mut out, j, p);
             }
         }
         out
@@ -781,7 +808,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         let h1 = next(h0);
         let h2 = prev(h0);
         let o = |h: u32| self.origin(h);
-        let tw = |h: u32| self.twins[h as usize].load();
+        let tw = |h: u32| self.twin(h);
         let (t0, t1, t2) = (tw(h0), tw(h1), tw(h2));
         [
             o(prev(tw(next(t0)))),
@@ -800,7 +827,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     }
 
     pub(crate) fn set_vertex_tag(&mut self, v: u32, tag: VertexTag) {
-        self.tags[v as usize] = tag_to_u8(tag);
+        set(self.tags, v as usize, tag_to_u8(tag));
     }
 
     /// The same mesh over the same storage, borrowed for a shorter life (to hand to a
@@ -809,6 +836,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         ControlMesh {
             positions: &mut *self.positions,
             faces: self.faces,
+            triangles: self.triangles,
             twins: &mut *self.twins,
             vertex_edge: &mut *self.vertex_edge,
             tags: &mut *self.tags,
@@ -826,7 +854,7 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
     }
     /// Number of triangles.
     pub fn face_count(&self) -> usize {
-        self.faces.len() / 3
+        self.triangles.len()
     }
     /// The interior weight this mesh was built with.
     pub fn beta(&self) -> Beta {
@@ -862,52 +890,79 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         hash
     }
 
-    /// The three vertices of face `f`.
+    /// The three vertices of face `f` ([`NONE`] each if `f` is not a face).
     pub fn face(&self, f: usize) -> [u32; 3] {
-        [0, 1, 2].map(|k| self.faces[3 * f + k].load())
+        self.triangles
+            .get(f)
+            .map_or([NONE; 3], |t| t.map(MeshIndex::load))
     }
-    /// The tag of vertex `v`.
+    /// The tag of vertex `v` ([`VertexTag::Smooth`], untagged, if `v` is not a vertex).
     pub fn tag(&self, v: u32) -> VertexTag {
-        tag_from_u8(self.tags[v as usize])
+        tag_from_u8(self.tags.get(v as usize).copied().unwrap_or(0))
     }
     /// Whether half-edge `h` (corner `h % 3` of face `h / 3`, running to the next corner)
-    /// lies on a crease.
+    /// lies on a crease (false if `h` is not a half-edge).
     pub fn is_crease(&self, h: u32) -> bool {
-        self.flags[h as usize / 8] & (1 << (h % 8)) != 0
+        self.flags
+            .get(h as usize / 8)
+            .is_some_and(|b| b & (1 << (h % 8)) != 0)
     }
+    /// Marks half-edge `h` a crease (`h` a half-edge of this mesh: the only callers pass
+    /// one, and a number past the flags changes nothing).
     fn set_crease(&mut self, h: u32) {
-        self.flags[h as usize / 8] |= 1 << (h % 8);
+        if let Some(b) = self.flags.get_mut(h as usize / 8) {
+            *b |= 1 << (h % 8);
+        }
     }
 
-    /// The gamma of the sector holding face corner `h` (meaningful at tagged vertices).
+    /// The gamma of the sector holding face corner `h` (meaningful at tagged vertices;
+    /// the regular 3/8 of an untagged corner if `h` is not a face corner).
     pub fn corner_gamma(&self, h: u32) -> T {
-        self.gammas[h as usize]
+        self.gammas
+            .get(h as usize)
+            .copied()
+            .unwrap_or(T::from_f64(REGULAR_GAMMA))
     }
-    /// The twin of half-edge `h`, or [`NONE`] on the mesh boundary.
+    /// The twin of half-edge `h`, or [`NONE`] on the mesh boundary (and if `h` is not a
+    /// half-edge: every accessor answers [`NONE`] for "no such element", [`NONE`] itself
+    /// included, so a walk that steps off the mesh ends there).
     pub fn twin(&self, h: u32) -> u32 {
-        self.twins[h as usize].load()
+        load_at(self.twins, h)
     }
-    /// The vertex half-edge `h` starts from.
+    /// The vertex half-edge `h` starts from ([`NONE`] if `h` is not a half-edge).
     pub fn origin(&self, h: u32) -> u32 {
-        self.faces[h as usize].load()
+        load_at(self.faces, h)
     }
-    /// The vertex half-edge `h` points to.
+    /// The vertex half-edge `h` points to ([`NONE`] if `h` is not a half-edge).
     pub fn target(&self, h: u32) -> u32 {
-        self.origin(next(h))
+        // Through the face's triangle: `next(h)` of a number past the half-edges could
+        // wrap onto one.
+        let t = self.triangles.get((h / 3) as usize);
+        t.map_or(NONE, |[a, b, c]| match h % 3 {
+            0 => b.load(),
+            1 => c.load(),
+            _ => a.load(),
+        })
     }
-    /// The first outgoing half-edge of `v` (for a boundary vertex, its boundary edge).
+    /// The first outgoing half-edge of `v` (for a boundary vertex, its boundary edge;
+    /// [`NONE`] if `v` is not a vertex).
     pub fn vertex_edge(&self, v: u32) -> u32 {
-        self.vertex_edge[v as usize].load()
+        load_at(self.vertex_edge, v)
     }
-    /// Whether `v` lies on the mesh boundary.
+    /// Whether `v` lies on the mesh boundary (false if `v` is not a vertex).
     pub fn is_boundary_vertex(&self, v: u32) -> bool {
-        self.twins[self.vertex_edge[v as usize].load() as usize] == I::NONE
+        let h = self.vertex_edge(v);
+        self.twins.get(h as usize) == Some(&I::NONE)
     }
 
     /// Calls `f` for each outgoing half-edge of `v`, counter-clockwise, starting at
-    /// [`Self::vertex_edge`]; returns the number visited.
+    /// [`Self::vertex_edge`]; returns the number visited (none if `v` is not a vertex).
     pub fn for_each_outgoing(&self, v: u32, mut f: impl FnMut(&Self, u32)) -> usize {
+        // A vertex's start, and every twin, is a half-edge or NONE (validated when built).
         let start = self.vertex_edge(v);
+        if start == NONE {
+            return 0;
+        }
         let mut h = start;
         let mut count = 0;
         loop {
@@ -958,54 +1013,67 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             return None;
         }
         let (ring, n) = self.sector_ring(v);
-        let ring = &ring[..n];
+        let mut rest = ring.get(..n).unwrap_or(&[]);
         let mut angle: Option<f64> = None;
-        let mut i = 0;
-        while i < n {
-            let j = self.sector_end(ring, i);
-            let alpha = (j - i) as f64 * theta_of_gamma(self.corner_gamma(ring[i]).to_f64());
+        while let Some((first, sector, tail)) = self.split_sector(rest) {
+            let alpha = sector.len() as f64 * theta_of_gamma(self.corner_gamma(first).to_f64());
             match angle {
                 None => angle = Some(alpha),
                 Some(a) if (a - alpha).abs() <= 1e-9 * a => {}
                 Some(_) => return None,
             }
-            i = j;
+            rest = tail;
         }
         angle
     }
 
     /// The outgoing half-edges of `v` (the first `n` of the array), counter-clockwise
     /// from a crease half-edge (from [`Self::vertex_edge`] if none): the sectors are
-    /// contiguous runs, each from a crease half-edge to the next ([`Self::sector_end`]).
+    /// contiguous runs, each from a crease half-edge to the next ([`Self::split_sector`]).
     fn sector_ring(&self, v: u32) -> ([u32; 4 * MAX_VALENCE], usize) {
         let mut ring = [NONE; 4 * MAX_VALENCE];
         let mut n = 0;
         self.for_each_outgoing(v, |_, h| {
-            if n < ring.len() {
-                ring[n] = h;
+            if let Some(slot) = ring.get_mut(n) {
+                *slot = h;
                 n += 1;
             }
         });
-        let start = (0..n).find(|&i| self.is_crease(ring[i])).unwrap_or(0);
-        ring[..n].rotate_left(start);
+        // `n` stops at the ring's length: the `min` only spares the check.
+        let live = &mut ring[..n.min(4 * MAX_VALENCE)];
+        if let Some(start) = live.iter().position(|&h| self.is_crease(h)) {
+            if let Some(run) = live.get_mut(start..) {
+                // Rotating left by `start`: the run from `start` first.
+                run.reverse();
+            }
+            if let Some(before) = live.get_mut(..start) {
+                before.reverse();
+            }
+            live.reverse();
+        }
         (ring, n)
     }
 
-    /// The end (exclusive) of the sector that starts at `ring[i]`.
-    fn sector_end(&self, ring: &[u32], i: usize) -> usize {
-        let mut j = i + 1;
-        while j < ring.len() && !self.is_crease(ring[j]) {
-            j += 1;
-        }
-        j
+    /// The first sector of `ring` (from [`Self::sector_ring`]), up to the next crease
+    /// half-edge after its first: its first half-edge, the sector, and the rest of the
+    /// ring; `None` for an empty ring.
+    fn split_sector<'r>(&self, ring: &'r [u32]) -> Option<(u32, &'r [u32], &'r [u32])> {
+        let (&first, rest) = ring.split_first()?;
+        let k = rest.iter().take_while(|&&h| !self.is_crease(h)).count();
+        let (sector, tail) = ring.split_at_checked(1 + k)?;
+        Some((first, sector, tail))
     }
 
-    fn assign_sector_gammas(&mut self, v: u32, tag: VertexTag, override_angle: Option<f64>) {
+    fn assign_sector_gammas(
+        &mut self,
+        v: u32,
+        tag: VertexTag,
+        override_angle: Option<f64>,
+    ) -> Result<(), MeshError> {
         let (ring, n) = self.sector_ring(v);
-        let mut i = 0;
-        while i < n {
-            let j = self.sector_end(&ring[..n], i);
-            let k = j - i;
+        let mut rest = ring.get(..n).unwrap_or(&[]);
+        while let Some((_, sector, tail)) = self.split_sector(rest) {
+            let k = sector.len();
             // A crease sector of three faces is the regular case: exactly Loop's 3/8. A
             // crease sector's angle parameter is pi / k; only a corner without a given
             // angle needs the one measured on the control mesh.
@@ -1016,8 +1084,8 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
                     (VertexTag::Corner, Some(a)) => a,
                     (VertexTag::Corner, None) => {
                         let mut alpha = 0.0f64;
-                        for &h in &ring[i..j] {
-                            alpha += self.corner_angle(h);
+                        for &h in sector {
+                            alpha += self.corner_angle(h)?;
                         }
                         alpha
                     }
@@ -1025,11 +1093,12 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
                 };
                 T::from_f64(gamma_of_theta(sector_theta(tag, k, alpha)))
             };
-            for &h in &ring[i..j] {
-                self.gammas[h as usize] = gamma;
+            for &h in sector {
+                set(self.gammas, h as usize, gamma);
             }
-            i = j;
+            rest = tail;
         }
+        Ok(())
     }
 
     /// The sector of `origin(h)` holding the non-crease half-edge `h`, if that vertex is a
@@ -1064,34 +1133,36 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
             crease[n] = true;
             n += 1;
         }
-        if j == usize::MAX || n < 3 {
+        // `n <= CAP` (filled only below it): the `min` only spares the checks.
+        let n = n.min(CAP);
+        let (spokes, crease) = (&spokes[..n], &crease[..n]);
+        // `j < n` (unset, usize::MAX, fails it) makes the splits below in range.
+        if j >= n || n < 3 {
             return None;
         }
+        let is = |c: &bool| *c;
         let (s, k) = if open {
-            let mut s = j;
-            while s > 0 && !crease[s] {
-                s -= 1;
-            }
-            let mut t = j;
-            while t + 1 < n && !crease[t] {
-                t += 1;
-            }
+            // Back to the last crease at or before `j` (or the first spoke), on to the
+            // first crease at or after it (or the last spoke).
+            let s = crease[..=j].iter().rposition(is).unwrap_or(0);
+            let t = crease[j..n - 1]
+                .iter()
+                .position(is)
+                .map_or(n - 1, |p| j + p);
             (s, t - s)
         } else {
-            // A closed fan: walk both ways modulo n to the bounding creases.
-            let mut s = j;
-            let mut steps = 0;
-            while !crease[s] && steps < n {
-                s = (s + n - 1) % n;
-                steps += 1;
-            }
-            if !crease[s] {
-                return None;
-            }
-            let mut k = 1;
-            while !crease[(s + k) % n] && k < n {
-                k += 1;
-            }
+            // A closed fan: both ways modulo n to the bounding creases.
+            let s = match crease[..=j].iter().rposition(is) {
+                Some(s) => s,
+                None => j + 1 + crease[j + 1..].iter().rposition(is)?,
+            };
+            // The next crease after `s`, `s` itself after a whole turn (`s < n`: the
+            // split cannot fail).
+            let (upto, after) = crease.split_at_checked(s + 1)?;
+            let k = match after.iter().position(is) {
+                Some(p) => p + 1,
+                None => n - s + upto.iter().position(is).unwrap_or(s),
+            };
             (s, k)
         };
         if !is_concave_sector(k, self.corner_gamma(h).to_f64()) {
@@ -1120,16 +1191,23 @@ impl<'a, T: Scalar, I: MeshIndex> ControlMesh<'a, T, I> {
         found
     }
 
-    /// The angle of face corner `h` on the control mesh (radians).
-    fn corner_angle(&self, h: u32) -> f64 {
-        let p = |i: u32| {
-            let q = self.positions[i as usize];
-            [q[0].to_f64(), q[1].to_f64(), q[2].to_f64()]
+    /// The angle of face corner `h` on the control mesh (radians); an error names the
+    /// face if one of its vertices has no position (stage Faces rejects that first).
+    fn corner_angle(&self, h: u32) -> Result<f64, MeshError> {
+        let p = |v: u32| {
+            let q = self
+                .positions
+                .get(v as usize)
+                .ok_or(MeshError::IndexOutOfRange {
+                    face: h / 3,
+                    index: v,
+                })?;
+            Ok([q[0].to_f64(), q[1].to_f64(), q[2].to_f64()])
         };
-        let o = p(self.origin(h));
-        let e1 = sub(p(self.target(h)), o);
-        let e2 = sub(p(self.origin(prev(h))), o);
-        libm::atan2(norm(cross(e1, e2)), dot(e1, e2))
+        let o = p(self.origin(h))?;
+        let e1 = sub(p(self.target(h))?, o);
+        let e2 = sub(p(self.origin(prev(h)))?, o);
+        Ok(libm::atan2(norm(cross(e1, e2)), dot(e1, e2)))
     }
 }
 
@@ -1254,6 +1332,7 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
             mesh: ControlMesh {
                 positions,
                 faces: faces.as_flattened(),
+                triangles: faces,
                 twins,
                 vertex_edge,
                 tags: vtags,
@@ -1316,7 +1395,7 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                 // Items that do nothing cost next to nothing.
                 let idle = match self.stage {
                     SectorGammas => !self.mesh.tag(self.cursor as u32).is_tagged(),
-                    ClassifyCrease => self.mesh.face_class[self.cursor] != FACE_IRREGULAR,
+                    ClassifyCrease => self.mesh.is_lattice_face(self.cursor),
                     _ => false,
                 };
                 if !budget.take(if idle { cost::CHEAP } else { each }) {
@@ -1356,79 +1435,98 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
         Ok(true)
     }
 
-    /// Item `i` of the current stage.
+    /// Item `i` of the current stage (`i` below the stage's item count,
+    /// [`Self::advance`]).
     fn item(&mut self, i: usize, tags: &TagOptions<'_>) -> Result<(), MeshError> {
         use BuildStage::*;
         let mesh = &mut self.mesh;
         let nv = mesh.vertex_count();
         let faces = mesh.faces;
-        let origin = |h: usize| faces[h].load();
-        let target = |h: usize| faces[next(h as u32) as usize].load();
+        // Half-edge `h`'s ends, NONE past the half-edges. Every face index is checked
+        // below `nv` (stage Faces) before it indexes anything; the lookups that follow
+        // still name the face if one is not.
+        let origin = |h: usize| faces.get(h).map_or(NONE, |x| x.load());
+        let target = |h: usize| origin(next(h as u32) as usize);
+        let out_of_range = |h: usize| MeshError::IndexOutOfRange {
+            face: (h / 3) as u32,
+            index: origin(h),
+        };
         match self.stage {
             Positions => {
-                let p = mesh.positions[i];
-                if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
-                    return Err(MeshError::NonFinite { vertex: i as u32 });
+                if let Some(p) = mesh.positions.get(i) {
+                    if !(p[0].is_finite() && p[1].is_finite() && p[2].is_finite()) {
+                        return Err(MeshError::NonFinite { vertex: i as u32 });
+                    }
                 }
             }
             Faces => {
-                let tri = [faces[3 * i], faces[3 * i + 1], faces[3 * i + 2]];
-                for x in tri {
-                    if x.load() as usize >= nv {
-                        return Err(MeshError::IndexOutOfRange {
-                            face: i as u32,
-                            index: x.load(),
-                        });
+                if let Some(&tri) = mesh.triangles.get(i) {
+                    for x in tri {
+                        if x.load() as usize >= nv {
+                            return Err(MeshError::IndexOutOfRange {
+                                face: i as u32,
+                                index: x.load(),
+                            });
+                        }
                     }
-                }
-                if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-                    return Err(MeshError::RepeatedIndex { face: i as u32 });
+                    if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                        return Err(MeshError::RepeatedIndex { face: i as u32 });
+                    }
                 }
             }
             // Face corners per vertex (counted in the vertex array): a vertex in more
             // faces than a fan can be walked around is rejected before its list is
             // searched.
-            CountReset => mesh.vertex_edge[i] = I::store(0),
+            CountReset => set(mesh.vertex_edge, i, I::store(0)),
             Count => {
-                let v = origin(i) as usize;
-                mesh.vertex_edge[v] = I::store(mesh.vertex_edge[v].load() + 1);
+                let c = mesh
+                    .vertex_edge
+                    .get_mut(origin(i) as usize)
+                    .ok_or_else(|| out_of_range(i))?;
+                *c = I::store(c.load() + 1);
             }
             CountCheck => {
-                let c = mesh.vertex_edge[i].load();
-                if c as usize > FAN_LIMIT {
-                    return Err(MeshError::UnsupportedValence {
-                        vertex: i as u32,
-                        valence: c,
-                    });
+                if let Some(c) = mesh.vertex_edge.get(i) {
+                    if c.load() as usize > FAN_LIMIT {
+                        return Err(MeshError::UnsupportedValence {
+                            vertex: i as u32,
+                            valence: c.load(),
+                        });
+                    }
                 }
             }
             // Outgoing lists: head in `vertex_edge`, links in `twins`, in half-edge order
             // (threaded from the last half-edge back).
-            HeadsReset => mesh.vertex_edge[i] = I::NONE,
+            HeadsReset => set(mesh.vertex_edge, i, I::NONE),
             Lists => {
-                let h = mesh.faces.len() - 1 - i;
-                let v = origin(h) as usize;
-                mesh.twins[h] = mesh.vertex_edge[v];
-                mesh.vertex_edge[v] = I::store(h as u32);
+                let h = faces.len().wrapping_sub(1 + i);
+                let head = mesh
+                    .vertex_edge
+                    .get_mut(origin(h) as usize)
+                    .ok_or_else(|| out_of_range(h))?;
+                set(mesh.twins, h, *head);
+                *head = I::store(h as u32);
             }
             Match => {
                 let a = i;
                 let twins = &mut *mesh.twins;
                 let vertex_edge = &mut *mesh.vertex_edge;
-                let mut h = vertex_edge[a].load();
-                vertex_edge[a] = I::NONE;
-                while h != NONE {
+                let mut h = load_at(vertex_edge, a as u32);
+                set(vertex_edge, a, I::NONE);
+                // A list's links are half-edges, its end NONE: past every slice's end, so
+                // `get` is both the end test and the bounds check.
+                while let Some(&link) = twins.get(h as usize) {
                     let hu = h as usize;
-                    let next_h = twins[hu].load();
+                    let next_h = link.load();
                     let bb = target(hu);
                     // Other unmatched half-edges `a -> b` of this vertex.
                     let mut same = 0;
                     let mut g = next_h;
-                    while g != NONE {
+                    while let Some(&after) = twins.get(g as usize) {
                         if target(g as usize) == bb {
                             same += 1;
                         }
-                        g = twins[g as usize].load();
+                        g = after.load();
                     }
                     // Unmatched half-edges `b -> a`: the first becomes the twin, unlinked.
                     // `b`'s list was consumed if `b` came first; its entries left
@@ -1440,19 +1538,18 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                     let mut g = if (bb as usize) < a {
                         NONE
                     } else {
-                        vertex_edge[bb as usize].load()
+                        load_at(vertex_edge, bb)
                     };
-                    while g != NONE {
-                        let gu = g as usize;
-                        let after = twins[gu].load();
-                        if target(gu) == a as u32 {
+                    while let Some(&after) = twins.get(g as usize) {
+                        let after = after.load();
+                        if target(g as usize) == a as u32 {
                             reverse += 1;
                             if found == NONE {
                                 found = g;
                                 if prev_g == NONE {
-                                    vertex_edge[bb as usize] = I::store(after);
+                                    set(vertex_edge, bb as usize, I::store(after));
                                 } else {
-                                    twins[prev_g as usize] = I::store(after);
+                                    set(twins, prev_g as usize, I::store(after));
                                 }
                                 g = after;
                                 continue;
@@ -1467,31 +1564,35 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                         (1, 0) => return Err(MeshError::InconsistentOrientation { a: lo, b: hi }),
                         _ => return Err(MeshError::NonManifoldEdge { a: lo, b: hi }),
                     }
-                    twins[hu] = I::store(found);
-                    if found != NONE {
-                        twins[found as usize] = I::store(h);
-                    }
+                    set(twins, hu, I::store(found));
+                    // Nothing to link when no twin was found (NONE).
+                    set(twins, found as usize, I::store(h));
                     h = next_h;
                 }
             }
             // A start half-edge per vertex: a boundary vertex starts at its outgoing
             // boundary half-edge. Face corners per vertex again (in the tag bytes, at most
             // FAN_LIMIT).
-            StartReset => mesh.tags[i] = 0,
+            StartReset => set(mesh.tags, i, 0),
             Start => {
                 let v = origin(i) as usize;
-                mesh.tags[v] += 1;
-                if mesh.vertex_edge[v] == I::NONE || mesh.twins[i] == I::NONE {
-                    mesh.vertex_edge[v] = I::store(i as u32);
+                let (Some(count), Some(start)) =
+                    (mesh.tags.get_mut(v), mesh.vertex_edge.get_mut(v))
+                else {
+                    return Err(out_of_range(i));
+                };
+                *count += 1;
+                if *start == I::NONE || load_at(mesh.twins, i as u32) == NONE {
+                    *start = I::store(i as u32);
                 }
             }
             Fans => {
                 let v = i;
-                if mesh.vertex_edge[v] == I::NONE {
+                if load_at(mesh.vertex_edge, v as u32) == NONE {
                     return Err(MeshError::UnusedVertex { vertex: v as u32 });
                 }
                 let (faces_in_fan, boundary) = mesh.fan_size(v as u32);
-                if faces_in_fan != mesh.tags[v] as usize {
+                if mesh.tags.get(v).map(|&c| usize::from(c)) != Some(faces_in_fan) {
                     return Err(MeshError::NonManifoldVertex { vertex: v as u32 });
                 }
                 let valence = faces_in_fan + usize::from(boundary);
@@ -1502,38 +1603,41 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                     });
                 }
             }
-            TagsReset => mesh.tags[i] = 0,
+            TagsReset => set(mesh.tags, i, 0),
             // Crease flags: boundary edges, then the caller's.
-            FlagsReset => mesh.flags[i] = 0,
+            FlagsReset => set(mesh.flags, i, 0),
             BoundaryCreases => {
                 if mesh.twin(i as u32) == NONE {
                     mesh.set_crease(i as u32);
                 }
             }
             CallerCreases => {
-                let [a, bb] = tags.creases[i];
-                let h = mesh
-                    .find_half_edge(a, bb)
-                    .ok_or(MeshError::NotAnEdge { a, b: bb })?;
-                mesh.set_crease(h);
-                let t = mesh.twin(h);
-                if t != NONE {
-                    mesh.set_crease(t);
+                if let Some(&[a, bb]) = tags.creases.get(i) {
+                    let h = mesh
+                        .find_half_edge(a, bb)
+                        .ok_or(MeshError::NotAnEdge { a, b: bb })?;
+                    mesh.set_crease(h);
+                    let t = mesh.twin(h);
+                    if t != NONE {
+                        mesh.set_crease(t);
+                    }
                 }
             }
             Corners => {
-                let c = tags.corners[i];
-                if c as usize >= nv {
-                    return Err(MeshError::NotAVertex { vertex: c });
+                if let Some(&c) = tags.corners.get(i) {
+                    if c as usize >= nv {
+                        return Err(MeshError::NotAVertex { vertex: c });
+                    }
                 }
             }
             Angles => {
-                let (c, ang) = tags.corner_angles[i];
-                if c as usize >= nv {
-                    return Err(MeshError::NotAVertex { vertex: c });
-                }
-                if !(ang > 0.0 && ang < 4.0 * core::f64::consts::PI) {
-                    return Err(MeshError::BadCornerAngle { vertex: c });
+                if let Some(&(c, ang)) = tags.corner_angles.get(i) {
+                    if c as usize >= nv {
+                        return Err(MeshError::NotAVertex { vertex: c });
+                    }
+                    if !(ang > 0.0 && ang < 4.0 * core::f64::consts::PI) {
+                        return Err(MeshError::BadCornerAngle { vertex: c });
+                    }
                 }
             }
             VertexTags => {
@@ -1562,14 +1666,15 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                 } else {
                     VertexTag::Smooth
                 };
-                mesh.tags[v] = tag_to_u8(tag);
+                set(mesh.tags, v, tag_to_u8(tag));
             }
             // Sector gammas per face corner.
-            GammasReset => mesh.gammas[i] = T::from_f64(REGULAR_GAMMA),
+            GammasReset => set(mesh.gammas, i, T::from_f64(REGULAR_GAMMA)),
             AnglesAtCorners => {
-                let (c, _) = tags.corner_angles[i];
-                if mesh.tag(c) != VertexTag::Corner {
-                    return Err(MeshError::AngleNotAtCorner { vertex: c });
+                if let Some(&(c, _)) = tags.corner_angles.get(i) {
+                    if mesh.tag(c) != VertexTag::Corner {
+                        return Err(MeshError::AngleNotAtCorner { vertex: c });
+                    }
                 }
             }
             SectorGammas => {
@@ -1581,22 +1686,28 @@ impl<'a, T: Scalar, I: MeshIndex> MeshBuild<'a, T, I> {
                         .iter()
                         .find(|(c, _)| *c == v)
                         .map(|(_, a)| *a);
-                    mesh.assign_sector_gammas(v, tag, override_angle);
+                    mesh.assign_sector_gammas(v, tag, override_angle)?;
                 }
             }
             ClassifyRegular => {
-                if !mesh.classify_regular(i) {
-                    mesh.face_class[i] = FACE_IRREGULAR;
-                }
+                mesh.classify_regular(i);
             }
             ClassifyCrease => {
-                if mesh.face_class[i] == FACE_IRREGULAR {
+                if !mesh.is_lattice_face(i) {
                     mesh.classify_crease(i);
                 }
             }
             Done => {}
         }
         Ok(())
+    }
+}
+
+/// Sets `s[i]` (an `i` past the end, as [`NONE`] is, sets nothing).
+#[inline]
+fn set<X>(s: &mut [X], i: usize, x: X) {
+    if let Some(y) = s.get_mut(i) {
+        *y = x;
     }
 }
 
