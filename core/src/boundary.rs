@@ -71,11 +71,17 @@
 //!
 //! ## The annulus
 //!
-//! Two loops of `n` points each, joined by `rings` interior rings of `n` points placed
+//! Two loops of `n` points each are joined by `rings` interior rings of `n` points placed
 //! linearly between corresponding points, and `rings + 1` regular strips: quads
 //! `(i, i+1)` between consecutive rings, each split by the diagonal from ring `k`, point
 //! `i + 1` to ring `k + 1`, point `i`. Every interior vertex has valence 6, every boundary
 //! vertex three faces.
+//!
+//! Loops of different counts are joined by strips that grow: a strip adds a point at each
+//! of its seams, where one inner point is the apex of two outer edges. When the strips
+//! share the difference evenly, the seams run straight from loop to loop and the mesh is
+//! a triangle lattice on a cone, every interior vertex regular; otherwise one strip beside
+//! the smaller loop grows by the whole difference ([`AnnulusPlan`]).
 
 use crate::buffer::Buffer;
 use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
@@ -111,7 +117,8 @@ pub enum BoundaryError {
     /// The loop encloses no area: its vector area is zero (collinear points, or lobes
     /// of opposite sense that cancel, as in a figure eight).
     ZeroArea,
-    /// The two loops of an annulus have different numbers of points.
+    /// [`disk_sectors`]: the loop's point count is not a multiple of the sector count with
+    /// at least two intervals a sector.
     CountMismatch,
     /// A caller buffer is too short: `positions` is checked first, then `faces`. (A mesh
     /// with more vertices than `u32` indices address is reported as [`Buffer::Positions`]
@@ -153,7 +160,10 @@ impl core::fmt::Display for BoundaryError {
                 "the boundary loop encloses no area (collinear points, or lobes that cancel)"
             ),
             BoundaryError::CountMismatch => {
-                write!(f, "the two loops of an annulus must have the same number of points")
+                write!(
+                    f,
+                    "the loop's points do not divide into the sectors (at least two intervals each)"
+                )
             }
             BoundaryError::Capacity {
                 buffer,
@@ -309,16 +319,115 @@ pub fn conjugate_row_shift(rise: f64) -> f64 {
     0.5 * (1.0 + libm::sqrt(1.0 + 4.0 * rise * rise))
 }
 
-/// `(vertices, faces)` of the mesh [`annulus`] builds for two loops of `n` points and
-/// `rings` interior rings: `(n (rings + 2), 2 n (rings + 1))` (zero for `n < 3`).
-pub const fn annulus_size(n: usize, rings: usize) -> (usize, usize) {
-    if n < 3 {
+/// A strip of an unequal annulus grows by at most this many points (its seams) when the
+/// growth is spread over every strip ([`AnnulusPlan::Seams`]); past it the strips would
+/// be squeezed along the loops, and [`AnnulusPlan::Transition`] is used instead.
+pub const ANNULUS_MAX_SEAMS: usize = 12;
+
+/// How [`annulus`] joins loops of `first` and `second` points by `rings` interior rings
+/// (`rings + 1` strips); [`annulus_plan`] decides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AnnulusPlan {
+    /// Equal counts: regular strips, rows turned to be conjugate. Every interior vertex
+    /// has valence 6, every boundary vertex three faces.
+    Regular,
+    /// The difference `d` spread over the strips, `seams = d / (rings + 1)` new points in
+    /// each: a lattice on a cone, seams running straight from loop to loop. Every
+    /// interior vertex has valence 6; a seam's end on the smaller loop has four faces
+    /// (valence 5), on the larger two (valence 3).
+    Seams {
+        /// Points each strip adds.
+        seams: usize,
+    },
+    /// The strip beside the smaller loop grows by the whole difference, to a ring of the
+    /// larger count; regular strips (turned, as [`AnnulusPlan::Regular`]) join that ring to
+    /// the larger loop. The `d` seam ends on the first ring are interior vertices of
+    /// valence 5; on the smaller loop they have four faces.
+    Transition,
+}
+
+/// Which [`AnnulusPlan`] [`annulus`] uses: `Regular` for equal counts; `Seams` when
+/// `rings + 1` divides the difference `d` and each strip grows by at most
+/// [`ANNULUS_MAX_SEAMS`] (or there is one strip); otherwise `Transition`.
+/// [`annulus_rings`] picks a ring count for which `Seams` applies.
+pub const fn annulus_plan(first: usize, second: usize, rings: usize) -> AnnulusPlan {
+    let d = first.abs_diff(second);
+    let strips = rings.saturating_add(1);
+    if d == 0 {
+        AnnulusPlan::Regular
+    } else if d.is_multiple_of(strips) && (d / strips <= ANNULUS_MAX_SEAMS || rings == 0) {
+        AnnulusPlan::Seams { seams: d / strips }
+    } else {
+        AnnulusPlan::Transition
+    }
+}
+
+/// A ring count near `target` for loops of `first` and `second` points whose
+/// [`annulus_plan`] has no irregular interior vertex: `target` itself for equal counts;
+/// otherwise the ring count whose strip count divides the difference, with at most
+/// [`ANNULUS_MAX_SEAMS`] seams a strip, nearest to `target + 1` strips by ratio, if one is
+/// within a factor of 1.5 (`target` otherwise, a [`AnnulusPlan::Transition`]).
+pub fn annulus_rings(first: usize, second: usize, target: usize) -> usize {
+    let d = first.abs_diff(second);
+    if d == 0 {
+        return target;
+    }
+    let want = (target + 1) as f64;
+    let mut best: Option<(f64, usize)> = None;
+    for strips in 1..=d {
+        if !d.is_multiple_of(strips) || d / strips > ANNULUS_MAX_SEAMS {
+            continue;
+        }
+        let off = libm::fabs(libm::log(strips as f64 / want));
+        if off <= libm::log(1.5) && best.is_none_or(|(b, _)| off < b) {
+            best = Some((off, strips));
+        }
+    }
+    match best {
+        Some((_, strips)) => strips - 1,
+        None => target,
+    }
+}
+
+/// `(vertices, faces)` of the mesh [`annulus`] builds for loops of `first` and `second`
+/// points and `rings` interior rings (zero if a loop has fewer than 3 points): with
+/// `n_s <= n_l` the two counts and `S = rings + 1` strips,
+///
+/// * equal counts: `(n (rings + 2), 2 n (rings + 1))`;
+/// * [`AnnulusPlan::Seams`] (`q` seams): rings of `n_s + q k` points, `k = 0..=S`;
+/// * [`AnnulusPlan::Transition`]: `n_s + n_l (rings + 1)` vertices, `n_s + n_l (2 rings + 1)`
+///   faces.
+pub const fn annulus_size(first: usize, second: usize, rings: usize) -> (usize, usize) {
+    if first < 3 || second < 3 {
         return (0, 0);
     }
-    (
-        n.saturating_mul(rings.saturating_add(2)),
-        n.saturating_mul(2).saturating_mul(rings.saturating_add(1)),
-    )
+    let ns = if first < second { first } else { second };
+    let nl = if first < second { second } else { first };
+    let strips = rings.saturating_add(1);
+    match annulus_plan(first, second, rings) {
+        AnnulusPlan::Regular => (
+            ns.saturating_mul(rings.saturating_add(2)),
+            ns.saturating_mul(2).saturating_mul(strips),
+        ),
+        AnnulusPlan::Seams { seams } => {
+            let mut v = 0usize;
+            let mut f = 0usize;
+            let mut k = 0;
+            while k <= strips {
+                let c = ns.saturating_add(seams.saturating_mul(k));
+                v = v.saturating_add(c);
+                if k < strips {
+                    f = f.saturating_add(c.saturating_mul(2)).saturating_add(seams);
+                }
+                k += 1;
+            }
+            (v, f)
+        }
+        AnnulusPlan::Transition => (
+            ns.saturating_add(nl.saturating_mul(strips)),
+            ns.saturating_add(nl.saturating_mul(rings.saturating_mul(2).saturating_add(1))),
+        ),
+    }
 }
 
 fn check_capacity(
@@ -696,30 +805,41 @@ impl RowTurns {
     }
 }
 
-/// Builds an annulus spanning two closed loops of the same number `n` of points into
-/// `positions` and `faces`, which must hold at least [`annulus_size`]`(n, rings)`
-/// elements.
+/// Builds an annulus spanning two closed loops into `positions` and `faces`, which must
+/// hold at least [`annulus_size`]`(first, second, rings)` elements.
 ///
-/// Vertices `0..n` are `outer_or_first`, the last `n` are `second`, both in the given
-/// order; between them `rings` rings of `n` points interpolate linearly between
-/// corresponding points (`rings = 0` joins the loops by one strip), spaced by the cosine
-/// rule (finer next to the loops) and turned along the loops so that the lattice edges
-/// leaving every ring are conjugate directions of a minimal surface of revolution (see
+/// Vertices `0..n_1` are `outer_or_first`, the last `n_2` are `second`, both in the given
+/// order; `rings` interior rings lie between them (`rings = 0` joins the loops by one
+/// strip), spaced by the cosine rule (finer next to the loops). Both loops run the same
+/// way round and start at about the same place: point 0 of each, and points at the same
+/// fraction of their count, are joined. Face normals follow `(first loop's direction) x
+/// (toward the second loop)`: for coaxial loops both counter-clockwise seen from `+z`,
+/// the first below (a catenoid), normals point away from the axis; for concentric loops
+/// in a plane, both counter-clockwise, the outer one first, normals point to `+z`.
+///
+/// **Equal counts** ([`AnnulusPlan::Regular`]): each ring interpolates linearly between
+/// corresponding points, turned along the loops so that the lattice edges leaving every
+/// ring are conjugate directions of a minimal surface of revolution (see
 /// [`conjugate_row_shift`]; the last strip joins the second loop shifted by the whole
 /// number of points the turns add up to). That removes most of the boundary layer the
 /// crease rules leave: two coaxial rings of 64 points at distance 1 (a catenoid) come
 /// within 1.2e-5 of the exact surface at level 0 and 1.9e-6 at level 1, against 3.3e-5
-/// and 7.6e-5 with rows that are not turned. Both loops run the
-/// same way round: face normals follow `(first loop's direction) x (toward the second
-/// loop)`. For coaxial loops both counter-clockwise seen from `+z`, the first below (a
-/// catenoid), normals point away from the axis; for concentric loops in a plane, both
-/// counter-clockwise, the outer one first, normals point to `+z`.
+/// and 7.6e-5 with rows that are not turned.
 ///
-/// Errors: [`BoundaryError::TooFewPoints`], [`BoundaryError::CountMismatch`],
-/// [`BoundaryError::Capacity`], [`BoundaryError::NonFinite`],
-/// [`BoundaryError::Degenerate`] (points numbered as mesh vertices), and
-/// [`BoundaryError::Folded`] for a zero-area triangle (e.g. corresponding points that
-/// coincide).
+/// **Unequal counts**, `n_s < n_l` points, difference `d`: see [`annulus_plan`].
+/// [`AnnulusPlan::Seams`] grows every strip by `q = d / (rings + 1)` points along `q`
+/// seams that run from loop to loop, each strip a row of lattice trapezoids, so no
+/// interior vertex is irregular; the seams start at the smaller loop's points nearest
+/// `s n_s / q` and the rings' points are spaced evenly between them, at fractions of the
+/// loops interpolated from one loop's spacing to the other's. [`AnnulusPlan::Transition`]
+/// puts all `d` seams in the strip beside the smaller loop and joins the ring it ends on to
+/// the larger loop as equal counts are joined (turned rows). Rows are not turned where
+/// they have seams.
+///
+/// Errors: [`BoundaryError::TooFewPoints`], [`BoundaryError::Capacity`],
+/// [`BoundaryError::NonFinite`], [`BoundaryError::Degenerate`] (points numbered as mesh
+/// vertices), and [`BoundaryError::Folded`] for a zero-area triangle (e.g. corresponding
+/// points that coincide).
 pub fn annulus<T: Scalar>(
     outer_or_first: &[Vec3<T>],
     second: &[Vec3<T>],
@@ -727,50 +847,335 @@ pub fn annulus<T: Scalar>(
     positions: &mut [Vec3<T>],
     faces: &mut [[u32; 3]],
 ) -> Result<Built, BoundaryError> {
-    let n = outer_or_first.len();
-    if n < 3 || second.len() < 3 {
+    let (n1, n2) = (outer_or_first.len(), second.len());
+    if n1 < 3 || n2 < 3 {
         return Err(BoundaryError::TooFewPoints);
     }
-    if second.len() != n {
-        return Err(BoundaryError::CountMismatch);
-    }
-    let (vertices, face_count) = annulus_size(n, rings);
+    let (vertices, face_count) = annulus_size(n1, n2, rings);
     check_capacity(vertices, face_count, positions.len(), faces.len())?;
     check_loop(outer_or_first, 0)?;
-    check_loop(second, vertices - n)?;
-    let levels = rings + 1;
-    let turns = RowTurns::new(outer_or_first, second, levels);
-    let total = turns.total;
-    let mut turn = 0.0;
-    for k in 0..=levels {
-        if k > 0 {
-            turn += turns.corrected(k - 1);
+    check_loop(second, vertices - n2)?;
+    let nf = match annulus_plan(n1, n2, rings) {
+        AnnulusPlan::Regular => {
+            let n = n1;
+            positions[..n].copy_from_slice(outer_or_first);
+            let total = equal_rows(
+                outer_or_first,
+                second,
+                rings,
+                &mut positions[n..(rings + 1) * n],
+            );
+            positions[(rings + 1) * n..vertices].copy_from_slice(second);
+            let mut nf = 0;
+            equal_strips(faces, &mut nf, 0, n, rings + 1, total);
+            nf
         }
-        let row = &mut positions[k * n..(k + 1) * n];
-        if k == 0 {
-            row.copy_from_slice(outer_or_first);
-        } else if k == levels {
-            row.copy_from_slice(second);
-        } else {
-            let t = T::from_f64(ring_parameter(k, levels));
-            for (j, p) in row.iter_mut().enumerate() {
-                let a = along(outer_or_first, j as f64 + turn);
-                let b = along(second, j as f64 + turn);
-                *p = add(a, scale(t, sub(b, a)));
-            }
+        AnnulusPlan::Seams { seams } => {
+            seam_annulus(outer_or_first, second, rings + 1, seams, positions, faces)
         }
-    }
-    let mut nf = 0;
-    for k in 0..levels {
-        let shift = if k + 1 == levels { total % n } else { 0 };
-        strip(faces, &mut nf, k * n, n, (k + 1) * n, n, false, shift);
-    }
+        AnnulusPlan::Transition => {
+            transition_annulus(outer_or_first, second, rings, positions, faces)
+        }
+    };
     check_faces(&positions[..vertices], &faces[..nf], None)?;
     Ok(Built {
         vertices,
         faces: nf,
-        boundary: 2 * n,
+        boundary: n1 + n2,
     })
+}
+
+/// The interior rings (`rings` of `n` points, into `rows`) of an annulus of equal counts,
+/// turned to be conjugate; returns the whole number of points the turns add up to.
+fn equal_rows<T: Scalar>(
+    first: &[Vec3<T>],
+    second: &[Vec3<T>],
+    rings: usize,
+    rows: &mut [Vec3<T>],
+) -> usize {
+    let n = first.len();
+    let levels = rings + 1;
+    let turns = RowTurns::new(first, second, levels);
+    let mut turn = 0.0;
+    for k in 1..levels {
+        turn += turns.corrected(k - 1);
+        let row = &mut rows[(k - 1) * n..k * n];
+        let t = T::from_f64(ring_parameter(k, levels));
+        for (j, p) in row.iter_mut().enumerate() {
+            let a = along(first, j as f64 + turn);
+            let b = along(second, j as f64 + turn);
+            *p = add(a, scale(t, sub(b, a)));
+        }
+    }
+    turns.total
+}
+
+/// The `levels` regular strips of an annulus of equal counts `n` whose rows start at
+/// vertex `base`, the last joined with the rows' `total` turn.
+fn equal_strips(
+    faces: &mut [[u32; 3]],
+    nf: &mut usize,
+    base: usize,
+    n: usize,
+    levels: usize,
+    total: usize,
+) {
+    for k in 0..levels {
+        let shift = if k + 1 == levels { total % n } else { 0 };
+        strip(
+            faces,
+            nf,
+            base + k * n,
+            n,
+            base + (k + 1) * n,
+            n,
+            false,
+            shift,
+        );
+    }
+}
+
+/// Appends a growing strip: an inner ring of `a` points at vertex `inner` to an outer ring
+/// of `a + seams` at `outer`. Inner point `i` is the apex of one outer edge, and of one
+/// more for every seam at it (`seam_at(s)`: the inner point of seam `s`, non-decreasing
+/// in `s`); between the two, the outer ring has a point on only two faces of the strip.
+/// Each inner edge's apex is the outer point after its start's outer edges. `flip`
+/// reverses every face (the outer ring is on the first loop's side).
+#[allow(clippy::too_many_arguments)]
+fn growing_strip(
+    faces: &mut [[u32; 3]],
+    nf: &mut usize,
+    inner: usize,
+    a: usize,
+    outer: usize,
+    seams: usize,
+    seam_at: impl Fn(usize) -> usize,
+    flip: bool,
+) {
+    let b = a + seams;
+    let i_ = |i: usize| (inner + i % a) as u32;
+    let o_ = |o: usize| (outer + o % b) as u32;
+    let mut emit = |f: [u32; 3]| {
+        faces[*nf] = if flip { [f[0], f[2], f[1]] } else { f };
+        *nf += 1;
+    };
+    let mut o = 0;
+    let mut s = 0;
+    for i in 0..a {
+        emit([o_(o), i_(i), o_(o + 1)]);
+        o += 1;
+        while s < seams && seam_at(s) == i {
+            emit([o_(o), i_(i), o_(o + 1)]);
+            o += 1;
+            s += 1;
+        }
+        emit([i_(i), i_(i + 1), o_(o)]);
+    }
+}
+
+/// The smaller loop's point where seam `s` of `seams` starts (nearest `s n / seams`).
+fn seam_start(s: usize, n: usize, seams: usize) -> usize {
+    (2 * s * n + seams) / (2 * seams)
+}
+
+/// Ring `k` of an annulus's rows, numbered from the smaller loop, as a vertex range of
+/// the mesh: rows are stored from the first loop to the second.
+struct Rows {
+    /// Points of row `k` from the smaller loop, `count(k)`.
+    small: usize,
+    growth: usize,
+    /// The first row's growth (a transition) instead of `growth` per row.
+    transition: bool,
+    large: usize,
+    strips: usize,
+    /// The smaller loop is the second.
+    reversed: bool,
+}
+
+impl Rows {
+    fn count(&self, k: usize) -> usize {
+        if self.transition {
+            if k == 0 {
+                self.small
+            } else {
+                self.large
+            }
+        } else {
+            self.small + self.growth * k
+        }
+    }
+
+    /// First vertex of row `k` (from the smaller loop).
+    fn base(&self, k: usize) -> usize {
+        let r = if self.reversed { self.strips - k } else { k };
+        // Rows 0..r in storage order.
+        (0..r)
+            .map(|q| self.count(if self.reversed { self.strips - q } else { q }))
+            .sum()
+    }
+}
+
+/// The smaller loop, the larger, and whether the smaller is the second.
+fn by_size<'a, T>(
+    first: &'a [Vec3<T>],
+    second: &'a [Vec3<T>],
+) -> (&'a [Vec3<T>], &'a [Vec3<T>], bool) {
+    if second.len() < first.len() {
+        (second, first, true)
+    } else {
+        (first, second, false)
+    }
+}
+
+/// [`AnnulusPlan::Seams`]: `strips` strips each growing by `seams`; returns the faces.
+fn seam_annulus<T: Scalar>(
+    first: &[Vec3<T>],
+    second: &[Vec3<T>],
+    strips: usize,
+    seams: usize,
+    positions: &mut [Vec3<T>],
+    faces: &mut [[u32; 3]],
+) -> usize {
+    let (small, large, reversed) = by_size(first, second);
+    let (ns, nl) = (small.len(), large.len());
+    let rows = Rows {
+        small: ns,
+        growth: seams,
+        transition: false,
+        large: nl,
+        strips,
+        reversed,
+    };
+    // Seam `s` meets row `k` at its point `start + (s + 1) k`.
+    let seam_point = |s: usize, k: usize| seam_start(s, ns, seams) + (s + 1) * k;
+    for k in 0..=strips {
+        let base = rows.base(k);
+        let c = rows.count(k);
+        if k == 0 {
+            positions[base..base + c].copy_from_slice(small);
+            continue;
+        }
+        if k == strips {
+            positions[base..base + c].copy_from_slice(large);
+            continue;
+        }
+        let tau = ring_parameter(k, strips);
+        // Seam `s` at the fraction of the loops interpolated between its two ends.
+        let angle = |s: usize| -> f64 {
+            let a0 = seam_start(s, ns, seams) as f64 / ns as f64;
+            let a1 = seam_point(s, strips) as f64 / nl as f64;
+            a0 + (a1 - a0) * tau
+        };
+        let t = T::from_f64(tau);
+        let mut s = 0;
+        for x in 0..c {
+            // The seam before x (the last one, turned back a whole turn, before seam 0).
+            while s < seams && seam_point(s, k) <= x {
+                s += 1;
+            }
+            let (x0, a0, x1, a1) = if s == 0 {
+                let l = seams - 1;
+                (
+                    seam_point(l, k) as f64 - c as f64,
+                    angle(l) - 1.0,
+                    seam_point(0, k) as f64,
+                    angle(0),
+                )
+            } else if s == seams {
+                (
+                    seam_point(s - 1, k) as f64,
+                    angle(s - 1),
+                    (seam_point(0, k) + c) as f64,
+                    angle(0) + 1.0,
+                )
+            } else {
+                (
+                    seam_point(s - 1, k) as f64,
+                    angle(s - 1),
+                    seam_point(s, k) as f64,
+                    angle(s),
+                )
+            };
+            let phi = a0 + (a1 - a0) * (x as f64 - x0) / (x1 - x0);
+            let phi = phi - libm::floor(phi);
+            let p = along(small, phi * ns as f64);
+            let q = along(large, phi * nl as f64);
+            positions[base + x] = add(p, scale(t, sub(q, p)));
+        }
+    }
+    let mut nf = 0;
+    for k in 0..strips {
+        growing_strip(
+            faces,
+            &mut nf,
+            rows.base(k),
+            rows.count(k),
+            rows.base(k + 1),
+            seams,
+            |s| seam_point(s, k),
+            reversed,
+        );
+    }
+    nf
+}
+
+/// [`AnnulusPlan::Transition`]: a strip growing by the whole difference beside the smaller
+/// loop, then `rings` regular strips; returns the faces.
+fn transition_annulus<T: Scalar>(
+    first: &[Vec3<T>],
+    second: &[Vec3<T>],
+    rings: usize,
+    positions: &mut [Vec3<T>],
+    faces: &mut [[u32; 3]],
+) -> usize {
+    let (small, large, reversed) = by_size(first, second);
+    let (ns, nl) = (small.len(), large.len());
+    let d = nl - ns;
+    let strips = rings + 1;
+    let rows = Rows {
+        small: ns,
+        growth: d,
+        transition: true,
+        large: nl,
+        strips,
+        reversed,
+    };
+    // Ring 1 (from the smaller loop), point x at the larger loop's fraction x / n_l.
+    let (b0, b1) = (rows.base(0), rows.base(1));
+    positions[b0..b0 + ns].copy_from_slice(small);
+    let t = T::from_f64(ring_parameter(1, strips));
+    for x in 0..nl {
+        let phi = x as f64 / nl as f64;
+        let p = along(small, phi * ns as f64);
+        let q = along(large, x as f64);
+        positions[b1 + x] = add(p, scale(t, sub(q, p)));
+    }
+    // Rings 2.. and the larger loop: an annulus of equal counts from ring 1.
+    let mut nf = 0;
+    if reversed {
+        // Storage: the larger loop, rings strips-1 .. 2, ring 1, the smaller loop.
+        let (head, tail) = positions.split_at_mut(b1);
+        head[..nl].copy_from_slice(large);
+        let total = equal_rows(large, &tail[..nl], rings - 1, &mut head[nl..]);
+        equal_strips(faces, &mut nf, 0, nl, rings, total);
+    } else {
+        let (head, tail) = positions.split_at_mut(b1 + nl);
+        let ring1 = &head[b1..];
+        let total = equal_rows(ring1, large, rings - 1, &mut tail[..(rings - 1) * nl]);
+        tail[(rings - 1) * nl..rings * nl].copy_from_slice(large);
+        equal_strips(faces, &mut nf, b1, nl, rings, total);
+    }
+    growing_strip(
+        faces,
+        &mut nf,
+        b0,
+        ns,
+        b1,
+        d,
+        |s| seam_start(s, ns, d),
+        reversed,
+    );
+    nf
 }
 
 #[cfg(test)]
@@ -858,6 +1263,10 @@ mod tests {
     #[derive(Debug, Default)]
     struct Stats {
         valence: [usize; 17],
+        /// Faces per boundary vertex.
+        boundary_faces: [usize; 17],
+        /// Evaluated points (not singular) whose limit normal faces the `z` axis.
+        facing_axis: usize,
         min_angle_deg: f64,
         irregular: usize,
     }
@@ -872,6 +1281,19 @@ mod tests {
         lo: usize,
         hi: usize,
         normal: Option<Vec3<f64>>,
+    ) -> Stats {
+        check_with(pos, faces, boundary, lo, hi, normal, &[3])
+    }
+
+    /// [`check`] with the faces a boundary vertex may have.
+    fn check_with<T: Scalar>(
+        pos: &mut [Vec3<T>],
+        faces: &[[u32; 3]],
+        boundary: &[usize],
+        lo: usize,
+        hi: usize,
+        normal: Option<Vec3<f64>>,
+        boundary_faces: &[usize],
     ) -> Stats {
         let mut st = Stats::default();
         let to64 = |p: Vec3<T>| [p[0].to_f64(), p[1].to_f64(), p[2].to_f64()];
@@ -902,7 +1324,11 @@ mod tests {
             if boundary.contains(&(v as usize)) {
                 assert!(mesh.is_boundary_vertex(v), "vertex {v}");
                 assert_eq!(mesh.tag(v), VertexTag::Crease, "vertex {v}");
-                assert_eq!(count, 3, "boundary vertex {v} has {count} faces");
+                assert!(
+                    boundary_faces.contains(&count),
+                    "boundary vertex {v} has {count} faces"
+                );
+                st.boundary_faces[count] += 1;
             } else {
                 assert!(!mesh.is_boundary_vertex(v), "vertex {v}");
                 assert_eq!(mesh.tag(v), VertexTag::Smooth, "vertex {v}");
@@ -934,6 +1360,10 @@ mod tests {
                 if let (Some(nrm), false) = (normal, lp.singular) {
                     let d = dot(to64(lp.normal()), nrm);
                     assert!(d > 0.0, "face {f}: limit normal against the loop's normal");
+                }
+                let radial = [lp.position[0].to_f64(), lp.position[1].to_f64(), 0.0];
+                if !lp.singular && dot(to64(lp.normal()), radial) <= 0.0 {
+                    st.facing_axis += 1;
                 }
             }
         }
@@ -1293,48 +1723,10 @@ mod tests {
     fn annulus_catenoid_is_regular_and_outward() {
         for (n, rings) in [(3, 0), (4, 1), (12, 3), (32, 8), (64, 5)] {
             let (a, b) = catenoid_loops(n, 0.4);
-            let (nv, nf) = annulus_size(n, rings);
+            let (nv, nf) = annulus_size(n, n, rings);
             assert_eq!((nv, nf), (n * (rings + 2), 2 * n * (rings + 1)));
-            let mut pos = vec![[0.0; 3]; nv];
-            let mut faces = vec![[0u32; 3]; nf];
-            let built = annulus(&a, &b, rings, &mut pos, &mut faces).unwrap();
-            assert_eq!(
-                built,
-                Built {
-                    vertices: nv,
-                    faces: nf,
-                    boundary: 2 * n
-                }
-            );
-            assert_eq!(&pos[..n], &a[..]);
-            assert_eq!(&pos[nv - n..], &b[..]);
-            for tri in &faces {
-                let p: Vec<Vec3<f64>> = tri.iter().map(|&i| pos[i as usize]).collect();
-                let nrm = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-                let mid = scale(1.0 / 3.0, add(add(p[0], p[1]), p[2]));
-                assert!(dot(nrm, [mid[0], mid[1], 0.0]) > 0.0, "face {tri:?} inward");
-            }
-            let boundary: Vec<usize> = (0..n).chain(nv - n..nv).collect();
-            check(&mut pos, &faces, &boundary, 6, 6, None);
-            // Limit normals point outward too.
-            let layout = MeshLayout::new(nv, nf);
-            let mut words = vec![0u32; layout.words()];
-            let mut bytes = vec![0u8; layout.bytes()];
-            let mut scalars = vec![0.0f64; layout.scalars()];
-            let mesh = ControlMesh::new(
-                &mut pos,
-                &faces,
-                &mut words,
-                &mut bytes,
-                &mut scalars,
-                &TagOptions::default(),
-            )
-            .unwrap();
-            for f in 0..nf {
-                let lp = crate::evaluate(&mesh, f, 0.25, 0.25).unwrap();
-                let radial = [lp.position[0], lp.position[1], 0.0];
-                assert!(dot(lp.normal(), radial) > 0.0, "n = {n}, face {f}");
-            }
+            let st = check_annulus(&a, &b, rings, 6, &[3]);
+            assert_eq!(st.boundary_faces[3], 2 * n, "n = {n}: {st:?}");
         }
     }
 
@@ -1345,7 +1737,7 @@ mod tests {
     fn annulus_rows_are_conjugate_at_both_loops() {
         for (n, rings) in [(64, 11), (32, 5), (48, 2)] {
             let (a, b) = catenoid_loops(n, 0.5);
-            let (nv, nf) = annulus_size(n, rings);
+            let (nv, nf) = annulus_size(n, n, rings);
             let mut pos = vec![[0.0; 3]; nv];
             let mut faces = vec![[0u32; 3]; nf];
             annulus(&a, &b, rings, &mut pos, &mut faces).unwrap();
@@ -1387,11 +1779,155 @@ mod tests {
         }
     }
 
+    /// Coaxial circles of `n1` and `n2` points, radii 1 and `r2`, at heights `-h`, `h`.
+    fn rings_of(n1: usize, n2: usize, r2: f64, h: f64) -> (Vec<Vec3<f64>>, Vec<Vec3<f64>>) {
+        let a = circle(n1).iter().map(|p| [p[0], p[1], -h]).collect();
+        let b = circle(n2)
+            .iter()
+            .map(|p| [r2 * p[0], r2 * p[1], h])
+            .collect();
+        (a, b)
+    }
+
+    /// Builds an annulus of coaxial loops `a` (lower) and `b`, checks its size, boundary,
+    /// Euler characteristic, valences (interior at least `lo`, boundary faces in
+    /// `boundary_faces`) and orientation: every face of the control net and every limit
+    /// normal faces away from the axis. Returns the statistics.
+    fn check_annulus(
+        a: &[Vec3<f64>],
+        b: &[Vec3<f64>],
+        rings: usize,
+        lo: usize,
+        boundary_faces: &[usize],
+    ) -> Stats {
+        let (n1, n2) = (a.len(), b.len());
+        let (nv, nf) = annulus_size(n1, n2, rings);
+        let mut pos = vec![[0.0; 3]; nv];
+        let mut faces = vec![[0u32; 3]; nf];
+        let built = annulus(a, b, rings, &mut pos, &mut faces).unwrap();
+        let what = std::format!("{n1}, {n2}, rings {rings}");
+        assert_eq!(
+            built,
+            Built {
+                vertices: nv,
+                faces: nf,
+                boundary: n1 + n2
+            },
+            "{what}"
+        );
+        assert_eq!(&pos[..n1], a);
+        assert_eq!(&pos[nv - n2..], b);
+        // Euler: an annulus has V - E + F = 0, and E = (3 F + boundary edges) / 2.
+        assert_eq!(nv + nf, (3 * nf + n1 + n2) / 2, "{what}: Euler");
+        for tri in &faces {
+            let p: Vec<Vec3<f64>> = tri.iter().map(|&i| pos[i as usize]).collect();
+            let nrm = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            let mid = scale(1.0 / 3.0, add(add(p[0], p[1]), p[2]));
+            assert!(
+                dot(nrm, [mid[0], mid[1], 0.0]) > 0.0,
+                "{what}: face {tri:?} inward"
+            );
+        }
+        let boundary: Vec<usize> = (0..n1).chain(nv - n2..nv).collect();
+        let st = check_with(&mut pos, &faces, &boundary, lo, 6, None, boundary_faces);
+        assert_eq!(st.facing_axis, 0, "{what}: {st:?}");
+        st
+    }
+
+    /// [`check_annulus`] on rings of `n1` points (radius 1) and `n2` (radius `r2`).
+    fn check_unequal(n1: usize, n2: usize, r2: f64, rings: usize) -> Stats {
+        let (a, b) = rings_of(n1, n2, r2, 0.4);
+        check_annulus(&a, &b, rings, 5, &[2, 3, 4, 5, 6])
+    }
+
+    /// Unequal loops whose difference the strips share: a lattice on a cone, every
+    /// interior vertex regular; the seams end on two-face vertices of the larger loop and
+    /// four-face vertices of the smaller, one of each per point a strip adds.
+    #[test]
+    fn unequal_annulus_with_seams_is_regular_inside() {
+        for (n1, n2, r2, rings) in [
+            (48usize, 32usize, 0.6, 3usize),
+            (32, 48, 1.5, 3),
+            (64, 16, 0.3, 5),
+            (16, 64, 3.0, 5),
+            (33, 32, 0.95, 0),
+            (40, 16, 0.4, 1),
+        ] {
+            let d = n1.abs_diff(n2);
+            let q = d / (rings + 1);
+            assert_eq!(annulus_plan(n1, n2, rings), AnnulusPlan::Seams { seams: q });
+            let st = check_unequal(n1, n2, r2, rings);
+            assert_eq!(st.irregular, 0, "{n1}, {n2}, rings {rings}: {st:?}");
+            if q <= n1.min(n2) {
+                assert_eq!(st.boundary_faces[2], q, "{n1}, {n2}: {st:?}");
+                assert_eq!(st.boundary_faces[4], q, "{n1}, {n2}: {st:?}");
+            }
+            // (The equal annulus of one strip between these rings: 11.9 degrees.)
+            assert!(st.min_angle_deg > 10.0, "{n1}, {n2}, rings {rings}: {st:?}");
+        }
+    }
+
+    /// A difference the strips cannot share: one growing strip beside the smaller loop,
+    /// its `d` seam ends on the first ring the only irregular vertices (valence 5).
+    #[test]
+    fn unequal_annulus_transition_has_d_valence_5_vertices() {
+        for (n1, n2, rings) in [(33usize, 32usize, 4usize), (32, 35, 5), (40, 24, 2)] {
+            assert_eq!(annulus_plan(n1, n2, rings), AnnulusPlan::Transition);
+            let st = check_unequal(n1, n2, n2 as f64 / n1 as f64, rings);
+            let d = n1.abs_diff(n2);
+            assert_eq!(st.valence[5], d, "{n1}, {n2}, rings {rings}: {st:?}");
+            assert_eq!(st.irregular, d, "{n1}, {n2}, rings {rings}: {st:?}");
+            assert_eq!(st.boundary_faces[4], d, "{n1}, {n2}: {st:?}");
+            // (An equal annulus of 40 points between rings of radii 1 and 0.6, 2 rings:
+            // 6.3 degrees, its rows turned.)
+            assert!(st.min_angle_deg > 8.0, "{n1}, {n2}, rings {rings}: {st:?}");
+        }
+    }
+
+    #[test]
+    fn annulus_rings_prefers_a_divisor_of_the_difference() {
+        // 48 - 32 = 16: 4 strips (3 rings) for a target of 3 rings.
+        assert_eq!(annulus_rings(48, 32, 3), 3);
+        // target 5 rings (6 strips): 8 strips (q = 2) is within 1.5 of 6, 4 is not.
+        assert_eq!(annulus_rings(48, 32, 5), 7);
+        // 33 - 32 = 1: one strip only; far from 5 rings, so 5 (a transition).
+        assert_eq!(annulus_rings(33, 32, 5), 5);
+        assert_eq!(annulus_plan(33, 32, 5), AnnulusPlan::Transition);
+        // Equal counts keep the target.
+        assert_eq!(annulus_rings(40, 40, 7), 7);
+        // 200 points apart, target 1 ring: 2 strips would need 100 seams each.
+        assert_eq!(annulus_rings(264, 64, 1), 1);
+    }
+
+    /// Concentric planar loops of different counts, the outer first: normals up, every
+    /// projected area positive.
+    #[test]
+    fn planar_unequal_annulus_normals_point_up() {
+        for (no, ni, rings) in [(48, 24, 5), (48, 40, 3), (60, 20, 4)] {
+            let outer = circle(no);
+            let inner: Vec<Vec3<f64>> = circle(ni).iter().map(|p| scale(0.4, *p)).collect();
+            let (nv, nf) = annulus_size(no, ni, rings);
+            let mut pos = vec![[0.0; 3]; nv];
+            let mut faces = vec![[0u32; 3]; nf];
+            annulus(&outer, &inner, rings, &mut pos, &mut faces).unwrap();
+            let boundary: Vec<usize> = (0..no).chain(nv - ni..nv).collect();
+            check_with(
+                &mut pos,
+                &faces,
+                &boundary,
+                5,
+                6,
+                Some([0.0, 0.0, 1.0]),
+                &[2, 3, 4],
+            );
+        }
+    }
+
     #[test]
     fn planar_annulus_normals_point_up() {
         let outer = circle(24);
         let inner: Vec<Vec3<f64>> = outer.iter().map(|p| scale(0.4, *p)).collect();
-        let (nv, nf) = annulus_size(24, 2);
+        let (nv, nf) = annulus_size(24, 24, 2);
         let mut pos = vec![[0.0; 3]; nv];
         let mut faces = vec![[0u32; 3]; nf];
         annulus(&outer, &inner, 2, &mut pos, &mut faces).unwrap();
@@ -1408,11 +1944,7 @@ mod tests {
             annulus(&a[..2], &b[..2], 1, &mut pos, &mut faces),
             Err(BoundaryError::TooFewPoints)
         );
-        assert_eq!(
-            annulus(&a, &b[..9], 1, &mut pos, &mut faces),
-            Err(BoundaryError::CountMismatch)
-        );
-        let (nv, nf) = annulus_size(10, 3);
+        let (nv, nf) = annulus_size(10, 10, 3);
         assert_eq!(
             annulus(&a, &b, 3, &mut pos[..nv - 1], &mut faces),
             Err(BoundaryError::Capacity {

@@ -200,7 +200,7 @@ fn disk_case<T: Scalar>(l: &LoopSpec, short: (u8, u8)) {
 fn annulus_case<T: Scalar>(a: &LoopSpec, b: &LoopSpec, rings: u8, short: (u8, u8)) {
     let (a, b) = (to::<T>(&a.points()), to::<T>(&b.points()));
     let rings = usize::from(rings % 24);
-    let (nv, nf) = annulus_size(a.len(), rings);
+    let (nv, nf) = annulus_size(a.len(), b.len(), rings);
     let mut p = vec![[T::ZERO; 3]; cut(short, nv, 0)];
     let mut f = vec![[0u32; 3]; cut(short, nf, 1)];
     if let Ok(r) = annulus(&a, &b, rings, &mut p, &mut f) {

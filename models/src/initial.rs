@@ -1,9 +1,11 @@
 //! Initial control meshes: a user's mesh as given, or one built from boundary loops (one
-//! loop: a disk, two loops: an annulus), with corners where the boundary has kinks.
+//! loop: a disk, two loops of any counts: an annulus), with corners where the boundary
+//! has kinks.
 
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
-    annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size, SectorInterior,
+    annulus, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size,
+    SectorInterior,
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
@@ -144,24 +146,42 @@ pub fn build_with(
             vec![0usize],
         )
     } else {
-        let n = loops[0].len();
-        if loops[1].len() != n {
-            bail!(
-                "{name}: the two boundary loops have {} and {} points; an annulus needs equal counts",
-                n,
-                loops[1].len()
-            );
-        }
+        let (n, m) = (loops[0].len(), loops[1].len());
         let c0 = centroid(&loops[0]);
         let c1 = centroid(&loops[1]);
-        let mean_edge = (0..n)
-            .map(|i| len(sub(loops[0][(i + 1) % n], loops[0][i])))
-            .sum::<f64>()
-            / n as f64;
-        let rings = ((len(sub(c1, c0)) / mean_edge).round() as usize).clamp(2, 64) - 1;
-        let (nv, nf) = annulus_size(n, rings);
+        let mean_edge = |l: &[[f64; 3]]| {
+            let n = l.len();
+            (0..n).map(|i| len(sub(l[(i + 1) % n], l[i]))).sum::<f64>() / n as f64
+        };
+        let spacing = if n == m {
+            mean_edge(&loops[0])
+        } else {
+            0.5 * (mean_edge(&loops[0]) + mean_edge(&loops[1]))
+        };
+        // The loops' distance: of their centroids for equal counts; for unequal counts,
+        // the mean distance of points at the same fraction of each loop, which also
+        // counts the radial gap of concentric loops.
+        let gap = if n == m {
+            len(sub(c1, c0))
+        } else {
+            let k = n.max(m);
+            (0..k)
+                .map(|j| {
+                    let t = j as f64 / k as f64;
+                    len(sub(at(&loops[0], t), at(&loops[1], t)))
+                })
+                .sum::<f64>()
+                / k as f64
+        };
+        let target = ((gap / spacing).round() as usize).clamp(2, 64) - 1;
+        // Unequal counts: a ring count whose strips share the difference, if one is near.
+        let rings = annulus_rings(n, m, target);
+        let (nv, nf) = annulus_size(n, m, rings);
         if nv > max_vertices {
-            return Err(too_many(&format!("two boundary loops of {n} points"), nv));
+            return Err(too_many(
+                &format!("two boundary loops of {n} and {m} points"),
+                nv,
+            ));
         }
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
@@ -169,7 +189,7 @@ pub fn build_with(
             .map_err(|e| anyhow!("{name}: {e}"))?;
         p.truncate(b.vertices);
         f.truncate(b.faces);
-        let second = b.vertices - n;
+        let second = b.vertices - m;
         (
             ObjMesh {
                 positions: p,
@@ -227,6 +247,19 @@ fn sector_disk(points: &[[f64; 3]], interior: SectorInterior) -> Option<ObjMesh>
         positions: p,
         faces: f,
     })
+}
+
+/// The point at fraction `t` of a closed polygon's points (linear between them).
+fn at(p: &[[f64; 3]], t: f64) -> [f64; 3] {
+    let x = t * p.len() as f64;
+    let i = (x.floor() as usize) % p.len();
+    let f = x - x.floor();
+    let (a, b) = (p[i], p[(i + 1) % p.len()]);
+    [
+        a[0] + f * (b[0] - a[0]),
+        a[1] + f * (b[1] - a[1]),
+        a[2] + f * (b[2] - a[2]),
+    ]
 }
 
 fn centroid(p: &[[f64; 3]]) -> [f64; 3] {

@@ -199,7 +199,7 @@ fn catenoid(segments: usize) -> Result<(ObjFile, Exact)> {
     };
     // The core's annulus: cosine-spaced rows turned so that the lattice edges leaving
     // every ring are conjugate (`conjugate_row_shift`), as for any two loops.
-    let (nv, nf) = annulus_size(segments, rings);
+    let (nv, nf) = annulus_size(segments, segments, rings);
     let mut positions = vec![[0.0f64; 3]; nv];
     let mut faces = vec![[0u32; 3]; nf];
     annulus(&ring(-0.5), &ring(0.5), rings, &mut positions, &mut faces)

@@ -1,0 +1,187 @@
+//! `solve` on boundary loops of every topology the initial meshes cover: two loops of any
+//! counts (an annulus), checked against independent computations of the surface.
+
+mod common;
+
+use common::{run, scratch, write_file};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+/// An OBJ file of `l` loops, each a list of points.
+fn loops_file(name: &str, loops: &[Vec<[f64; 3]>]) -> PathBuf {
+    let mut text = String::new();
+    let mut first = 1;
+    let mut records = String::new();
+    for l in loops {
+        for p in l {
+            text += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+        records += "l";
+        for i in 0..l.len() {
+            records += &format!(" {}", first + i);
+        }
+        records += "\n";
+        first += l.len();
+    }
+    write_file(&scratch("any-boundary"), name, &(text + &records))
+}
+
+/// `n` points on the circle of radius `r` at height `z`, counter-clockwise from `+z`.
+fn circle(n: usize, r: f64, z: f64) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|i| {
+            let t = 2.0 * PI * i as f64 / n as f64;
+            [r * t.cos(), r * t.sin(), z]
+        })
+        .collect()
+}
+
+/// The summary of `soapfilm solve FILE ARGS --json`, which must succeed and converge.
+fn solve(file: &Path, args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["solve", file.to_str().unwrap(), "--json"];
+    all.extend_from_slice(args);
+    let out = run(&all);
+    assert!(
+        out.status.success(),
+        "solve {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(v["converged"], true, "{args:?}: {v}");
+    v
+}
+
+/// Interior max |H| at least `fraction` of the boundary's size from every fixed point.
+fn max_h_at(summary: &serde_json::Value, fraction: f64) -> f64 {
+    summary["max_abs_h_by_distance"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| (e[0].as_f64().unwrap() - fraction).abs() < 1e-12)
+        .map(|e| e[1].as_f64().unwrap())
+        .unwrap()
+}
+
+/// The area a closed uniform cubic B-spline with control points `p` (in the plane z = 0)
+/// encloses: Green's theorem, `1/2 \oint (x dy - y dx)`, each segment integrated exactly
+/// (the integrand is a polynomial of degree 5: 3-point Gauss-Legendre).
+fn spline_area(p: &[[f64; 3]]) -> f64 {
+    let n = p.len();
+    let basis = |t: f64| {
+        let s = 1.0 - t;
+        [
+            s * s * s / 6.0,
+            (3.0 * t * t * t - 6.0 * t * t + 4.0) / 6.0,
+            (-3.0 * t * t * t + 3.0 * t * t + 3.0 * t + 1.0) / 6.0,
+            t * t * t / 6.0,
+        ]
+    };
+    let deriv = |t: f64| {
+        let s = 1.0 - t;
+        [
+            -s * s / 2.0,
+            (3.0 * t * t - 4.0 * t) / 2.0,
+            (-3.0 * t * t + 2.0 * t + 1.0) / 2.0,
+            t * t / 2.0,
+        ]
+    };
+    let g = (0.6f64).sqrt();
+    let nodes = [
+        (0.5 - 0.5 * g, 5.0 / 18.0),
+        (0.5, 8.0 / 18.0),
+        (0.5 + 0.5 * g, 5.0 / 18.0),
+    ];
+    let mut area = 0.0;
+    for i in 0..n {
+        for &(t, w) in &nodes {
+            let (b, d) = (basis(t), deriv(t));
+            let (mut x, mut y, mut dx, mut dy) = (0.0, 0.0, 0.0, 0.0);
+            for k in 0..4 {
+                let q = p[(i + k) % n];
+                x += b[k] * q[0];
+                y += b[k] * q[1];
+                dx += d[k] * q[0];
+                dy += d[k] * q[1];
+            }
+            area += 0.5 * w * (x * dy - y * dx);
+        }
+    }
+    area
+}
+
+/// Two coaxial rings of 48 and 32 points (radii 1 and 0.7, 0.7 apart), as the boundary
+/// curve's points (`--points on-curve`): the surface is the stable catenoid through both
+/// circles, `r = a cosh((z - z0) / a)` with `a = 0.69635`, `z0 = 0.27873`, of area
+/// `pi a^2 [u + sinh u cosh u]` between the rings' `u = (z - z0) / a`. The mesh between
+/// unequal loops has no irregular interior vertex, so curvature converges with the level.
+#[test]
+fn unequal_coaxial_rings_span_the_catenoid() {
+    let (a, z0) = (0.696_349_440_476_878_3_f64, 0.278_728_026_774_776_15_f64);
+    let u = |z: f64| (z - z0) / a;
+    let prim = |u: f64| u + u.sinh() * u.cosh();
+    let exact = PI * a * a * (prim(u(0.35)) - prim(u(-0.35)));
+    assert!((exact - 3.943_091_618_166_676).abs() < 1e-12);
+    for (name, loops) in [
+        (
+            "large-first.obj",
+            [circle(48, 1.0, -0.35), circle(32, 0.7, 0.35)],
+        ),
+        (
+            "small-first.obj",
+            [circle(32, 0.7, 0.35), circle(48, 1.0, -0.35)],
+        ),
+    ] {
+        let file = loops_file(name, &loops);
+        let mut h = vec![];
+        for level in ["1", "2"] {
+            let s = solve(&file, &["--points", "on-curve", "--level", level]);
+            let area = s["area"].as_f64().unwrap();
+            // The boundary is a spline through points of the circles, not the circles:
+            // about 1e-6 of the area at this spacing.
+            assert!(
+                (area - exact).abs() < 3e-6 * exact,
+                "{name}, level {level}: area {area}, the catenoid's {exact}"
+            );
+            h.push(max_h_at(&s, 0.1));
+        }
+        // Measured 0.135 and 0.039 (and 0.0095 at level 3).
+        assert!(h[1] < h[0] / 3.0, "{name}: interior max |H| {h:?}");
+    }
+}
+
+/// A flat washer between rings of 64 and 24 control points: the surface stays in the
+/// plane, and its area converges to the area between the two boundary splines (Green's
+/// theorem on the splines, independently of the mesh) as fast as the area quadrature's
+/// error falls (measured 1.2e-6, 8.4e-8 and 8.0e-9 of it at levels 0, 1, 2).
+#[test]
+fn planar_unequal_annulus_is_the_region_between_its_splines() {
+    let outer = circle(64, 1.0, 0.0);
+    let inner = circle(24, 0.35, 0.0);
+    let exact = spline_area(&outer) - spline_area(&inner);
+    let file = loops_file("washer.obj", &[outer, inner]);
+    let mut errors = vec![];
+    for level in ["0", "1", "2"] {
+        let s = solve(&file, &["--level", level]);
+        errors.push((s["area"].as_f64().unwrap() - exact).abs() / exact);
+        assert_eq!(s["max_abs_h"].as_f64().unwrap(), 0.0, "level {level}: {s}");
+    }
+    assert!(
+        errors[1] < errors[0] / 8.0,
+        "relative area errors {errors:?}"
+    );
+    assert!(
+        errors[2] < errors[1] / 8.0,
+        "relative area errors {errors:?}"
+    );
+    assert!(errors[2] < 2e-8, "relative area errors {errors:?}");
+}
+
+/// Loops whose difference no strip count near the loops' distance shares (33 and 32
+/// points, far apart) still solve: one growing strip beside the smaller loop.
+#[test]
+fn nearly_equal_loops_solve() {
+    let file = loops_file("near.obj", &[circle(33, 1.0, -0.4), circle(32, 1.0, 0.4)]);
+    let s = solve(&file, &["--level", "1"]);
+    assert!(s["area"].as_f64().unwrap() > 0.0);
+}
