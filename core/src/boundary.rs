@@ -86,6 +86,9 @@
 use crate::buffer::Buffer;
 use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
 
+pub mod lattice;
+pub use lattice::LatticeDisk;
+
 /// What [`disk`] or [`annulus`] built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Built {

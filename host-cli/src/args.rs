@@ -34,6 +34,31 @@ pub enum PointsMeaning {
     OnCurve,
 }
 
+/// How a disk spans one boundary loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DiskArg {
+    /// `lattice` when the loop's count is not a multiple of 6 (the sectors' centre would
+    /// be irregular) and its projection is convex; `sectors` otherwise.
+    Auto,
+    /// 3 to 6 lattice sectors around one centre vertex of that valence (when the loop's
+    /// count divides into them), else concentric rings.
+    Sectors,
+    /// A convex piece of the triangle lattice: every interior vertex regular, the
+    /// lattice's six turns on the boundary (sectors when no such piece fits the loop).
+    Lattice,
+}
+
+impl DiskArg {
+    /// The models' name for it.
+    pub fn mesh(self) -> soapfilm_models::initial::DiskMesh {
+        match self {
+            DiskArg::Auto => soapfilm_models::initial::DiskMesh::Auto,
+            DiskArg::Sectors => soapfilm_models::initial::DiskMesh::Sectors,
+            DiskArg::Lattice => soapfilm_models::initial::DiskMesh::Lattice,
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub enum BetaArg {
     Loop,
@@ -177,6 +202,9 @@ pub enum Command {
         /// spans fitted separately).
         #[arg(long, value_enum, default_value = "control")]
         points: PointsMeaning,
+        /// One boundary loop: how the disk spanning it is made.
+        #[arg(long, value_enum, default_value = "auto")]
+        disk: DiskArg,
         /// Extra corner vertices (0-based), comma separated.
         #[arg(long, value_delimiter = ',')]
         corner: Vec<u32>,
@@ -198,6 +226,9 @@ pub enum Command {
         /// What the points of `l` loops are (as for `solve`).
         #[arg(long, value_enum, default_value = "control")]
         points: PointsMeaning,
+        /// One boundary loop: how the disk spanning it is made.
+        #[arg(long, value_enum, default_value = "auto")]
+        disk: DiskArg,
         /// Extra corner vertices (0-based), comma separated.
         #[arg(long, value_delimiter = ',')]
         corner: Vec<u32>,

@@ -31,6 +31,7 @@ fn run(cli: Cli) -> Result<()> {
             input,
             kink,
             points,
+            disk,
             corner,
             crease,
             mut flow,
@@ -40,6 +41,7 @@ fn run(cli: Cli) -> Result<()> {
                 input,
                 kink,
                 points,
+                disk,
                 corner,
                 crease,
                 flow,
@@ -52,6 +54,7 @@ fn run(cli: Cli) -> Result<()> {
             input,
             kink,
             points,
+            disk,
             corner,
             crease,
             flow,
@@ -72,8 +75,14 @@ fn run(cli: Cli) -> Result<()> {
                     0.0,
                 ),
             };
-            let init = soapfilm_models::initial::build_with(&file, kink, &name, flow.max_vertices)
-                .map_err(exit::input)?;
+            let init = soapfilm_models::initial::build_with(
+                &file,
+                kink,
+                &name,
+                flow.max_vertices,
+                disk.mesh(),
+            )
+            .map_err(exit::input)?;
             let creases = [
                 read.creases,
                 args::parse_creases(&crease).map_err(exit::usage)?,

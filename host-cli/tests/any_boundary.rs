@@ -185,3 +185,102 @@ fn nearly_equal_loops_solve() {
     let s = solve(&file, &["--level", "1"]);
     assert!(s["area"].as_f64().unwrap() > 0.0);
 }
+
+/// A polygon of `corners` corners on the unit circle, 8 control intervals a side: the
+/// corners at heights `0.3 cos 2 theta`, straight sides (so four or more corners make a
+/// skew polygon); three corners get sides bowed out of their plane instead.
+fn polygon(corners: usize) -> Vec<[f64; 3]> {
+    let c: Vec<[f64; 3]> = (0..corners)
+        .map(|i| {
+            let t = 2.0 * PI * i as f64 / corners as f64;
+            [t.cos(), t.sin(), 0.3 * (2.0 * t).cos()]
+        })
+        .collect();
+    let bumps = [0.35, -0.2, 0.1];
+    let mut pts = vec![];
+    for i in 0..corners {
+        let (a, b) = (c[i], c[(i + 1) % corners]);
+        for j in 0..8 {
+            let t = j as f64 / 8.0;
+            let bump = if corners == 3 {
+                bumps[i] * (PI * t).sin()
+            } else {
+                0.0
+            };
+            pts.push([
+                a[0] + (b[0] - a[0]) * t,
+                a[1] + (b[1] - a[1]) * t,
+                a[2] + (b[2] - a[2]) * t + bump,
+            ]);
+        }
+    }
+    pts
+}
+
+/// The valences of an OBJ control mesh's interior vertices (those on no edge with only one
+/// face), by vertex number.
+fn interior_valences(obj: &str) -> Vec<(usize, usize)> {
+    let nv = obj.lines().filter(|l| l.starts_with("v ")).count();
+    let mut faces = vec![0; nv];
+    let mut edges = std::collections::HashMap::new();
+    for l in obj.lines().filter(|l| l.starts_with("f ")) {
+        let f: Vec<usize> = l
+            .split_whitespace()
+            .skip(1)
+            .map(|t| t.split('/').next().unwrap().parse::<usize>().unwrap() - 1)
+            .collect();
+        for k in 0..f.len() {
+            faces[f[k]] += 1;
+            let (a, b) = (f[k], f[(k + 1) % f.len()]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let mut boundary = vec![false; nv];
+    for (&(a, b), &uses) in &edges {
+        if uses == 1 {
+            boundary[a] = true;
+            boundary[b] = true;
+        }
+    }
+    (0..nv)
+        .filter(|&v| !boundary[v])
+        .map(|v| (v, faces[v]))
+        .collect()
+}
+
+/// Polygons of 3 to 6 corners: every interior control vertex is regular (for 4 and 5
+/// corners the disk is a convex piece of the lattice, the sector disk's centre would have
+/// valence 4 or 5), and interior max |H| at 20 % of the boundary's size from the fixed
+/// points falls at least fourfold from level 1 to level 3 (measured 15, 1300, 91 and 19
+/// times; with the 4- and 5-sector disks 1.1 and 1.0 times).
+#[test]
+fn polygons_have_regular_interiors_and_converging_curvature() {
+    for corners in 3..=6 {
+        let pts = polygon(corners);
+        let n = pts.len();
+        let file = loops_file(&format!("polygon-{corners}.obj"), &[pts]);
+        let control = scratch("any-boundary").join(format!("polygon-{corners}-control.obj"));
+        let mut h = vec![];
+        for level in ["1", "3"] {
+            let mut args = vec!["--level", level];
+            if level == "1" {
+                args.extend(["--control-mesh", control.to_str().unwrap()]);
+            }
+            h.push(max_h_at(&solve(&file, &args), 0.2));
+        }
+        // The control mesh written at level 1 is the initial mesh refined once: its
+        // interior vertices are regular if the initial mesh's are.
+        let interior = interior_valences(&std::fs::read_to_string(&control).unwrap());
+        assert!(
+            interior.len() > n,
+            "{corners} corners: {} interior",
+            interior.len()
+        );
+        let irregular: Vec<_> = interior.iter().filter(|v| v.1 != 6).collect();
+        assert!(
+            irregular.is_empty(),
+            "{corners} corners: irregular {irregular:?}"
+        );
+        assert!(h[1] < h[0] / 4.0, "{corners} corners: max |H| {h:?}");
+    }
+}

@@ -5,7 +5,7 @@
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
     annulus, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size,
-    SectorInterior,
+    LatticeDisk, SectorInterior,
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
@@ -52,21 +52,39 @@ pub const DEFAULT_KINK_DEGREES: f64 = 40.0;
 /// 1.1 GB). Settable with `--max-vertices`.
 pub const DEFAULT_MAX_VERTICES: usize = 1_000_000;
 
+/// How a disk spans one loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DiskMesh {
+    /// `Lattice` where the sector disk's centre would be irregular (a count not a
+    /// multiple of 6) and a convex lattice polygon fits; `Sectors` otherwise.
+    #[default]
+    Auto,
+    /// 3 to 6 triangular lattice sectors around one centre vertex of that valence when
+    /// the loop's count divides into them, else concentric rings (`boundary::disk`).
+    Sectors,
+    /// A convex piece of the triangle lattice (`boundary::LatticeDisk`): every interior
+    /// vertex regular, the six turns on the boundary (2 faces each, 1 at a sharp corner
+    /// with two); sectors when no lattice polygon closes near the loop's turns.
+    Lattice,
+}
+
 /// Builds the initial control mesh of `file`: its faces if it has any, else a disk or an
 /// annulus spanning its `l` loops. `kink_deg` turns control-polygon kinks into corners.
-/// At most [`DEFAULT_MAX_VERTICES`] vertices are built (see [`build_with`]).
+/// At most [`DEFAULT_MAX_VERTICES`] vertices are built, disks as [`DiskMesh::Auto`]
+/// chooses (see [`build_with`]).
 pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
-    build_with(file, kink_deg, name, DEFAULT_MAX_VERTICES)
+    build_with(file, kink_deg, name, DEFAULT_MAX_VERTICES, DiskMesh::Auto)
 }
 
 /// [`build`], refusing before anything is allocated a disk or annulus of more than
 /// `max_vertices` control vertices (a boundary loop of `n` points spans a disk of about
-/// `n^2 / 12` of them).
+/// `n^2 / 12` of them), with a single loop spanned as `disk_mesh` says.
 pub fn build_with(
     file: &ObjFile,
     kink_deg: f64,
     name: &str,
     max_vertices: usize,
+    disk_mesh: DiskMesh,
 ) -> Result<Initial> {
     if !file.faces.is_empty() {
         if !file.loops.is_empty() {
@@ -127,7 +145,28 @@ pub fn build_with(
     } else {
         None
     };
-    let (mesh, firsts) = if let Some(mesh) = sectored {
+    let want_lattice = match disk_mesh {
+        DiskMesh::Lattice => true,
+        DiskMesh::Sectors => false,
+        DiskMesh::Auto => sector_count(loops.first().map_or(0, |l| l.len())) != Some(6),
+    };
+    let lattice = if loops.len() == 1 && want_lattice {
+        let mut at: Vec<u32> = kinks(&loops[0], kink_deg)
+            .into_iter()
+            .map(|k| k as u32)
+            .collect();
+        for c in &file.corners {
+            if let Some(k) = file.loops[0].iter().position(|x| x == c) {
+                at.push(k as u32);
+            }
+        }
+        lattice_disk(&loops[0], &at, max_vertices)
+    } else {
+        None
+    };
+    let (mesh, firsts) = if let Some(mesh) = lattice {
+        (mesh, vec![0usize])
+    } else if let Some(mesh) = sectored {
         (mesh, vec![0usize])
     } else if loops.len() == 1 {
         let n = loops[0].len();
@@ -221,6 +260,25 @@ pub fn build_with(
         corners,
         corner_angles,
         concave_flatness: file.concave_flatness,
+    })
+}
+
+/// A disk on a convex lattice polygon (every interior vertex regular) when the loop's turns
+/// close one and its positions do not fold.
+fn lattice_disk(points: &[[f64; 3]], corners: &[u32], max_vertices: usize) -> Option<ObjMesh> {
+    let plan = LatticeDisk::plan(points, corners).ok()?;
+    let (nv, nf) = plan.size();
+    if nv > max_vertices {
+        return None;
+    }
+    let mut p = vec![[0.0f64; 3]; nv];
+    let mut f = vec![[0u32; 3]; nf];
+    let b = plan.build(points, &mut p, &mut f).ok()?;
+    p.truncate(b.vertices);
+    f.truncate(b.faces);
+    Some(ObjMesh {
+        positions: p,
+        faces: f,
     })
 }
 
