@@ -245,6 +245,58 @@ def freeform_saddle():
     )
 
 
+def polygons():
+    # Skew polygons of 4 to 6 corners on the unit circle at heights 0.3 cos 2t, straight
+    # sides; a triangle with sides bowed out of its plane (0.35, -0.2, 0.1 sin(pi u)).
+    for m in (3, 4, 5, 6):
+        c = [
+            (math.cos(2 * math.pi * k / m), math.sin(2 * math.pi * k / m),
+             0.3 * math.cos(4 * math.pi * k / m))
+            for k in range(m)
+        ]
+        bumps = (0.35, -0.2, 0.1)
+
+        def point(k, u, c=c, m=m, bumps=bumps):
+            a, b = c[k], c[(k + 1) % m]
+            z = bumps[k] * math.sin(math.pi * u) if m == 3 else 0.0
+            return tuple(a[i] + (b[i] - a[i]) * u + (z if i == 2 else 0.0) for i in range(3))
+
+        pts, corners = arcs(c, [8] * m, point)
+        write(
+            "polygon-%d" % m,
+            [
+                "A polygon of %d corners on the unit circle, 8 intervals a side (any boundary:" % m,
+                "interior max |H| against the level, docs/results.md).",
+            ],
+            [pts],
+            corners,
+        )
+
+
+def rings():
+    # Coaxial rings of 48 and 32 points, radii 1 and 0.7, 0.7 apart (a catenoid between
+    # them), and a flat washer between rings of 64 and 24 points, radii 1 and 0.35.
+    def ring(n, r, z):
+        return [
+            (r * math.cos(2 * math.pi * i / n), r * math.sin(2 * math.pi * i / n), z)
+            for i in range(n)
+        ]
+
+    write(
+        "rings-48-32",
+        [
+            "Coaxial rings of 48 and 32 points, radii 1 and 0.7 at z = -0.35 and 0.35: an",
+            "annulus of unequal counts (with --points on-curve, the catenoid through both circles).",
+        ],
+        [ring(48, 1.0, -0.35), ring(32, 0.7, 0.35)],
+    )
+    write(
+        "washer-64-24",
+        ["A flat washer: rings of 64 and 24 points, radii 1 and 0.35, in z = 0."],
+        [ring(64, 1.0, 0.0), ring(24, 0.35, 0.0)],
+    )
+
+
 if __name__ == "__main__":
     freeform_kinks()
     freeform_annulus()
@@ -252,3 +304,5 @@ if __name__ == "__main__":
     pavilion()
     umbrella()
     palace()
+    polygons()
+    rings()
