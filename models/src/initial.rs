@@ -1,9 +1,11 @@
 //! Initial control meshes: a user's mesh as given, or one built from boundary loops (one
-//! loop: a disk, two loops: an annulus), with corners where the boundary has kinks.
+//! loop: a disk, two loops of any counts: an annulus), with corners where the boundary
+//! has kinks.
 
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
-    annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size, SectorInterior,
+    annulus, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size,
+    LatticeDisk, SectorInterior,
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
@@ -50,21 +52,39 @@ pub const DEFAULT_KINK_DEGREES: f64 = 40.0;
 /// 1.1 GB). Settable with `--max-vertices`.
 pub const DEFAULT_MAX_VERTICES: usize = 1_000_000;
 
+/// How a disk spans one loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DiskMesh {
+    /// `Lattice` where the sector disk's centre would be irregular (a count not a
+    /// multiple of 6) and a convex lattice polygon fits; `Sectors` otherwise.
+    #[default]
+    Auto,
+    /// 3 to 6 triangular lattice sectors around one centre vertex of that valence when
+    /// the loop's count divides into them, else concentric rings (`boundary::disk`).
+    Sectors,
+    /// A convex piece of the triangle lattice (`boundary::LatticeDisk`): every interior
+    /// vertex regular, the six turns on the boundary (2 faces each, 1 at a sharp corner
+    /// with two); sectors when no lattice polygon closes near the loop's turns.
+    Lattice,
+}
+
 /// Builds the initial control mesh of `file`: its faces if it has any, else a disk or an
 /// annulus spanning its `l` loops. `kink_deg` turns control-polygon kinks into corners.
-/// At most [`DEFAULT_MAX_VERTICES`] vertices are built (see [`build_with`]).
+/// At most [`DEFAULT_MAX_VERTICES`] vertices are built, disks as [`DiskMesh::Auto`]
+/// chooses (see [`build_with`]).
 pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
-    build_with(file, kink_deg, name, DEFAULT_MAX_VERTICES)
+    build_with(file, kink_deg, name, DEFAULT_MAX_VERTICES, DiskMesh::Auto)
 }
 
 /// [`build`], refusing before anything is allocated a disk or annulus of more than
 /// `max_vertices` control vertices (a boundary loop of `n` points spans a disk of about
-/// `n^2 / 12` of them).
+/// `n^2 / 12` of them), with a single loop spanned as `disk_mesh` says.
 pub fn build_with(
     file: &ObjFile,
     kink_deg: f64,
     name: &str,
     max_vertices: usize,
+    disk_mesh: DiskMesh,
 ) -> Result<Initial> {
     if !file.faces.is_empty() {
         if !file.loops.is_empty() {
@@ -125,7 +145,28 @@ pub fn build_with(
     } else {
         None
     };
-    let (mesh, firsts) = if let Some(mesh) = sectored {
+    let want_lattice = match disk_mesh {
+        DiskMesh::Lattice => true,
+        DiskMesh::Sectors => false,
+        DiskMesh::Auto => sector_count(loops.first().map_or(0, |l| l.len())) != Some(6),
+    };
+    let lattice = if loops.len() == 1 && want_lattice {
+        let mut at: Vec<u32> = kinks(&loops[0], kink_deg)
+            .into_iter()
+            .map(|k| k as u32)
+            .collect();
+        for c in &file.corners {
+            if let Some(k) = file.loops[0].iter().position(|x| x == c) {
+                at.push(k as u32);
+            }
+        }
+        lattice_disk(&loops[0], &at, max_vertices)
+    } else {
+        None
+    };
+    let (mesh, firsts) = if let Some(mesh) = lattice {
+        (mesh, vec![0usize])
+    } else if let Some(mesh) = sectored {
         (mesh, vec![0usize])
     } else if loops.len() == 1 {
         let n = loops[0].len();
@@ -144,24 +185,42 @@ pub fn build_with(
             vec![0usize],
         )
     } else {
-        let n = loops[0].len();
-        if loops[1].len() != n {
-            bail!(
-                "{name}: the two boundary loops have {} and {} points; an annulus needs equal counts",
-                n,
-                loops[1].len()
-            );
-        }
+        let (n, m) = (loops[0].len(), loops[1].len());
         let c0 = centroid(&loops[0]);
         let c1 = centroid(&loops[1]);
-        let mean_edge = (0..n)
-            .map(|i| len(sub(loops[0][(i + 1) % n], loops[0][i])))
-            .sum::<f64>()
-            / n as f64;
-        let rings = ((len(sub(c1, c0)) / mean_edge).round() as usize).clamp(2, 64) - 1;
-        let (nv, nf) = annulus_size(n, rings);
+        let mean_edge = |l: &[[f64; 3]]| {
+            let n = l.len();
+            (0..n).map(|i| len(sub(l[(i + 1) % n], l[i]))).sum::<f64>() / n as f64
+        };
+        let spacing = if n == m {
+            mean_edge(&loops[0])
+        } else {
+            0.5 * (mean_edge(&loops[0]) + mean_edge(&loops[1]))
+        };
+        // The loops' distance: of their centroids for equal counts; for unequal counts,
+        // the mean distance of points at the same fraction of each loop, which also
+        // counts the radial gap of concentric loops.
+        let gap = if n == m {
+            len(sub(c1, c0))
+        } else {
+            let k = n.max(m);
+            (0..k)
+                .map(|j| {
+                    let t = j as f64 / k as f64;
+                    len(sub(at(&loops[0], t), at(&loops[1], t)))
+                })
+                .sum::<f64>()
+                / k as f64
+        };
+        let target = ((gap / spacing).round() as usize).clamp(2, 64) - 1;
+        // Unequal counts: a ring count whose strips share the difference, if one is near.
+        let rings = annulus_rings(n, m, target);
+        let (nv, nf) = annulus_size(n, m, rings);
         if nv > max_vertices {
-            return Err(too_many(&format!("two boundary loops of {n} points"), nv));
+            return Err(too_many(
+                &format!("two boundary loops of {n} and {m} points"),
+                nv,
+            ));
         }
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
@@ -169,7 +228,7 @@ pub fn build_with(
             .map_err(|e| anyhow!("{name}: {e}"))?;
         p.truncate(b.vertices);
         f.truncate(b.faces);
-        let second = b.vertices - n;
+        let second = b.vertices - m;
         (
             ObjMesh {
                 positions: p,
@@ -204,6 +263,25 @@ pub fn build_with(
     })
 }
 
+/// A disk on a convex lattice polygon (every interior vertex regular) when the loop's turns
+/// close one and its positions do not fold.
+fn lattice_disk(points: &[[f64; 3]], corners: &[u32], max_vertices: usize) -> Option<ObjMesh> {
+    let plan = LatticeDisk::plan(points, corners).ok()?;
+    let (nv, nf) = plan.size();
+    if nv > max_vertices {
+        return None;
+    }
+    let mut p = vec![[0.0f64; 3]; nv];
+    let mut f = vec![[0u32; 3]; nf];
+    let b = plan.build(points, &mut p, &mut f).ok()?;
+    p.truncate(b.vertices);
+    f.truncate(b.faces);
+    Some(ObjMesh {
+        positions: p,
+        faces: f,
+    })
+}
+
 /// The lattice sectors a disk spanning a loop of `n` points is made of: 6, 5, 4 or 3,
 /// the first that divides `n` into pieces of at least 2 intervals.
 fn sector_count(n: usize) -> Option<usize> {
@@ -227,6 +305,19 @@ fn sector_disk(points: &[[f64; 3]], interior: SectorInterior) -> Option<ObjMesh>
         positions: p,
         faces: f,
     })
+}
+
+/// The point at fraction `t` of a closed polygon's points (linear between them).
+fn at(p: &[[f64; 3]], t: f64) -> [f64; 3] {
+    let x = t * p.len() as f64;
+    let i = (x.floor() as usize) % p.len();
+    let f = x - x.floor();
+    let (a, b) = (p[i], p[(i + 1) % p.len()]);
+    [
+        a[0] + f * (b[0] - a[0]),
+        a[1] + f * (b[1] - a[1]),
+        a[2] + f * (b[2] - a[2]),
+    ]
 }
 
 fn centroid(p: &[[f64; 3]]) -> [f64; 3] {
