@@ -506,6 +506,27 @@ impl Document {
         }
     }
 
+    /// The positions reading mesh `m`'s triangle primitives would take (their POSITION
+    /// accessors' counts; malformed ones count 0, their read reports them): lets a caller
+    /// refuse a document past [`MAX_VERTICES`] before reading anything.
+    pub fn positions_in(&self, m: usize) -> u64 {
+        let mesh = element(&self.json, "meshes", m);
+        let Some(prims) = mesh.get("primitives").and_then(Value::as_array) else {
+            return 0;
+        };
+        prims
+            .iter()
+            .filter(|p| matches!(p.get("mode").map_or(Some(4), Value::as_u64), Some(4..=6)))
+            .filter_map(|p| p["attributes"]["POSITION"].as_u64())
+            .filter_map(|a| {
+                self.json["accessors"]
+                    .get(a as usize)
+                    .and_then(|acc| acc.get("count"))
+                    .and_then(Value::as_u64)
+            })
+            .fold(0u64, u64::saturating_add)
+    }
+
     /// The triangle primitives of mesh `m` (points and lines are skipped). Over all
     /// calls, at most [`MAX_VERTICES`] positions and [`MAX_INDICES`] indices are read:
     /// past them is an error.
@@ -827,7 +848,9 @@ mod tests {
     #[test]
     fn one_large_accessor_named_many_times_is_refused_at_the_document_limit() {
         // 822 bytes: 60 nodes instancing a mesh of 1048575 zero positions (no buffer
-        // view). Before the limit the reader took 27 s and 4.6 GB to refuse it.
+        // view). Before the limit the reader took 27 s and 4.6 GB to refuse it; counted
+        // per read, 0.3 s and 160 MB (over 10 s in the fuzz build); counted before any
+        // read, nothing.
         let zeros = json!({"componentType": 5126, "count": 1048575, "type": "VEC3"});
         let doc = json!({
             "asset": {"version": "2.0"},
@@ -843,7 +866,7 @@ mod tests {
             Err(e) => format!("{e:#}"),
         };
         assert!(
-            e.contains("node 4) primitive 0: POSITION: accessor 0: 1048575 more elements would take the document past 4194304 vertices"),
+            e.contains("mesh 0 (node 4): its instance takes the document past 4194304 vertices"),
             "{e}"
         );
         // The same through many primitives of one mesh, and for indices: three real

@@ -409,6 +409,26 @@ pub fn gltf_document(g: &Document, name: &str) -> Result<Input> {
     let mut face_names: Vec<(usize, usize)> = vec![];
     let mut tag_sets: Vec<(String, Value)> = vec![];
     let instances = g.mesh_instances().map_err(|e| anyhow!("{name}: {e:#}"))?;
+    // The document's budget before any read: every instance of every mesh reads its
+    // positions again.
+    let mut total = 0u64;
+    for (mi, _, via) in &instances {
+        let own_surface = g.soapfilm_extras(*mi, name).ok().flatten().and_then(|e| {
+            e.get("role")
+                .and_then(Value::as_str)
+                .map(|r| r == "limit surface")
+        }) == Some(true);
+        if own_surface {
+            continue;
+        }
+        total = total.saturating_add(g.positions_in(*mi));
+        if total > crate::gltf_in::MAX_VERTICES {
+            bail!(
+                "{name}: mesh {mi} ({via}): its instance takes the document past {} vertices in all (each primitive of each mesh instance counts)",
+                crate::gltf_in::MAX_VERTICES
+            );
+        }
+    }
     for (mi, matrix, via) in instances {
         let what_mesh = format!("{name}: mesh {mi} ({via})");
         let extras = g.soapfilm_extras(mi, &what_mesh)?;
