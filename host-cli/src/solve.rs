@@ -64,6 +64,8 @@ pub struct Job {
     pub max_vertices: usize,
     /// Notes on the input, printed after the run succeeded unless quiet.
     pub notes: Vec<String>,
+    /// How the initial mesh was made (the summary's `initial_mesh`).
+    pub initial_mesh: String,
 }
 
 impl Job {
@@ -88,6 +90,7 @@ impl Job {
             exact,
             max_vertices: soapfilm_models::initial::DEFAULT_MAX_VERTICES,
             notes: vec![],
+            initial_mesh: init.made,
         }
     }
 
@@ -115,6 +118,7 @@ impl Job {
             exact: None,
             max_vertices: self.max_vertices,
             notes: vec![],
+            initial_mesh: self.initial_mesh.clone(),
         }
     }
 }
@@ -290,6 +294,7 @@ pub fn run_with<T: Scalar + Display, R>(
     let mut s = vec![T::ZERO; l.scalars()];
     let mut base = ControlMesh::new(&mut p, &job.mesh.faces, &mut w, &mut b, &mut s, &tags)
         .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
+    let extraordinary = extraordinary_vertices(&base);
     let coarse_steps = std::cell::RefCell::new(vec![]);
     let mut coarse = |mesh: &mut ControlMesh<'_, T>| -> Result<()> {
         if job.coarse_to_fine {
@@ -344,6 +349,13 @@ pub fn run_with<T: Scalar + Display, R>(
             "max_abs_h_interior": h_face.interior.0,
             "max_abs_h_at": h_face.all.1,
             "max_abs_h_interior_at": h_face.interior.1,
+            "initial_mesh": job.initial_mesh,
+            "extraordinary_vertices": {
+                "interior": extraordinary.iter().filter(|e| !e.boundary).count(),
+                "boundary": extraordinary.iter().filter(|e| e.boundary).count(),
+            },
+            "max_abs_h_interior_nearest_extraordinary":
+                nearest_extraordinary(mesh, &extraordinary, h_face.interior.1),
             "max_abs_h_by_distance": PROFILE_DISTANCES
                 .iter()
                 .zip(h_face.by_distance)
@@ -447,6 +459,74 @@ impl Nearest {
 /// quadrature knots" of each triangle), over all faces and over points at least
 /// `INTERIOR_DISTANCE` (and each of [`PROFILE_DISTANCES`]) times the boundary's size from
 /// every fixed control point.
+/// A vertex of the initial mesh that is not regular: an interior one of valence other
+/// than 6, or a boundary one (not a corner) on other than 3 faces.
+struct Extraordinary {
+    vertex: u32,
+    valence: usize,
+    boundary: bool,
+}
+
+fn extraordinary_vertices<T: Scalar>(mesh: &ControlMesh<'_, T>) -> Vec<Extraordinary> {
+    (0..mesh.vertex_count() as u32)
+        .filter_map(|v| {
+            // Outgoing half-edges: one per face around the vertex.
+            let faces = mesh.for_each_outgoing(v, |_, _| {});
+            let boundary = mesh.is_boundary_vertex(v);
+            // A boundary vertex on `f` faces has `f + 1` edges.
+            let (regular, valence) = if boundary {
+                let corner = mesh.tag(v) == soapfilm_core::VertexTag::Corner;
+                (faces == 3 || corner, faces + 1)
+            } else {
+                (faces == 6, faces)
+            };
+            (!regular).then_some(Extraordinary {
+                vertex: v,
+                valence,
+                boundary,
+            })
+        })
+        .collect()
+}
+
+/// The extraordinary vertex of the initial mesh (where it is now: refinement keeps vertex
+/// numbers) nearest `at`, the interior max |H|; `next_to` when it is within two edges
+/// (the mean edge of the mesh solved) of it.
+fn nearest_extraordinary<T: Scalar>(
+    mesh: &ControlMesh<'_, T>,
+    extraordinary: &[Extraordinary],
+    at: [f64; 3],
+) -> serde_json::Value {
+    let pos = |v: u32| mesh.positions()[v as usize].map(|c| c.to_f64());
+    let dist = |p: [f64; 3]| {
+        ((p[0] - at[0]).powi(2) + (p[1] - at[1]).powi(2) + (p[2] - at[2]).powi(2)).sqrt()
+    };
+    let Some((e, d)) = extraordinary
+        .iter()
+        .map(|e| (e, dist(pos(e.vertex))))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+    else {
+        return serde_json::Value::Null;
+    };
+    let (mut sum, mut edges) = (0.0, 0usize);
+    for f in 0..mesh.face_count() {
+        let t = mesh.face(f);
+        for k in 0..3 {
+            let (a, b) = (pos(t[k]), pos(t[(k + 1) % 3]));
+            sum += ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            edges += 1;
+        }
+    }
+    let mean_edge = sum / edges.max(1) as f64;
+    json!({
+        "vertex": e.vertex,
+        "valence": e.valence,
+        "boundary": e.boundary,
+        "distance": d,
+        "next_to": d <= 2.0 * mean_edge,
+    })
+}
+
 fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result<FaceCurvature> {
     let fixed = Nearest::new(
         (0..mesh.vertex_count() as u32)

@@ -266,7 +266,11 @@ fn polygons_have_regular_interiors_and_converging_curvature() {
             if level == "1" {
                 args.extend(["--control-mesh", control.to_str().unwrap()]);
             }
-            h.push(max_h_at(&solve(&file, &args), 0.2));
+            let s = solve(&file, &args);
+            assert_eq!(s["extraordinary_vertices"]["interior"], 0, "{corners}: {s}");
+            let made = s["initial_mesh"].as_str().unwrap();
+            assert!(made.contains("every interior vertex regular"), "{made}");
+            h.push(max_h_at(&s, 0.2));
         }
         // The control mesh written at level 1 is the initial mesh refined once: its
         // interior vertices are regular if the initial mesh's are.
@@ -283,4 +287,20 @@ fn polygons_have_regular_interiors_and_converging_curvature() {
         );
         assert!(h[1] < h[0] / 4.0, "{corners} corners: max |H| {h:?}");
     }
+}
+
+/// With the 4-sector disk the summary says why the centre is irregular, and that the
+/// interior max |H| sits next to it.
+#[test]
+fn the_summary_names_an_irregular_centre_next_to_the_maximum() {
+    let file = loops_file("polygon-4-sectors.obj", &[polygon(4)]);
+    let s = solve(&file, &["--disk", "sectors", "--level", "1"]);
+    let made = s["initial_mesh"].as_str().unwrap();
+    assert!(made.contains("its centre has valence 4"), "{made}");
+    assert!(made.contains("--disk sectors"), "{made}");
+    assert_eq!(s["extraordinary_vertices"]["interior"], 1, "{s}");
+    let near = &s["max_abs_h_interior_nearest_extraordinary"];
+    assert_eq!(near["valence"], 4, "{s}");
+    assert_eq!(near["boundary"], false, "{s}");
+    assert_eq!(near["next_to"], true, "{s}");
 }

@@ -4,8 +4,8 @@
 
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
-    annulus, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size,
-    LatticeDisk, SectorInterior,
+    annulus, annulus_plan, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size,
+    disk_size, AnnulusPlan, LatticeDisk, SectorInterior,
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
@@ -19,6 +19,9 @@ pub struct Initial {
     pub corner_angles: Vec<(u32, f64)>,
     /// The file asks for the flatness modification at concave corners.
     pub concave_flatness: bool,
+    /// How the mesh was made, and why it has irregular interior vertices if it has
+    /// (the summary's `initial_mesh`).
+    pub made: String,
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -98,6 +101,7 @@ pub fn build_with(
             corners: file.corners.clone(),
             corner_angles: file.corner_angles.clone(),
             concave_flatness: file.concave_flatness,
+            made: "the file's faces".into(),
         });
     }
     let loops: Vec<Vec<[f64; 3]>> = file
@@ -164,11 +168,29 @@ pub fn build_with(
     } else {
         None
     };
+    let n0 = loops[0].len();
+    let why_not_lattice = match disk_mesh {
+        DiskMesh::Sectors => "--disk sectors",
+        _ => "no convex lattice polygon fits the loop (its projection is not convex)",
+    };
+    let made;
     let (mesh, firsts) = if let Some(mesh) = lattice {
+        made = "lattice disk: every interior vertex regular".to_string();
         (mesh, vec![0usize])
     } else if let Some(mesh) = sectored {
+        let s = sector_count(n0).unwrap_or(0);
+        made = if s == 6 {
+            "disk of 6 lattice sectors: every interior vertex regular".to_string()
+        } else {
+            format!(
+                "disk of {s} lattice sectors: its centre has valence {s} ({n0} points are not a multiple of 6, and {why_not_lattice})"
+            )
+        };
         (mesh, vec![0usize])
     } else if loops.len() == 1 {
+        made = format!(
+            "disk of rings: vertices of valence 5 to 7 beside its halving strips ({n0} points make no 3 to 6 sectors of 2 or more intervals, and {why_not_lattice})"
+        );
         let n = loops[0].len();
         let (nv, nf) = disk_size(n);
         check(nv, n)?;
@@ -222,6 +244,16 @@ pub fn build_with(
                 nv,
             ));
         }
+        made = match annulus_plan(n, m, rings) {
+            AnnulusPlan::Regular => "annulus: every interior vertex regular".to_string(),
+            AnnulusPlan::Seams { seams } => format!(
+                "annulus of {n} and {m} points, {seams} seams a strip: every interior vertex regular"
+            ),
+            AnnulusPlan::Transition => format!(
+                "annulus of {n} and {m} points: {} vertices of valence 5 on the ring beside the smaller loop (no strip count near the loops' distance shares the difference)",
+                n.abs_diff(m)
+            ),
+        };
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
         let b = annulus(&loops[0], &loops[1], rings, &mut p, &mut f)
@@ -260,6 +292,7 @@ pub fn build_with(
         corners,
         corner_angles,
         concave_flatness: file.concave_flatness,
+        made,
     })
 }
 
