@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Makes the pictures of docs/results.md's "Pictures" section (the README shows one): a
+# Makes the pictures of docs/results.md's "Pictures" section (the README shows two): a
 # `--preview` of each of the paper's nine models solved at level 2
 # (docs/pictures/<model>.png, 480x360), the convergence plot of one run and the table
 # plot of max |H| against level (docs/pictures/*.svg).
@@ -15,6 +15,10 @@ for model in freeform-kinks freeform-annulus freeform-saddle helicoid catenoid e
     "$bin" example "$model" --level 2 --quiet --preview "$out/$model.png" --preview-size 480x360
     echo "$out/$model.png"
 done
+# Two loops of unequal counts (the README's annulus).
+"$bin" solve data/rings-48-32.obj --level 2 --quiet --preview "$out/rings-48-32.png" \
+    --preview-size 320x240
+echo "$out/rings-48-32.png"
 "$bin" example pavilion --level 1 --quiet --plot "$out/pavilion-convergence.svg"
 echo "$out/pavilion-convergence.svg"
 "$bin" table --max-level 2 --plot "$out/table.svg" 2>/dev/null
