@@ -297,6 +297,36 @@ def rings():
     )
 
 
+def skylights():
+    # A square roof [-2, 2]^2 at z = 0 (16 intervals a side) with two square skylights of
+    # side 1 centred at (-1, 0) and (1, 0), their curbs raised to z = 0.4 (4 intervals a
+    # side), all counter-clockwise: three loops, an outer one around two holes.
+    def square(cx, cy, half, per_side, z):
+        c = [(cx + half, cy - half), (cx + half, cy + half), (cx - half, cy + half),
+             (cx - half, cy - half)]
+        pts, corners = arcs(
+            [(x, y, z) for x, y in c],
+            [per_side] * 4,
+            lambda k, u: tuple(
+                c[k][i] + (c[(k + 1) % 4][i] - c[k][i]) * u for i in range(2)) + (z,),
+        )
+        return pts, corners
+
+    outer, oc = square(0.0, 0.0, 2.0, 16, 0.0)
+    left, lc = square(-1.0, 0.0, 0.5, 4, 0.4)
+    right, rc = square(1.0, 0.0, 0.5, 4, 0.4)
+    corners = [(0, i) for _, i in oc] + [(1, i) for _, i in lc] + [(2, i) for _, i in rc]
+    write(
+        "roof-two-skylights",
+        [
+            "A square roof [-2, 2]^2 at z = 0 with two square skylights of side 1 at (-1, 0)",
+            "and (1, 0), their curbs at z = 0.4: an outer loop around two holes.",
+        ],
+        [outer, left, right],
+        corners,
+    )
+
+
 if __name__ == "__main__":
     freeform_kinks()
     freeform_annulus()
@@ -306,3 +336,4 @@ if __name__ == "__main__":
     palace()
     polygons()
     rings()
+    skylights()

@@ -1,5 +1,6 @@
 //! Initial control meshes from closed boundary control polygons: a disk spanning one loop
-//! ([`disk`]) and an annulus spanning two ([`annulus`]), written into caller storage.
+//! ([`disk`], [`disk_sectors`], [`LatticeDisk`]), an annulus spanning two ([`annulus`]) and
+//! an outer loop around holes ([`LatticeRegion`]), written into caller storage.
 //!
 //! The boundary points are the cubic B-spline control points of the boundary curve. They
 //! become the mesh's boundary vertices in the given order (the first `n` vertices, and for
@@ -86,7 +87,9 @@
 use crate::buffer::Buffer;
 use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
 
+pub mod holes;
 pub mod lattice;
+pub use holes::{LatticeRegion, RegionError};
 pub use lattice::LatticeDisk;
 
 /// What [`disk`] or [`annulus`] built.

@@ -189,7 +189,8 @@ pub enum Command {
     /// boundary control points (and any crease or corner) stay fixed.
     Solve {
         /// Initial control mesh (OBJ triangles), or boundary loops (OBJ `l` records of
-        /// B-spline control points: one loop spans a disk, two an annulus).
+        /// B-spline control points: one loop spans a disk, two an annulus, more an outer
+        /// loop around holes).
         input: PathBuf,
         /// Boundary loops: control-polygon turns sharper than this (degrees) become corners
         /// (0: none; `# corners: i j` lines in the file name corners too).

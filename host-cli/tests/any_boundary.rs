@@ -304,3 +304,96 @@ fn the_summary_names_an_irregular_centre_next_to_the_maximum() {
     assert_eq!(near["boundary"], false, "{s}");
     assert_eq!(near["next_to"], true, "{s}");
 }
+
+/// `n` points on the circle of radius `r` about `(x, y)` at heights `0.1 (x^2 - y^2)`,
+/// counter-clockwise (or clockwise with `reversed`).
+fn saddle_circle(n: usize, r: f64, x: f64, y: f64, reversed: bool) -> Vec<[f64; 3]> {
+    let mut pts: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let t = 2.0 * PI * i as f64 / n as f64;
+            let (px, py) = (x + r * t.cos(), y + r * t.sin());
+            [px, py, 0.1 * (px * px - py * py)]
+        })
+        .collect();
+    if reversed {
+        pts.reverse();
+    }
+    pts
+}
+
+/// Three loops are an outer loop around two holes (whatever the loops' order and
+/// direction): every interior vertex regular, and interior max |H| at 10 % of the
+/// boundary's size from the fixed points falls with the level (measured on the square
+/// roof 1.5e-2, 4.6e-3, 2.3e-4 at levels 1 to 3).
+#[test]
+fn an_outer_loop_around_holes_is_spanned() {
+    let roof = common::data("roof-two-skylights.obj");
+    let mut h = vec![];
+    for level in ["1", "3"] {
+        let s = solve(&roof, &["--level", level]);
+        let made = s["initial_mesh"].as_str().unwrap();
+        assert!(
+            made.contains("lattice region: loop 1 around 2 holes"),
+            "{made}"
+        );
+        assert_eq!(s["extraordinary_vertices"]["interior"], 0, "{s}");
+        h.push(max_h_at(&s, 0.1));
+    }
+    assert!(h[1] < h[0] / 4.0, "roof: max |H| {h:?}");
+    // A hole first and clockwise, the outer loop second: the same surface as in order.
+    let (outer, left, right) = (
+        saddle_circle(60, 3.0, 0.0, 0.0, false),
+        saddle_circle(12, 0.6, -1.3, 0.0, false),
+        saddle_circle(12, 0.6, 1.3, 0.2, false),
+    );
+    let in_order = loops_file(
+        "skylights.obj",
+        &[outer.clone(), left.clone(), right.clone()],
+    );
+    let mixed = loops_file(
+        "skylights-mixed.obj",
+        &[saddle_circle(12, 0.6, -1.3, 0.0, true), outer, right],
+    );
+    let a = solve(&in_order, &["--level", "1"]);
+    let b = solve(&mixed, &["--level", "1"]);
+    let (a, b) = (a["area"].as_f64().unwrap(), b["area"].as_f64().unwrap());
+    assert!((a - b).abs() < 1e-9 * a, "areas {a} and {b}");
+}
+
+/// Loops no outer-loop-around-holes surface fits get one line naming the loops.
+#[test]
+fn loops_that_overlap_or_fold_are_refused_by_name() {
+    let outer = saddle_circle(60, 3.0, 0.0, 0.0, false);
+    let cases = [
+        (
+            "overlapping.obj",
+            vec![
+                outer.clone(),
+                saddle_circle(12, 0.6, -0.4, 0.0, false),
+                saddle_circle(12, 0.6, 0.4, 0.0, false),
+            ],
+            "loops 2 and 3: holes must lie apart from each other",
+        ),
+        (
+            "outside.obj",
+            vec![
+                outer.clone(),
+                saddle_circle(12, 0.6, -1.3, 0.0, false),
+                saddle_circle(12, 0.6, 2.9, 0.0, false),
+            ],
+            "loop 3: a hole must lie inside the outer loop",
+        ),
+    ];
+    for (name, loops, want) in cases {
+        let file = loops_file(name, &loops);
+        let out = run(&["solve", file.to_str().unwrap(), "-o", "/dev/null/x.obj"]);
+        assert_eq!(out.status.code(), Some(3), "{name}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains(want), "{name}: {err}");
+        assert!(
+            err.contains("give an initial control mesh"),
+            "{name}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+    }
+}

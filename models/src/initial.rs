@@ -1,11 +1,11 @@
 //! Initial control meshes: a user's mesh as given, or one built from boundary loops (one
-//! loop: a disk, two loops of any counts: an annulus), with corners where the boundary
-//! has kinks.
+//! loop: a disk, two loops of any counts: an annulus, more: an outer loop around holes),
+//! with corners where the boundary has kinks.
 
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
     annulus, annulus_plan, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size,
-    disk_size, AnnulusPlan, LatticeDisk, SectorInterior,
+    disk_size, AnnulusPlan, LatticeDisk, LatticeRegion, RegionError, SectorInterior,
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
@@ -111,10 +111,8 @@ pub fn build_with(
         .collect();
     // Corners: by directive (file vertex -> position in a loop) and by kinks.
     let mut corners = vec![];
-    match loops.len() {
-        1 | 2 => {}
-        0 => bail!("{name}: no faces and no boundary loops (`l` records)"),
-        k => bail!("{name}: {k} boundary loops; one (a disk) or two (an annulus) are supported"),
+    if loops.is_empty() {
+        bail!("{name}: no faces and no boundary loops (`l` records)");
     }
     let too_many = |loop_points: &str, vertices: usize| {
         anyhow!(
@@ -174,7 +172,15 @@ pub fn build_with(
         _ => "no convex lattice polygon fits the loop (its projection is not convex)",
     };
     let made;
-    let (mesh, firsts) = if let Some(mesh) = lattice {
+    let (mesh, firsts) = if loops.len() >= 3 {
+        let (mesh, firsts, outer) = region(file, &loops, kink_deg, name, max_vertices)?;
+        made = format!(
+            "lattice region: loop {} around {} holes, every interior vertex regular",
+            outer + 1,
+            loops.len() - 1
+        );
+        (mesh, firsts)
+    } else if let Some(mesh) = lattice {
         made = "lattice disk: every interior vertex regular".to_string();
         (mesh, vec![0usize])
     } else if let Some(mesh) = sectored {
@@ -294,6 +300,135 @@ pub fn build_with(
         concave_flatness: file.concave_flatness,
         made,
     })
+}
+
+fn vector_area(p: &[[f64; 3]]) -> [f64; 3] {
+    let mut a = [0.0; 3];
+    for i in 0..p.len() {
+        let (x, y) = (p[i], p[(i + 1) % p.len()]);
+        a[0] += x[1] * y[2] - x[2] * y[1];
+        a[1] += x[2] * y[0] - x[0] * y[2];
+        a[2] += x[0] * y[1] - x[1] * y[0];
+    }
+    a
+}
+
+/// Three or more loops: the one of largest vector area is the outer loop, the others its
+/// holes, spanned by a lattice region (`boundary::LatticeRegion`). Loops running the
+/// other way about the outer loop's normal are reversed for the core and numbered back.
+/// Returns the mesh (each loop's points in file order from its first vertex), the first
+/// vertex of each loop and the outer loop's number.
+fn region(
+    file: &ObjFile,
+    loops: &[Vec<[f64; 3]>],
+    kink_deg: f64,
+    name: &str,
+    max_vertices: usize,
+) -> Result<(ObjMesh, Vec<usize>, usize)> {
+    let areas: Vec<[f64; 3]> = loops.iter().map(|l| vector_area(l)).collect();
+    let outer = (0..loops.len())
+        .max_by(|&a, &b| len(areas[a]).total_cmp(&len(areas[b])))
+        .unwrap_or(0);
+    let normal = areas[outer];
+    let dotn = |a: [f64; 3]| a[0] * normal[0] + a[1] * normal[1] + a[2] * normal[2];
+    // Each loop counter-clockwise about the outer loop's normal, and which were reversed.
+    let planned: Vec<(Vec<[f64; 3]>, bool)> = loops
+        .iter()
+        .zip(&areas)
+        .map(|(l, &a)| {
+            if dotn(a) < 0.0 {
+                (l.iter().rev().copied().collect(), true)
+            } else {
+                (l.clone(), false)
+            }
+        })
+        .collect();
+    let order: Vec<usize> = std::iter::once(outer)
+        .chain((0..loops.len()).filter(|&l| l != outer))
+        .collect();
+    // The outer loop's corners, in its planned order.
+    let (op, orev) = &planned[outer];
+    let n = op.len();
+    let at = |k: usize| if *orev { n - 1 - k } else { k };
+    let mut corners: Vec<u32> = kinks(op, kink_deg).into_iter().map(|k| k as u32).collect();
+    for c in &file.corners {
+        if let Some(k) = file.loops[outer].iter().position(|x| x == c) {
+            corners.push(at(k) as u32);
+        }
+    }
+    let holes: Vec<&[[f64; 3]]> = order[1..]
+        .iter()
+        .map(|&l| planned[l].0.as_slice())
+        .collect();
+    // The core numbers the loops outer first; the messages number them as the file does.
+    let refuse = |e: RegionError| {
+        let file_loop = |l: usize| order.get(l).copied().unwrap_or(l);
+        let e = match e {
+            RegionError::Loop { r#loop, error } => RegionError::Loop {
+                r#loop: file_loop(r#loop),
+                error,
+            },
+            RegionError::NotConvex { r#loop } => RegionError::NotConvex {
+                r#loop: file_loop(r#loop),
+            },
+            RegionError::HoleOutside { hole } => RegionError::HoleOutside {
+                hole: file_loop(hole),
+            },
+            RegionError::HolesMeet { first, second } => RegionError::HolesMeet {
+                first: file_loop(first),
+                second: file_loop(second),
+            },
+            RegionError::TooLarge => RegionError::TooLarge,
+        };
+        anyhow!(
+            "{name}: {} boundary loops, spanned as an outer loop around holes: {e}; the outer loop and the holes must be convex in the outer loop's projection, the holes inside it and apart; otherwise give an initial control mesh",
+            loops.len()
+        )
+    };
+    let plan = LatticeRegion::plan(op, &corners, &holes).map_err(refuse)?;
+    let (nv, nf) = plan.size();
+    if nv > max_vertices {
+        bail!(
+            "{name}: {} boundary loops would span a control mesh of {nv} vertices, more than the limit of {max_vertices} (--max-vertices raises it)",
+            loops.len()
+        );
+    }
+    let mut p = vec![[0.0f64; 3]; nv];
+    let mut f = vec![[0u32; 3]; nf];
+    let b = plan
+        .build(op, &holes, &mut p, &mut f)
+        .map_err(|e| anyhow!("{name}: {} boundary loops: {e}", loops.len()))?;
+    p.truncate(b.vertices);
+    f.truncate(b.faces);
+    // Renumber: loops in file order, each from its first point in file order.
+    let mut firsts = vec![0usize; loops.len()];
+    let mut next = 0;
+    for (l, fl) in firsts.iter_mut().enumerate() {
+        *fl = next;
+        next += loops[l].len();
+    }
+    let mut perm = vec![0usize; nv];
+    let mut core_first = 0;
+    for &l in &order {
+        let (pl, rev) = &planned[l];
+        for i in 0..pl.len() {
+            let k = if *rev { pl.len() - 1 - i } else { i };
+            perm[core_first + i] = firsts[l] + k;
+        }
+        core_first += pl.len();
+    }
+    for (v, slot) in perm.iter_mut().enumerate().skip(core_first) {
+        *slot = v;
+    }
+    let mut positions = vec![[0.0f64; 3]; nv];
+    for (v, &q) in p.iter().enumerate() {
+        positions[perm[v]] = q;
+    }
+    let faces = f
+        .iter()
+        .map(|t| t.map(|v| perm[v as usize] as u32))
+        .collect();
+    Ok((ObjMesh { positions, faces }, firsts, outer))
 }
 
 /// A disk on a convex lattice polygon (every interior vertex regular) when the loop's turns

@@ -62,8 +62,8 @@ pub const MAX_POINTS: usize = 1024;
 /// The most corners [`LatticeDisk::plan`] weighs.
 pub const MAX_CORNERS: usize = 64;
 
-/// Axial lattice directions `e0..e5`, 60 degrees apart.
-const DIRS: [(i64, i64); 6] = [(1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1)];
+/// Axial lattice directions `e0..e5`, 60 degrees apart (and a point's six neighbours).
+pub(super) const DIRS: [(i64, i64); 6] = [(1, 0), (0, 1), (-1, 1), (-1, 0), (0, -1), (1, -1)];
 
 /// A disk on a convex lattice polygon: where its six turns lie on the loop, and its size.
 /// Small and `Copy`; [`LatticeDisk::plan`] makes one from the loop, [`LatticeDisk::build`]
@@ -79,25 +79,40 @@ pub struct LatticeDisk {
     bounds: [i64; 6],
     vertices: usize,
     faces: usize,
+    /// Side `k` runs along `DIRS[(dir0 + k) % 6]` (0 for a disk on its own; a hole's
+    /// polygon shares its outer loop's lattice directions).
+    dir0: usize,
+}
+
+/// A plane to project loops on: its unit axes `u`, `v = n x u` (`n` its normal).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Plane {
+    pub(super) u: [f64; 3],
+    pub(super) v: [f64; 3],
+}
+
+impl Plane {
+    /// The plane through normal `n` with `u` along `e`'s projection.
+    pub(super) fn along(n: [f64; 3], e: [f64; 3]) -> Plane {
+        let mut u = sub(e, scale(dot(e, n), n));
+        let lu = libm::sqrt(dot(u, u));
+        u = scale(1.0 / lu, u);
+        let v = [
+            n[1] * u[2] - n[2] * u[1],
+            n[2] * u[0] - n[0] * u[2],
+            n[0] * u[1] - n[1] * u[0],
+        ];
+        Plane { u, v }
+    }
 }
 
 /// The projected direction of edge `i` of the loop, in turns (1 = 360 degrees),
 /// unwrapped from edge 0: `alpha[i]`, for `i in 0..n`, into `out` (`n` values); returns the
 /// total turning (about 1 for a loop counter-clockwise about its normal).
-fn directions<T: Scalar>(pts: &[Vec3<T>], normal: Vec3<T>, out: &mut [f64]) -> f64 {
+fn directions<T: Scalar>(pts: &[Vec3<T>], plane: &Plane, out: &mut [f64]) -> f64 {
     let n = pts.len();
     let f = |p: Vec3<T>| [p[0].to_f64(), p[1].to_f64(), p[2].to_f64()];
-    let nn = f(normal);
-    // A frame of the plane: u along the first edge's projection, v = N x u.
-    let e0 = sub(f(pts[1 % n]), f(pts[0]));
-    let mut u = sub(e0, scale(dot(e0, nn), nn));
-    let lu = libm::sqrt(dot(u, u));
-    u = scale(1.0 / lu, u);
-    let v = [
-        nn[1] * u[2] - nn[2] * u[1],
-        nn[2] * u[0] - nn[0] * u[2],
-        nn[0] * u[1] - nn[1] * u[0],
-    ];
+    let (u, v) = (plane.u, plane.v);
     let mut prev = 0.0;
     for i in 0..n {
         let e = sub(f(pts[(i + 1) % n]), f(pts[i]));
@@ -155,6 +170,17 @@ impl LatticeDisk {
     /// the projected loop is not convex (it turns back somewhere by more than
     /// [`CONCAVE_TOLERANCE`]), or no polygon with turns near the loop's closes.
     pub fn plan<T: Scalar>(boundary: &[Vec3<T>], corners: &[u32]) -> Result<Self, BoundaryError> {
+        Self::plan_in(boundary, corners, None).map(|(d, _, _)| d)
+    }
+
+    /// [`LatticeDisk::plan`]; with `common`, projected on that plane and with its lattice
+    /// rotation `psi` (a hole's polygon then shares the outer loop's lattice). Returns
+    /// the plan, the plane and the rotation used.
+    pub(super) fn plan_in<T: Scalar>(
+        boundary: &[Vec3<T>],
+        corners: &[u32],
+        common: Option<(Plane, f64)>,
+    ) -> Result<(Self, Plane, f64), BoundaryError> {
         let n = boundary.len();
         if n < 3 {
             return Err(BoundaryError::TooFewPoints);
@@ -167,7 +193,13 @@ impl LatticeDisk {
             return Err(BoundaryError::Folded { face: 0 });
         }
         let mut alpha = [0.0f64; MAX_POINTS];
-        let total = directions(boundary, fr.normal, &mut alpha[..n]);
+        let f = |p: Vec3<T>| [p[0].to_f64(), p[1].to_f64(), p[2].to_f64()];
+        let plane = match common {
+            Some((plane, _)) => plane,
+            // u along the first edge's projection.
+            None => Plane::along(f(fr.normal), sub(f(boundary[1 % n]), f(boundary[0]))),
+        };
+        let total = directions(boundary, &plane, &mut alpha[..n]);
         let alpha = &alpha[..n];
         // A loop of total turning other than one turn, or whose projection turns back
         // anywhere (a concave stretch, which the convex polygon's rows would cross), is
@@ -207,9 +239,13 @@ impl LatticeDisk {
             };
         }
         let corner_weight = n as f64 / 3.0;
-        let mut best: Option<(f64, [i64; 6])> = None;
-        for rot in 0..12 {
-            let psi = alpha[0] - 1.0 / 12.0 + rot as f64 / 72.0;
+        let mut best: Option<(f64, [i64; 6], f64)> = None;
+        // The rotations tried: 12 from the first edge's direction, or the common one
+        // turned by the sixth of a turn that brings it within 1/12 of that direction.
+        let fixed = common.map(|(_, psi)| psi + libm::round((alpha[0] - psi) * 6.0) / 6.0);
+        let rotations = if fixed.is_some() { 1 } else { 12 };
+        for rot in 0..rotations {
+            let psi = fixed.unwrap_or(alpha[0] - 1.0 / 12.0 + rot as f64 / 72.0);
             let mut ideal = [0.0f64; 6];
             for (k, x) in ideal.iter_mut().enumerate() {
                 *x = crossing(alpha, psi + (k as f64 + 0.5) / 6.0, total);
@@ -238,16 +274,25 @@ impl LatticeDisk {
                                 let at = u.iter().filter(|&&x| x.rem_euclid(n_) == c as i64);
                                 cost += corner_weight * libm::fabs(at.count() as f64 - want);
                             }
-                            if best.is_none_or(|(c, _)| cost < c) {
-                                best = Some((cost, u));
+                            if best.is_none_or(|(c, _, _)| cost < c) {
+                                best = Some((cost, u, psi));
                             }
                         }
                     }
                 }
             }
         }
-        let Some((_, turns)) = best else {
+        let Some((_, turns, psi)) = best else {
             return Err(BoundaryError::Folded { face: 0 });
+        };
+        // With a common lattice, side k's direction is absolute: edges whose angle is
+        // within 1/12 turn of `psi + j / 6` run along `e_j`; side 0 follows turn 0.
+        let dir0 = match fixed {
+            Some(_) => {
+                let base = libm::round((alpha[0] - common.map_or(0.0, |c| c.1)) * 6.0) as i64;
+                (base + 1).rem_euclid(6) as usize
+            }
+            None => 0,
         };
         let mut d = LatticeDisk {
             n,
@@ -255,9 +300,10 @@ impl LatticeDisk {
             bounds: [0; 6],
             vertices: 0,
             faces: 0,
+            dir0,
         };
         d.measure();
-        Ok(d)
+        Ok((d, plane, psi))
     }
 
     /// Turn positions that make a convex lattice polygon: non-decreasing within one turn
@@ -299,7 +345,7 @@ impl LatticeDisk {
     }
 
     /// Side `k`'s length in lattice edges.
-    fn side(&self, k: usize) -> i64 {
+    pub(super) fn side(&self, k: usize) -> i64 {
         if k == 5 {
             self.turns[0] + self.n as i64 - self.turns[5]
         } else {
@@ -307,14 +353,41 @@ impl LatticeDisk {
         }
     }
 
+    /// Side `k`'s lattice direction.
+    pub(super) fn dir(&self, k: usize) -> (i64, i64) {
+        DIRS[(self.dir0 + k) % 6]
+    }
+
     /// The lattice point of turn `k`'s loop point.
-    fn corner(&self, k: usize) -> (i64, i64) {
+    pub(super) fn corner(&self, k: usize) -> (i64, i64) {
         let (mut a, mut b) = (0, 0);
-        for (j, dir) in DIRS.iter().enumerate().take(k) {
+        for j in 0..k {
+            let dir = self.dir(j);
             a += dir.0 * self.side(j);
             b += dir.1 * self.side(j);
         }
         (a, b)
+    }
+
+    /// The lattice point of loop point `i`.
+    pub(super) fn point(&self, i: usize) -> (i64, i64) {
+        let n = self.n as i64;
+        // Steps from turn 0's point.
+        let mut steps = (i as i64 - self.turns[0]).rem_euclid(n);
+        let (mut a, mut b) = (0, 0);
+        for k in 0..6 {
+            let s = self.side(k).min(steps);
+            let dir = self.dir(k);
+            a += dir.0 * s;
+            b += dir.1 * s;
+            steps -= s;
+        }
+        (a, b)
+    }
+
+    /// The region's bounds `[a0, a1, b0, b1, c0, c1]`.
+    pub(super) fn bounds(&self) -> [i64; 6] {
+        self.bounds
     }
 
     fn measure(&mut self) {
@@ -379,10 +452,10 @@ impl LatticeDisk {
     }
 
     /// The loop point at lattice point `(a, b)`, if it is on the polygon's boundary.
-    fn boundary_index(&self, a: i64, b: i64) -> Option<usize> {
+    pub(super) fn boundary_index(&self, a: i64, b: i64) -> Option<usize> {
         for k in 0..6 {
             let (ca, cb) = self.corner(k);
-            let (da, db) = DIRS[k];
+            let (da, db) = self.dir(k);
             let s = self.side(k);
             let (ra, rb) = (a - ca, b - cb);
             // On side k: (ra, rb) = j (da, db), 0 <= j <= s.
@@ -486,14 +559,7 @@ impl LatticeDisk {
                 );
                 for a in lo..=hi {
                     let mut mean = [T::ZERO; 3];
-                    for (na, nb) in [
-                        (a + 1, b),
-                        (a, b + 1),
-                        (a - 1, b + 1),
-                        (a - 1, b),
-                        (a, b - 1),
-                        (a + 1, b - 1),
-                    ] {
+                    for (na, nb) in DIRS.map(|(da, db)| (a + da, b + db)) {
                         let st = if nb == b {
                             s0
                         } else if nb < b {
@@ -556,11 +622,36 @@ impl LatticeDisk {
     }
 }
 
+/// What the tests of this module and of the regions share.
+#[cfg(test)]
+pub(super) mod test_support {
+    extern crate std;
+    use crate::mesh::{ControlMesh, MeshLayout, TagOptions};
+    use std::vec::Vec;
+
+    /// Validates `(p, f)` with `ControlMesh::new`; each vertex's faces and whether it is
+    /// on the boundary.
+    pub(in crate::boundary) fn faces_around(
+        p: &mut [[f64; 3]],
+        f: &[[u32; 3]],
+    ) -> Vec<(usize, bool)> {
+        let l = MeshLayout::new(p.len(), f.len());
+        let (mut w, mut by, mut sc) = (
+            std::vec![0u32; l.words()],
+            std::vec![0u8; l.bytes()],
+            std::vec![0.0; l.scalars()],
+        );
+        let m = ControlMesh::new(p, f, &mut w, &mut by, &mut sc, &TagOptions::default()).unwrap();
+        (0..m.vertex_count() as u32)
+            .map(|v| (m.for_each_outgoing(v, |_, _| {}), m.is_boundary_vertex(v)))
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;
     use super::*;
-    use crate::mesh::{ControlMesh, MeshLayout, TagOptions};
     use std::vec;
     use std::vec::Vec;
 
@@ -606,23 +697,16 @@ mod tests {
         // Euler: a disk has V - E + F = 1 with 2 E = 3 F + n.
         assert_eq!(2 * (nv + nf) - (3 * nf + pts.len()), 2);
         let positions = p.clone();
-        let l = MeshLayout::new(nv, nf);
-        let (mut w, mut by, mut sc) = (
-            vec![0u32; l.words()],
-            vec![0u8; l.bytes()],
-            vec![0.0; l.scalars()],
-        );
-        let m =
-            ControlMesh::new(&mut p, &f, &mut w, &mut by, &mut sc, &TagOptions::default()).unwrap();
         let mut boundary = vec![];
         let mut interior = vec![];
-        for v in 0..nv as u32 {
-            let count = m.for_each_outgoing(v, |_, _| {});
-            if (v as usize) < pts.len() {
-                assert!(m.is_boundary_vertex(v), "vertex {v}");
+        for (v, (count, on_boundary)) in super::test_support::faces_around(&mut p, &f)
+            .into_iter()
+            .enumerate()
+        {
+            assert_eq!(on_boundary, v < pts.len(), "vertex {v}");
+            if on_boundary {
                 boundary.push(count);
             } else {
-                assert!(!m.is_boundary_vertex(v), "vertex {v}");
                 interior.push(count);
             }
         }
