@@ -26,9 +26,6 @@ const UNSIGNED_SHORT: u64 = 5123;
 const UNSIGNED_INT: u64 = 5125;
 const FLOAT: u64 = 5126;
 
-/// The most elements an accessor without a buffer view (all zeros) may have.
-const MAX_ZERO_ELEMENTS: u64 = 1 << 20;
-
 /// The most POSITION elements [`Document::triangle_primitives`] reads from one document
 /// in all, over every call: every primitive of every instance of a mesh counts, since
 /// each is read anew. Bounds what a small file that names one large accessor many times
@@ -289,10 +286,10 @@ fn glb_chunks(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
     Ok((json.unwrap_or(&[]), bin))
 }
 
-/// An accessor's elements: the bytes from its first element with the stride (`None`
-/// when it has no buffer view: all zeros), the element size and the count.
+/// An accessor's elements: the bytes from its first element with the stride, the element
+/// size and the count.
 struct Elements<'a> {
-    data: Option<(&'a [u8], usize)>,
+    data: (&'a [u8], usize),
     elem: u64,
     count: usize,
 }
@@ -610,18 +607,13 @@ impl Document {
         read[slot] += count;
         self.read.set(read);
         let Some(vi) = reference(&self.json, acc, "bufferView", "bufferViews", &what)? else {
-            // No view: all zeros (glTF 2.0, 3.6.2.3); their number is bounded here, as
-            // a view's is by its buffer.
-            if count > MAX_ZERO_ELEMENTS {
-                bail!(
-                    "{what}: {count} elements without a bufferView (at most {MAX_ZERO_ELEMENTS})"
-                );
-            }
-            return Ok(Elements {
-                data: None,
-                elem,
-                count: count as usize,
-            });
+            // No view: all zeros (glTF 2.0, 3.6.2.3), with no sparse values (refused
+            // above): positions all at the origin, or indices all naming vertex 0, make
+            // every triangle degenerate. Refused before anything is read, so a small file
+            // cannot make the reader build millions of zeros.
+            bail!(
+                "{what}: has no bufferView, so its {count} elements are all zero and every triangle on them is degenerate"
+            );
         };
         let v = element(&self.json, "bufferViews", vi);
         let offset = uint(acc, "byteOffset", Some(0), &what)?;
@@ -644,7 +636,7 @@ impl Document {
         let voff = uint(v, "byteOffset", Some(0), &what)? as usize;
         let data = &self.buffers[b][voff..voff + vlen as usize];
         Ok(Elements {
-            data: Some((&data[offset as usize..], stride as usize)),
+            data: (&data[offset as usize..], stride as usize),
             elem,
             count: count as usize,
         })
@@ -654,9 +646,7 @@ impl Document {
         let Elements { data, count, .. } = self
             .elements(a, &[FLOAT], "VEC3", &format!("{what}: POSITION"))
             .map_err(|e| anyhow!("{e:#} (POSITION must be float VEC3)"))?;
-        let Some((bytes, stride)) = data else {
-            return Ok(vec![[0.0; 3]; count]);
-        };
+        let (bytes, stride) = data;
         Ok((0..count)
             .map(|k| {
                 let at = k * stride;
@@ -672,9 +662,7 @@ impl Document {
             "SCALAR",
             &format!("{what}: indices"),
         )?;
-        let Some((bytes, stride)) = data else {
-            return Ok(vec![0; count]);
-        };
+        let (bytes, stride) = data;
         Ok((0..count)
             .map(|k| {
                 let at = k * stride;
@@ -869,8 +857,8 @@ mod tests {
             e.contains("mesh 0 (node 4): its instance takes the document past 4194304 vertices"),
             "{e}"
         );
-        // The same through many primitives of one mesh, and for indices: three real
-        // positions, and 13 primitives of 1048575 zero indices each.
+        // Indices without a view: three real positions, and 13 primitives of 1048575 zero
+        // indices each.
         let (mut doc, bin) = fan();
         doc["accessors"][1] = json!({"componentType": 5125, "count": 1048575, "type": "SCALAR"});
         doc["meshes"][0]["primitives"] = json!(vec![
@@ -879,7 +867,26 @@ mod tests {
         ]);
         let e = format!("{:#}", read(&glb(&doc, &bin)).err().unwrap());
         assert!(
-            e.contains("primitive 12: indices: accessor 1: 1048575 more elements would take the document past 12582912 indices"),
+            e.contains("primitive 0: indices: accessor 1: has no bufferView, so its 1048575 elements are all zero"),
+            "{e}"
+        );
+        // Under the document's limit, zero positions are refused before any is read.
+        let four = json!({
+            "asset": {"version": "2.0"},
+            "nodes": vec![json!({"mesh": 0}); 4],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "accessors": [{"componentType": 5126, "count": 1048575, "type": "VEC3"}],
+        });
+        let g =
+            Document::from_bytes(&serde_json::to_vec(&four).unwrap(), None, &mut vec![]).unwrap();
+        let e = format!(
+            "{:#}",
+            crate::input::gltf_document(&g, "z.gltf").err().unwrap()
+        );
+        assert!(
+            e.contains(
+                "POSITION: accessor 0: has no bufferView, so its 1048575 elements are all zero"
+            ),
             "{e}"
         );
     }
