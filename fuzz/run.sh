@@ -10,6 +10,9 @@
 #
 #   bash fuzz/run.sh 30            every target, 30 s each
 #   bash fuzz/run.sh 300 obj gltf  only these
+#
+# FUZZ_TIMEOUT (seconds, default 10) is how long one input may run before it counts as a
+# hang; a campaign niced beside other work wants more, since its share of the CPU falls.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:?usage: fuzz/run.sh SECONDS [TARGET...]}
@@ -19,6 +22,7 @@ if [ ${#targets[@]} -eq 0 ]; then
     targets=(obj gltf loops points uart_job control_mesh evaluate ffi)
 fi
 toolchain=${FUZZ_TOOLCHAIN:-nightly}
+timeout=${FUZZ_TIMEOUT:-10}
 
 start=$(date +%s)
 cargo "+$toolchain" fuzz build
@@ -34,7 +38,7 @@ for t in "${targets[@]}"; do
     t0=$(date +%s)
     status=0
     cargo "+$toolchain" fuzz run "$t" "$scratch" "fuzz/corpus/$t" -- \
-        -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 \
+        -max_total_time="$seconds" -rss_limit_mb=2048 -timeout="$timeout" \
         -artifact_prefix="fuzz/artifacts/$t/" "${dict[@]}" >"$log" 2>&1 || status=$?
     elapsed=$(($(date +%s) - t0))
     if [ "$status" -ne 0 ]; then

@@ -48,9 +48,13 @@ enum Case {
     },
 }
 
-/// Most points of a loop: a few hundred faces of disk (the sector disk's harmonic
-/// interior costs `n^3`).
+/// Most points of a loop: a few hundred faces of disk.
 const MAX_LOOP: usize = 96;
+
+/// Most points of a loop for the sector disk's harmonic interior, whose sweeps cost about
+/// `n^3`: 85 points took 0.3 s under the sanitizers and ran past the 10 s timeout when the
+/// fuzzer was niced beside a build (docs/experiments/fuzzing.md); 48 take a fifth of that.
+const MAX_HARMONIC_LOOP: usize = 48;
 
 /// A loop: `n` points on a circle (radius, height, start), moved point by point.
 #[derive(Debug, Arbitrary)]
@@ -64,16 +68,16 @@ struct LoopSpec {
 }
 
 impl LoopSpec {
-    fn points(&self) -> Vec<[f64; 3]> {
+    fn points(&self, max: usize) -> Vec<[f64; 3]> {
         if self.raw {
             return self
                 .moves
                 .iter()
-                .take(MAX_LOOP)
+                .take(max)
                 .map(|m| m.map(|c| c.0))
                 .collect();
         }
-        let n = usize::from(self.n) % (MAX_LOOP + 1);
+        let n = usize::from(self.n) % (max + 1);
         (0..n)
             .map(|i| {
                 let a = std::f64::consts::TAU * i as f64 / n as f64;
@@ -188,7 +192,7 @@ fn as_mesh<T: Scalar>(r: Built, p: &[Vec3<T>], f: &[[u32; 3]]) {
 }
 
 fn disk_case<T: Scalar>(l: &LoopSpec, short: (u8, u8)) {
-    let b = to::<T>(&l.points());
+    let b = to::<T>(&l.points(MAX_LOOP));
     let (nv, nf) = disk_size(b.len());
     let mut p = vec![[T::ZERO; 3]; cut(short, nv, 0)];
     let mut f = vec![[0u32; 3]; cut(short, nf, 1)];
@@ -198,7 +202,7 @@ fn disk_case<T: Scalar>(l: &LoopSpec, short: (u8, u8)) {
 }
 
 fn annulus_case<T: Scalar>(a: &LoopSpec, b: &LoopSpec, rings: u8, short: (u8, u8)) {
-    let (a, b) = (to::<T>(&a.points()), to::<T>(&b.points()));
+    let (a, b) = (to::<T>(&a.points(MAX_LOOP)), to::<T>(&b.points(MAX_LOOP)));
     let rings = usize::from(rings % 24);
     let (nv, nf) = annulus_size(a.len(), b.len(), rings);
     let mut p = vec![[T::ZERO; 3]; cut(short, nv, 0)];
@@ -209,7 +213,12 @@ fn annulus_case<T: Scalar>(a: &LoopSpec, b: &LoopSpec, rings: u8, short: (u8, u8
 }
 
 fn sectors_case<T: Scalar>(l: &LoopSpec, sectors: u8, harmonic: bool, short: (u8, u8)) {
-    let b = to::<T>(&l.points());
+    let max = if harmonic {
+        MAX_HARMONIC_LOOP
+    } else {
+        MAX_LOOP
+    };
+    let b = to::<T>(&l.points(max));
     let sectors = usize::from(sectors % 8);
     let (nv, nf) = disk_sectors_size(b.len(), sectors);
     let mut p = vec![[T::ZERO; 3]; cut(short, nv, 0)];
