@@ -206,6 +206,11 @@ pub enum Command {
         /// One boundary loop: how the disk spanning it is made.
         #[arg(long, value_enum, default_value = "auto")]
         disk: DiskArg,
+        /// Three or more boundary loops: the outer one, numbered from 1 in file order (the
+        /// others are its holes, in its plane's projection). Default: the loop of largest
+        /// area (vector area: the area of its projection on its best-fitting plane).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        outer_loop: Option<u32>,
         /// Extra corner vertices (0-based), comma separated.
         #[arg(long, value_delimiter = ',')]
         corner: Vec<u32>,
@@ -230,6 +235,9 @@ pub enum Command {
         /// One boundary loop: how the disk spanning it is made.
         #[arg(long, value_enum, default_value = "auto")]
         disk: DiskArg,
+        /// Three or more boundary loops: the outer one (as for `solve`).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        outer_loop: Option<u32>,
         /// Extra corner vertices (0-based), comma separated.
         #[arg(long, value_delimiter = ',')]
         corner: Vec<u32>,

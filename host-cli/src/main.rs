@@ -32,6 +32,7 @@ fn run(cli: Cli) -> Result<()> {
             kink,
             points,
             disk,
+            outer_loop,
             corner,
             crease,
             mut flow,
@@ -42,6 +43,7 @@ fn run(cli: Cli) -> Result<()> {
                 kink,
                 points,
                 disk,
+                outer_loop,
                 corner,
                 crease,
                 flow,
@@ -55,6 +57,7 @@ fn run(cli: Cli) -> Result<()> {
             kink,
             points,
             disk,
+            outer_loop,
             corner,
             crease,
             flow,
@@ -81,6 +84,7 @@ fn run(cli: Cli) -> Result<()> {
                 &name,
                 flow.max_vertices,
                 disk.mesh(),
+                outer_loop.map(|n| n as usize - 1),
             )
             .map_err(exit::input)?;
             let creases = [

@@ -1,5 +1,6 @@
 //! `solve` on boundary loops of every topology the initial meshes cover: two loops of any
-//! counts (an annulus), checked against independent computations of the surface.
+//! counts (an annulus), a disk of any polygon, an outer loop around holes; checked against
+//! independent computations of the surface.
 
 mod common;
 
@@ -50,6 +51,17 @@ fn solve(file: &Path, args: &[&str]) -> serde_json::Value {
     let v: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
     assert_eq!(v["converged"], true, "{args:?}: {v}");
     v
+}
+
+/// `soapfilm ARGS` exits 3 with one line of stderr holding every one of `want`.
+fn assert_refused(args: &[&str], want: &[&str]) {
+    let out = run(args);
+    assert_eq!(out.status.code(), Some(3), "{args:?}");
+    let err = String::from_utf8(out.stderr).unwrap();
+    for w in want {
+        assert!(err.contains(w), "{args:?}: {err}");
+    }
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
 }
 
 /// Interior max |H| at least `fraction` of the boundary's size from every fixed point.
@@ -386,14 +398,89 @@ fn loops_that_overlap_or_fold_are_refused_by_name() {
     ];
     for (name, loops, want) in cases {
         let file = loops_file(name, &loops);
-        let out = run(&["solve", file.to_str().unwrap(), "-o", "/dev/null/x.obj"]);
-        assert_eq!(out.status.code(), Some(3), "{name}");
-        let err = String::from_utf8(out.stderr).unwrap();
-        assert!(err.contains(want), "{name}: {err}");
-        assert!(
-            err.contains("give an initial control mesh"),
-            "{name}: {err}"
+        assert_refused(
+            &["solve", file.to_str().unwrap(), "-o", "/dev/null/x.obj"],
+            &[want, "give an initial control mesh"],
         );
-        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+    }
+}
+
+/// `--outer-loop N` names the outer loop: the default's own loop builds the default's
+/// surface, a hole named as the outer loop is refused naming it, and a number that names
+/// no loop, or a file of fewer than three loops, gets one line saying so.
+#[test]
+fn the_outer_loop_can_be_named() {
+    let roof = common::data("roof-two-skylights.obj");
+    let roof = roof.to_str().unwrap();
+    let default = solve(Path::new(roof), &[]);
+    let named = solve(Path::new(roof), &["--outer-loop", "1"]);
+    assert_eq!(default["positions_hash"], named["positions_hash"]);
+    let rings = common::data("rings-48-32.obj");
+    let cases = [
+        (
+            roof,
+            "2",
+            "3 boundary loops, spanned as loop 2 around the others as holes: loop 1: a hole must lie inside the outer loop",
+        ),
+        (roof, "4", "--outer-loop 4 names no loop; the file has 3"),
+        (
+            rings.to_str().unwrap(),
+            "1",
+            "--outer-loop chooses among three or more loops; the file has 2",
+        ),
+    ];
+    for (file, n, want) in cases {
+        assert_refused(
+            &["solve", file, "--outer-loop", n, "-o", "/dev/null/x.obj"],
+            &[want],
+        );
+    }
+}
+
+/// A knotted loop (a trefoil crosses itself in every projection) and two linked rings
+/// (no disk or annulus of ours spans them without passing through itself) are refused in
+/// one line that says to give a control mesh, and nothing is written. (Unlinked pairs,
+/// the coaxial rings above, pass the same check.)
+#[test]
+fn knotted_and_linked_loops_are_refused() {
+    let trefoil: Vec<[f64; 3]> = (0..90)
+        .map(|i| {
+            let t = 2.0 * PI * i as f64 / 90.0;
+            [
+                t.sin() + 2.0 * (2.0 * t).sin(),
+                t.cos() - 2.0 * (2.0 * t).cos(),
+                -(3.0 * t).sin(),
+            ]
+        })
+        .collect();
+    let ring = circle(48, 1.0, 0.0);
+    // Through the first ring's disk, in the plane y = 0.
+    let through: Vec<[f64; 3]> = ring.iter().map(|p| [1.0 + p[0], 0.0, p[1]]).collect();
+    let cases = [
+        (
+            "trefoil.obj",
+            vec![trefoil],
+            "boundary loop 1 crosses itself",
+        ),
+        (
+            "linked.obj",
+            vec![ring, through],
+            "the two boundary loops are linked (linking number",
+        ),
+    ];
+    let dir = scratch("any-boundary-refused");
+    for (name, loops, want) in cases {
+        let file = loops_file(name, &loops);
+        let out_file = dir.join(format!("{name}.out.obj"));
+        assert_refused(
+            &[
+                "solve",
+                file.to_str().unwrap(),
+                "-o",
+                out_file.to_str().unwrap(),
+            ],
+            &[want, "give an initial control mesh"],
+        );
+        assert!(!out_file.exists(), "{name}: wrote {}", out_file.display());
     }
 }

@@ -2,6 +2,7 @@
 //! loop: a disk, two loops of any counts: an annulus, more: an outer loop around holes),
 //! with corners where the boundary has kinks.
 
+use crate::crossing::{linking_number, self_crossing, vector_area};
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::{
     annulus, annulus_plan, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size,
@@ -76,18 +77,28 @@ pub enum DiskMesh {
 /// At most [`DEFAULT_MAX_VERTICES`] vertices are built, disks as [`DiskMesh::Auto`]
 /// chooses (see [`build_with`]).
 pub fn build(file: &ObjFile, kink_deg: f64, name: &str) -> Result<Initial> {
-    build_with(file, kink_deg, name, DEFAULT_MAX_VERTICES, DiskMesh::Auto)
+    build_with(
+        file,
+        kink_deg,
+        name,
+        DEFAULT_MAX_VERTICES,
+        DiskMesh::Auto,
+        None,
+    )
 }
 
 /// [`build`], refusing before anything is allocated a disk or annulus of more than
 /// `max_vertices` control vertices (a boundary loop of `n` points spans a disk of about
-/// `n^2 / 12` of them), with a single loop spanned as `disk_mesh` says.
+/// `n^2 / 12` of them), with a single loop spanned as `disk_mesh` says and, of three or
+/// more loops, `outer_loop` (0-based, file order) the outer one when given (else the one
+/// of largest vector area).
 pub fn build_with(
     file: &ObjFile,
     kink_deg: f64,
     name: &str,
     max_vertices: usize,
     disk_mesh: DiskMesh,
+    outer_loop: Option<usize>,
 ) -> Result<Initial> {
     if !file.faces.is_empty() {
         if !file.loops.is_empty() {
@@ -114,6 +125,21 @@ pub fn build_with(
     if loops.is_empty() {
         bail!("{name}: no faces and no boundary loops (`l` records)");
     }
+    if let Some(l) = outer_loop {
+        if loops.len() < 3 {
+            bail!(
+                "{name}: --outer-loop chooses among three or more loops; the file has {}",
+                loops.len()
+            );
+        }
+        if l >= loops.len() {
+            bail!(
+                "{name}: --outer-loop {} names no loop; the file has {} (numbered from 1)",
+                l + 1,
+                loops.len()
+            );
+        }
+    }
     let too_many = |loop_points: &str, vertices: usize| {
         anyhow!(
             "{name}: {loop_points} would span a control mesh of {vertices} vertices, more than the limit of {max_vertices} (--max-vertices raises it)"
@@ -131,6 +157,32 @@ pub fn build_with(
     if loops.len() == 1 {
         if let Some(sectors) = sector_count(loops[0].len()) {
             check(disk_sectors_size(loops[0].len(), sectors).0, loops[0].len())?;
+        }
+    }
+    // One or two loops: a disk or annulus on a loop that crosses itself, or between linked
+    // loops, would cross itself too (three or more: the region's plan checks its loops).
+    if loops.len() <= 2 {
+        for (l, points) in loops.iter().enumerate() {
+            if let Some((i, j)) = self_crossing(points) {
+                let v = |k: usize| file.loops[l][k] + 1;
+                let next = |k: usize| file.loops[l][(k + 1) % points.len()] + 1;
+                bail!(
+                    "{name}: boundary loop {} crosses itself seen along its normal (its edges from file vertex {} to {} and from {} to {}): a surface spanning it would fold; give an initial control mesh (`f` faces) instead",
+                    l + 1,
+                    v(i),
+                    next(i),
+                    v(j),
+                    next(j)
+                );
+            }
+        }
+        if loops.len() == 2 {
+            let lk = linking_number(&loops[0], &loops[1]);
+            if lk != 0 {
+                bail!(
+                    "{name}: the two boundary loops are linked (linking number {lk}): an annulus joining them would pass through itself; give an initial control mesh (`f` faces) instead"
+                );
+            }
         }
     }
     let sectored = if loops.len() == 1 {
@@ -173,7 +225,7 @@ pub fn build_with(
     };
     let made;
     let (mesh, firsts) = if loops.len() >= 3 {
-        let (mesh, firsts, outer) = region(file, &loops, kink_deg, name, max_vertices)?;
+        let (mesh, firsts, outer) = region(file, &loops, kink_deg, name, max_vertices, outer_loop)?;
         made = format!(
             "lattice region: loop {} around {} holes, every interior vertex regular",
             outer + 1,
@@ -302,39 +354,44 @@ pub fn build_with(
     })
 }
 
-fn vector_area(p: &[[f64; 3]]) -> [f64; 3] {
-    let mut a = [0.0; 3];
-    for i in 0..p.len() {
-        let (x, y) = (p[i], p[(i + 1) % p.len()]);
-        a[0] += x[1] * y[2] - x[2] * y[1];
-        a[1] += x[2] * y[0] - x[0] * y[2];
-        a[2] += x[0] * y[1] - x[1] * y[0];
-    }
-    a
-}
-
-/// Three or more loops: the one of largest vector area is the outer loop, the others its
-/// holes, spanned by a lattice region (`boundary::LatticeRegion`). Loops running the
-/// other way about the outer loop's normal are reversed for the core and numbered back.
-/// Returns the mesh (each loop's points in file order from its first vertex), the first
-/// vertex of each loop and the outer loop's number.
+/// Three or more loops: `outer_loop` if given, else the loop of largest vector area, is
+/// the outer loop, the others its holes, spanned by a lattice region
+/// (`boundary::LatticeRegion`) on the outer loop's plane. Returns the mesh (each loop's
+/// points in file order from its first vertex), the first vertex of each loop and the
+/// outer loop's number.
 fn region(
     file: &ObjFile,
     loops: &[Vec<[f64; 3]>],
     kink_deg: f64,
     name: &str,
     max_vertices: usize,
+    outer_loop: Option<usize>,
 ) -> Result<(ObjMesh, Vec<usize>, usize)> {
     let areas: Vec<[f64; 3]> = loops.iter().map(|l| vector_area(l)).collect();
-    let outer = (0..loops.len())
-        .max_by(|&a, &b| len(areas[a]).total_cmp(&len(areas[b])))
-        .unwrap_or(0);
+    let outer = outer_loop.unwrap_or_else(|| {
+        (0..loops.len())
+            .max_by(|&a, &b| len(areas[a]).total_cmp(&len(areas[b])))
+            .unwrap_or(0)
+    });
+    region_around(file, loops, &areas, outer, kink_deg, name, max_vertices)
+}
+
+/// The lattice region with loop `outer` around the others as holes.
+fn region_around(
+    file: &ObjFile,
+    loops: &[Vec<[f64; 3]>],
+    areas: &[[f64; 3]],
+    outer: usize,
+    kink_deg: f64,
+    name: &str,
+    max_vertices: usize,
+) -> Result<(ObjMesh, Vec<usize>, usize)> {
     let normal = areas[outer];
     let dotn = |a: [f64; 3]| a[0] * normal[0] + a[1] * normal[1] + a[2] * normal[2];
     // Each loop counter-clockwise about the outer loop's normal, and which were reversed.
     let planned: Vec<(Vec<[f64; 3]>, bool)> = loops
         .iter()
-        .zip(&areas)
+        .zip(areas)
         .map(|(l, &a)| {
             if dotn(a) < 0.0 {
                 (l.iter().rev().copied().collect(), true)
@@ -381,8 +438,9 @@ fn region(
             RegionError::TooLarge => RegionError::TooLarge,
         };
         anyhow!(
-            "{name}: {} boundary loops, spanned as an outer loop around holes: {e}; the outer loop and the holes must be convex in the outer loop's projection, the holes inside it and apart; otherwise give an initial control mesh",
-            loops.len()
+            "{name}: {} boundary loops, spanned as loop {} around the others as holes: {e}; the outer loop and the holes must be convex in the outer loop's projection, the holes inside it and apart (--outer-loop names the outer loop); otherwise give an initial control mesh",
+            loops.len(),
+            outer + 1
         )
     };
     let plan = LatticeRegion::plan(op, &corners, &holes).map_err(refuse)?;
