@@ -1,6 +1,8 @@
 //! Initial control meshes from closed boundary control polygons: a disk spanning one loop
 //! ([`disk`], [`disk_sectors`], [`LatticeDisk`]), an annulus spanning two ([`annulus`]) and
-//! an outer loop around holes ([`LatticeRegion`]), written into caller storage.
+//! an outer loop around holes ([`LatticeRegion`]), written into caller storage; and the
+//! loops none of them spans without crossing itself ([`self_crossing`], [`linking_number`]:
+//! call them first).
 //!
 //! The boundary points are the cubic B-spline control points of the boundary curve. They
 //! become the mesh's boundary vertices in the given order (the first `n` vertices, and for
@@ -87,8 +89,10 @@
 use crate::buffer::Buffer;
 use crate::scalar::{add, cross, dot, norm, scale, sub, Scalar, Vec3};
 
+pub mod crossing;
 pub mod holes;
 pub mod lattice;
+pub use crossing::{linking_number, self_crossing};
 pub use holes::{LatticeRegion, RegionError};
 pub use lattice::LatticeDisk;
 

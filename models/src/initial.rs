@@ -2,13 +2,19 @@
 //! loop: a disk, two loops of any counts: an annulus, more: an outer loop around holes),
 //! with corners where the boundary has kinks.
 
-use crate::crossing::{linking_number, self_crossing, vector_area};
 use anyhow::{anyhow, bail, Result};
+use soapfilm_core::boundary::crossing::vector_area;
 use soapfilm_core::boundary::{
     annulus, annulus_plan, annulus_rings, annulus_size, disk, disk_sectors, disk_sectors_size,
-    disk_size, AnnulusPlan, LatticeDisk, LatticeRegion, RegionError, SectorInterior,
+    disk_size, linking_number, self_crossing, AnnulusPlan, LatticeDisk, LatticeRegion, RegionError,
+    SectorInterior,
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
+
+/// Loops of more points than this are not checked for crossing themselves or each other
+/// (the checks cost the product of the counts; a disk on such a loop has some 33 million
+/// vertices, past any vertex limit a run would set).
+pub const MAX_CHECKED_POINTS: usize = 20_000;
 
 /// A control mesh ready for tagging.
 pub struct Initial {
@@ -161,7 +167,7 @@ pub fn build_with(
     }
     // One or two loops: a disk or annulus on a loop that crosses itself, or between linked
     // loops, would cross itself too (three or more: the region's plan checks its loops).
-    if loops.len() <= 2 {
+    if loops.len() <= 2 && loops.iter().all(|l| l.len() <= MAX_CHECKED_POINTS) {
         for (l, points) in loops.iter().enumerate() {
             if let Some((i, j)) = self_crossing(points) {
                 let v = |k: usize| file.loops[l][k] + 1;

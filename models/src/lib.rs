@@ -7,11 +7,9 @@
 //! | module | owns |
 //! |---|---|
 //! | [`on_curve`] | boundaries given as points on the curve: the B-spline control points whose limit passes through them |
-//! | [`crossing`] | loops no disk or annulus spans without crossing itself: self-crossing and linked loops |
 //! | [`initial`] | initial control meshes: a user's mesh as given, or a disk or annulus spanning boundary loops, corners at kinks |
 //! | [`paper`] | the paper's nine models (Pan & Xu 2011, Table 4.1), the analytic ones with their exact surfaces |
 
-pub mod crossing;
 pub mod initial;
 pub mod on_curve;
 pub mod paper;
