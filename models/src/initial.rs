@@ -11,10 +11,9 @@ use soapfilm_core::boundary::{
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
-/// Loops of more points than this are not checked for crossing themselves or each other
-/// (the checks cost the product of the counts; a disk on such a loop has some 33 million
-/// vertices, past any vertex limit a run would set).
-pub const MAX_CHECKED_POINTS: usize = 20_000;
+/// Loops of more points than this are not checked for crossing themselves or each other:
+/// the checks cost the product of the counts, about half a second at this size.
+pub const MAX_CHECKED_POINTS: usize = 5_000;
 
 /// A control mesh ready for tagging.
 pub struct Initial {

@@ -29,8 +29,17 @@ pub fn vector_area<T: Scalar>(p: &[Vec3<T>]) -> Vec3<f64> {
 
 /// The closed polygon's edges `(p[i], p[i + 1])`, the last back to `p[0]`, in f64.
 fn edges<T: Scalar>(p: &[Vec3<T>]) -> impl Iterator<Item = (Vec3<f64>, Vec3<f64>)> + '_ {
-    let next = p.iter().skip(1).chain(p.first());
-    p.iter().zip(next).map(|(&a, &b)| (to64(a), to64(b)))
+    edges_from(p, 0)
+}
+
+/// The closed polygon's edges from edge `start` on.
+fn edges_from<T: Scalar>(
+    p: &[Vec3<T>],
+    start: usize,
+) -> impl Iterator<Item = (Vec3<f64>, Vec3<f64>)> + '_ {
+    let from = p.get(start..).unwrap_or(&[]);
+    let next = p.get(start + 1..).unwrap_or(&[]).iter().chain(p.first());
+    from.iter().zip(next).map(|(&a, &b)| (to64(a), to64(b)))
 }
 
 /// Coordinates in the plane normal to `n` (a unit vector), and the height along it.
@@ -99,8 +108,8 @@ pub fn self_crossing<T: Scalar>(p: &[Vec3<T>]) -> Option<(usize, usize)> {
     for (i, e) in edges(p).map(seen).enumerate() {
         // Edges next to edge i share a point with it; the last is next to the first.
         let stop = if i == 0 { n - 1 } else { n };
-        let later = edges(p).map(seen).enumerate().take(stop).skip(i + 2);
-        for (j, f) in later {
+        let later = edges_from(p, i + 2).map(seen).zip(i + 2..stop);
+        for (f, j) in later {
             if crossing(e, f).is_some() {
                 return Some((i, j));
             }
