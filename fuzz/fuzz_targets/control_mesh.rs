@@ -2,13 +2,15 @@
 //! `ControlMesh::new` (and the same build in work-bounded slices, `MeshBuild`, which must
 //! agree with it) on meshes from templates with edits, any positions, any tags, both
 //! scalar and index types and short buffers; then `disk`, `annulus` and `disk_sectors`
-//! on arbitrary loops with exact or short buffers. Contract: `Ok` or a typed error.
+//! on arbitrary loops with exact or short buffers, and the crossing checks on those loops.
+//! Contract: `Ok` or a typed error.
 #![no_main]
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use soapfilm_core::boundary::{
-    annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size, Built, SectorInterior,
+    annulus, annulus_size, disk, disk_sectors, disk_sectors_size, disk_size, linking_number,
+    self_crossing, Built, SectorInterior,
 };
 use soapfilm_core::mesh::{MeshBuild, MeshIndex, TagOptions};
 use soapfilm_core::work::Budget;
@@ -191,8 +193,19 @@ fn as_mesh<T: Scalar>(r: Built, p: &[Vec3<T>], f: &[[u32; 3]]) {
     }
 }
 
+/// The crossing checks answer on any loop: two edges that are not neighbours.
+fn crossing_case<T: Scalar>(b: &[Vec3<T>]) {
+    if let Some((i, j)) = self_crossing(b) {
+        assert!(
+            i + 2 <= j && j < b.len() && (i, j) != (0, b.len() - 1),
+            "{i} {j}"
+        );
+    }
+}
+
 fn disk_case<T: Scalar>(l: &LoopSpec, short: (u8, u8)) {
     let b = to::<T>(&l.points(MAX_LOOP));
+    crossing_case(&b);
     let (nv, nf) = disk_size(b.len());
     let mut p = vec![[T::ZERO; 3]; cut(short, nv, 0)];
     let mut f = vec![[0u32; 3]; cut(short, nf, 1)];
@@ -203,6 +216,7 @@ fn disk_case<T: Scalar>(l: &LoopSpec, short: (u8, u8)) {
 
 fn annulus_case<T: Scalar>(a: &LoopSpec, b: &LoopSpec, rings: u8, short: (u8, u8)) {
     let (a, b) = (to::<T>(&a.points(MAX_LOOP)), to::<T>(&b.points(MAX_LOOP)));
+    let _ = linking_number(&a, &b);
     let rings = usize::from(rings % 24);
     let (nv, nf) = annulus_size(a.len(), b.len(), rings);
     let mut p = vec![[T::ZERO; 3]; cut(short, nv, 0)];
