@@ -378,25 +378,12 @@ fn region(
             .max_by(|&a, &b| len(areas[a]).total_cmp(&len(areas[b])))
             .unwrap_or(0)
     });
-    region_around(file, loops, &areas, outer, kink_deg, name, max_vertices)
-}
-
-/// The lattice region with loop `outer` around the others as holes.
-fn region_around(
-    file: &ObjFile,
-    loops: &[Vec<[f64; 3]>],
-    areas: &[[f64; 3]],
-    outer: usize,
-    kink_deg: f64,
-    name: &str,
-    max_vertices: usize,
-) -> Result<(ObjMesh, Vec<usize>, usize)> {
     let normal = areas[outer];
     let dotn = |a: [f64; 3]| a[0] * normal[0] + a[1] * normal[1] + a[2] * normal[2];
     // Each loop counter-clockwise about the outer loop's normal, and which were reversed.
     let planned: Vec<(Vec<[f64; 3]>, bool)> = loops
         .iter()
-        .zip(areas)
+        .zip(&areas)
         .map(|(l, &a)| {
             if dotn(a) < 0.0 {
                 (l.iter().rev().copied().collect(), true)

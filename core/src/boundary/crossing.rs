@@ -9,7 +9,8 @@
 //! signed crossings of one generic projection, is not zero: linked loops cross in every
 //! projection, and an annulus joining them point to point passes through itself.
 
-use crate::scalar::{cross, dot, normalize, Scalar, Vec3};
+use super::lattice::Plane;
+use crate::scalar::{cross, dot, Scalar, Vec3};
 
 fn to64<T: Scalar>(p: Vec3<T>) -> Vec3<f64> {
     p.map(|c| c.to_f64())
@@ -44,14 +45,13 @@ fn edges_from<T: Scalar>(
 
 /// Coordinates in the plane normal to `n` (a unit vector), and the height along it.
 struct Frame {
-    u: Vec3<f64>,
-    v: Vec3<f64>,
+    plane: Plane,
     n: Vec3<f64>,
 }
 
 impl Frame {
     fn new(n: Vec3<f64>) -> Frame {
-        // The axis least aligned with n completes it to a basis.
+        // The axis least aligned with n gives the plane's first axis.
         let axis = if n[0].abs() <= n[1].abs() && n[0].abs() <= n[2].abs() {
             [1.0, 0.0, 0.0]
         } else if n[1].abs() <= n[2].abs() {
@@ -59,13 +59,14 @@ impl Frame {
         } else {
             [0.0, 0.0, 1.0]
         };
-        let u = normalize(cross(n, axis));
-        let v = cross(n, u);
-        Frame { u, v, n }
+        Frame {
+            plane: Plane::along(n, axis),
+            n,
+        }
     }
 
     fn plane(&self, p: Vec3<f64>) -> [f64; 2] {
-        [dot(p, self.u), dot(p, self.v)]
+        [dot(p, self.plane.u), dot(p, self.plane.v)]
     }
 
     fn height(&self, p: Vec3<f64>) -> f64 {
