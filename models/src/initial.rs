@@ -271,16 +271,20 @@ pub fn build_with(
         )
     } else {
         let (n, m) = (loops[0].len(), loops[1].len());
-        let c0 = centroid(&loops[0]);
-        let c1 = centroid(&loops[1]);
+        // Everything below sees the loops aligned, so the mesh does not depend on where
+        // the file starts them or which way they run.
+        let aligned = AlignedPair::new(&loops[0], &loops[1]);
+        let (first, second) = (&aligned.first, &aligned.second);
+        let c0 = sorted_centroid(first);
+        let c1 = sorted_centroid(second);
         let mean_edge = |l: &[[f64; 3]]| {
             let n = l.len();
             (0..n).map(|i| len(sub(l[(i + 1) % n], l[i]))).sum::<f64>() / n as f64
         };
         let spacing = if n == m {
-            mean_edge(&loops[0])
+            mean_edge(first)
         } else {
-            0.5 * (mean_edge(&loops[0]) + mean_edge(&loops[1]))
+            0.5 * (mean_edge(first) + mean_edge(second))
         };
         // The loops' distance: of their centroids for equal counts; for unequal counts,
         // the mean distance of points at the same fraction of each loop, which also
@@ -292,7 +296,7 @@ pub fn build_with(
             (0..k)
                 .map(|j| {
                     let t = j as f64 / k as f64;
-                    len(sub(at(&loops[0], t), at(&loops[1], t)))
+                    len(sub(at(first, t), at(second, t)))
                 })
                 .sum::<f64>()
                 / k as f64
@@ -319,18 +323,12 @@ pub fn build_with(
         };
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
-        let b = annulus(&loops[0], &loops[1], rings, &mut p, &mut f)
-            .map_err(|e| anyhow!("{name}: {e}"))?;
+        let b =
+            annulus(first, second, rings, &mut p, &mut f).map_err(|e| anyhow!("{name}: {e}"))?;
         p.truncate(b.vertices);
         f.truncate(b.faces);
         let second = b.vertices - m;
-        (
-            ObjMesh {
-                positions: p,
-                faces: f,
-            },
-            vec![0usize, second],
-        )
+        (aligned.in_file_order(p, f, second), vec![0usize, second])
     };
     let mut corner_angles = vec![];
     for (li, l) in file.loops.iter().enumerate() {
@@ -523,6 +521,172 @@ fn sector_disk(points: &[[f64; 3]], interior: SectorInterior) -> Option<ObjMesh>
         positions: p,
         faces: f,
     })
+}
+
+/// Two loops as the annulus joins them, whatever point each starts at and whichever way
+/// each runs: the first from its canonical start ([`canonical_order`]), the second from the
+/// start and in the direction that best match it (point `i` of one joined to the point at
+/// the same fraction of the other), so that the strips between them do not twist.
+struct AlignedPair {
+    first: Vec<[f64; 3]>,
+    second: Vec<[f64; 3]>,
+    /// The file position of each point of `first` and `second`.
+    first_from: Vec<usize>,
+    second_from: Vec<usize>,
+    /// `first` runs the other way round to the file's first loop.
+    first_reversed: bool,
+}
+
+impl AlignedPair {
+    fn new(first: &[[f64; 3]], second: &[[f64; 3]]) -> AlignedPair {
+        let (first_from, first_reversed) = canonical_order(first);
+        let (canonical_second, _) = canonical_order(second);
+        let a = first_from.iter().map(|&i| first[i]).collect::<Vec<_>>();
+        let shape_a = Shape::new(&a);
+        let m = canonical_second.len();
+        // Every start and both directions of the second loop, from its canonical order (so
+        // the choice does not depend on the file's), the first best one kept.
+        let mut best = (f64::INFINITY, vec![]);
+        for reverse in [false, true] {
+            for shift in 0..m {
+                let order: Vec<usize> = (0..m)
+                    .map(|i| {
+                        let k = if reverse { (m - i) % m } else { i };
+                        canonical_second[(k + shift) % m]
+                    })
+                    .collect();
+                let b: Vec<[f64; 3]> = order.iter().map(|&i| second[i]).collect();
+                let cost = shape_a.mismatch(&Shape::new(&b));
+                if cost < best.0 {
+                    best = (cost, order);
+                }
+            }
+        }
+        let second_from = best.1;
+        AlignedPair {
+            second: second_from.iter().map(|&i| second[i]).collect(),
+            first: a,
+            first_from,
+            second_from,
+            first_reversed,
+        }
+    }
+
+    /// The annulus built on the aligned loops, renumbered so each loop's points are in file
+    /// order (the first loop from vertex 0, the second from `second`) and its faces turned
+    /// so the normals follow the file's first loop by the right-hand rule.
+    fn in_file_order(
+        &self,
+        positions: Vec<[f64; 3]>,
+        faces: Vec<[u32; 3]>,
+        second: usize,
+    ) -> ObjMesh {
+        let mut perm: Vec<usize> = (0..positions.len()).collect();
+        for (i, &k) in self.first_from.iter().enumerate() {
+            perm[i] = k;
+        }
+        for (j, &k) in self.second_from.iter().enumerate() {
+            perm[second + j] = second + k;
+        }
+        let mut out = vec![[0.0f64; 3]; positions.len()];
+        for (v, q) in positions.into_iter().enumerate() {
+            out[perm[v]] = q;
+        }
+        let faces = faces
+            .into_iter()
+            .map(|t| {
+                let t = t.map(|v| perm[v as usize] as u32);
+                if self.first_reversed {
+                    [t[0], t[2], t[1]]
+                } else {
+                    t
+                }
+            })
+            .collect();
+        ObjMesh {
+            positions: out,
+            faces,
+        }
+    }
+}
+
+/// A loop's points in an order that depends on the points alone, not on where the file
+/// starts the loop or which way it runs: from the point farthest from the centroid (to a
+/// relative 1e-9; ties to the largest `x`, then `y`, `z`), in the direction whose vector
+/// area has its largest component positive. Returns the file positions in that order and
+/// whether it runs against the file.
+fn canonical_order(l: &[[f64; 3]]) -> (Vec<usize>, bool) {
+    let n = l.len();
+    let c = sorted_centroid(l);
+    let d: Vec<f64> = l.iter().map(|&p| len(sub(p, c))).collect();
+    let far = d.iter().copied().fold(0.0f64, f64::max);
+    let bucket = |x: f64| {
+        if far > 0.0 {
+            (x / far * 1e9).round()
+        } else {
+            0.0
+        }
+    };
+    let start = (0..n)
+        .max_by(|&a, &b| {
+            bucket(d[a])
+                .total_cmp(&bucket(d[b]))
+                .then(l[a][0].total_cmp(&l[b][0]))
+                .then(l[a][1].total_cmp(&l[b][1]))
+                .then(l[a][2].total_cmp(&l[b][2]))
+        })
+        .unwrap_or(0);
+    let forward: Vec<usize> = (0..n).map(|i| (start + i) % n).collect();
+    let a = vector_area(&forward.iter().map(|&i| l[i]).collect::<Vec<_>>());
+    let big = (0..3)
+        .max_by(|&x, &y| a[x].abs().total_cmp(&a[y].abs()))
+        .unwrap_or(2);
+    if a[big] >= 0.0 {
+        (forward, false)
+    } else {
+        ((0..n).map(|i| (start + n - i) % n).collect(), true)
+    }
+}
+
+/// The centroid summed in sorted order: the same bits whatever order the points come in.
+fn sorted_centroid(l: &[[f64; 3]]) -> [f64; 3] {
+    let mut sorted = l.to_vec();
+    sorted.sort_by(|a, b| {
+        a[0].total_cmp(&b[0])
+            .then(a[1].total_cmp(&b[1]))
+            .then(a[2].total_cmp(&b[2]))
+    });
+    centroid(&sorted)
+}
+
+/// A loop's points about its centroid, scaled to unit root-mean-square radius, sampled at
+/// up to [`Shape::SAMPLES`] equal fractions of the loop.
+struct Shape(Vec<[f64; 3]>);
+
+impl Shape {
+    const SAMPLES: usize = 256;
+
+    fn new(l: &[[f64; 3]]) -> Shape {
+        let c = centroid(l);
+        let rms = (l.iter().map(|&p| len(sub(p, c)).powi(2)).sum::<f64>() / l.len() as f64)
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        let k = Self::SAMPLES;
+        Shape(
+            (0..k)
+                .map(|j| sub(at(l, j as f64 / k as f64), c).map(|x| x / rms))
+                .collect(),
+        )
+    }
+
+    /// The sum of squared distances between samples at the same fraction.
+    fn mismatch(&self, other: &Shape) -> f64 {
+        self.0
+            .iter()
+            .zip(&other.0)
+            .map(|(&a, &b)| len(sub(a, b)).powi(2))
+            .sum()
+    }
 }
 
 /// The point at fraction `t` of a closed polygon's points (linear between them).
