@@ -156,6 +156,10 @@ pub struct FlowArgs {
     /// refused before anything is built.
     #[arg(long, value_name = "N", default_value_t = soapfilm_models::initial::DEFAULT_MAX_VERTICES)]
     pub max_vertices: usize,
+    /// Reverse the surface's normals (the control faces' winding). The summary's
+    /// `normals` says which way they point.
+    #[arg(long)]
+    pub flip: bool,
     /// JSON Lines on stdout: one object per step, then the summary.
     #[arg(long)]
     pub json: bool,
@@ -490,6 +494,11 @@ impl FlowArgs {
             &job.corner_angles,
             parse_corner_angles(&self.corner_angle).map_err(exit::usage)?,
         );
+        if self.flip {
+            for f in &mut job.mesh.faces {
+                f.swap(1, 2);
+            }
+        }
         job.concave_flatness |= self.concave_flatness;
         job.level = self.level;
         job.coarse_to_fine = self.coarse_to_fine;

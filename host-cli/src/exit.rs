@@ -8,8 +8,9 @@ pub const USAGE: u8 = 2;
 /// Exit code: an input file or an input value is wrong (missing, malformed, not a valid
 /// mesh or boundary, too large).
 pub const INPUT: u8 = 3;
-/// Exit code: the flow failed on a valid input (divergence, collapse, conjugate gradients
-/// not converging).
+/// Exit code: the flow failed on a valid input (a film that breaks, a surface that
+/// pinched or collapsed, conjugate gradients not converging), or its result failed the
+/// checks made before anything is written (a fold, a degenerate face, |H| blowing up).
 pub const SOLVER: u8 = 4;
 /// Exit code: anything else (an output file that cannot be written, an internal error).
 pub const OTHER: u8 = 1;

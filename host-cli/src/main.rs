@@ -8,6 +8,7 @@
 //! and `eval`; [`exit`] gives every failure its class and code.
 
 mod args;
+mod checks;
 mod evaluation;
 mod exit;
 mod jsonl;

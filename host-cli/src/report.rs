@@ -379,17 +379,8 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
     // The other precision's job: the same, without files and per-step output.
     let other_job = ex.compare.then(|| job.quiet_copy());
     let main = run_precision(&job, precision, preview, other_job.as_ref())?;
-    if !ex.compare_only {
-        if json_out {
-            crate::jsonl::line(&main.summary);
-        } else if !ex.quiet {
-            eprintln!("{}", serde_json::to_string_pretty(&main.summary)?);
-        }
-    }
-    if !ex.quiet {
-        for n in &job.notes {
-            eprintln!("{n}");
-        }
+    if !ex.compare_only && json_out {
+        crate::jsonl::line(&main.summary);
     }
     if let Some(path) = &ex.plot {
         let s = &main.summary;
@@ -408,6 +399,24 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
         );
         crate::plot::convergence(path, &title, &main.steps, job.flow.tol * size)?;
     }
+    if !ex.quiet {
+        // The comparison's own text says whether each run converged.
+        if !ex.compare_only {
+            if !json_out {
+                eprintln!("{}", summary_text(&job, &main.summary, ex));
+            }
+            for w in main.summary["warnings"].as_array().into_iter().flatten() {
+                eprintln!(
+                    "soapfilm: warning: {}: {}",
+                    job.model,
+                    w.as_str().unwrap_or("")
+                );
+            }
+        }
+        for n in &job.notes {
+            eprintln!("{n}");
+        }
+    }
     if let Some((other_summary, d)) = &main.extra {
         let c = match precision {
             Precision::F64 => comparison(&job, other_summary, &main.summary, d),
@@ -420,6 +429,72 @@ pub fn run_job(mut job: Job, precision: Precision, ex: &Extras) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The summary for a person: area, steps, whether it converged and by what criterion,
+/// max |H| over the whole surface and the interior and where, the checks, which way the
+/// normals point and the files written (`--json` gives every figure).
+fn summary_text(job: &Job, s: &Value, ex: &Extras) -> String {
+    let at = |v: &Value| match v
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect::<Vec<_>>())
+    {
+        Some(p) if p.len() == 3 => format!(" at ({:.4}, {:.4}, {:.4})", p[0], p[1], p[2]),
+        _ => String::new(),
+    };
+    let num = |v: &Value| v.as_f64().map_or("-".to_string(), |x| format!("{x:.4e}"));
+    let c = &s["criterion"];
+    let converged = if s["converged"].as_bool() == Some(true) {
+        "converged".to_string()
+    } else if c["met"].as_bool() == Some(true) {
+        "NOT converged (criterion met only after the normal-only fallback)".to_string()
+    } else {
+        "NOT converged (stopped at --max-steps)".to_string()
+    };
+    let k = &s["checks"];
+    let mut text = format!(
+        "soapfilm: {}: area {:.10}, {} steps, {converged}: {} {} (at most {})\n",
+        job.model,
+        s["area"].as_f64().unwrap_or(f64::NAN),
+        s["steps"],
+        c["name"].as_str().unwrap_or(""),
+        num(&c["value"]),
+        num(&c["threshold"]),
+    );
+    text += &format!(
+        "  max |H| {}{}; interior {}{}\n",
+        num(&s["max_abs_h"]),
+        at(&s["max_abs_h_at"]),
+        num(&s["max_abs_h_interior"]),
+        at(&s["max_abs_h_interior_at"]),
+    );
+    let angle = k["min_neighbour_normal_cos"]
+        .as_f64()
+        .map_or(f64::NAN, |c| c.clamp(-1.0, 1.0).acos().to_degrees());
+    text += &format!(
+        "  checks passed: no folds (neighbouring normals at most {angle:.0} degrees apart), no degenerate samples, |H| x size {:.1} (limit {:.0})\n",
+        k["max_abs_h_times_size"].as_f64().unwrap_or(f64::NAN),
+        k["blow_up_limit"].as_f64().unwrap_or(f64::NAN),
+    );
+    text += &format!(
+        "  normals point {} (--flip reverses them)",
+        s["normals"].as_str().unwrap_or("?")
+    );
+    let files: Vec<String> = [
+        (job.output.as_deref(), "surface"),
+        (job.control_mesh.as_deref(), "control mesh"),
+        (ex.preview.as_deref(), "preview"),
+        (ex.plot.as_deref(), "convergence plot"),
+    ]
+    .iter()
+    .filter_map(|(p, what)| p.map(|p| format!("{} ({what})", p.display())))
+    .collect();
+    text += &if files.is_empty() {
+        "\n  no files written (-o FILE writes the surface)".to_string()
+    } else {
+        format!("\n  wrote {}", files.join(", "))
+    };
+    text
 }
 
 fn name(p: Precision) -> &'static str {

@@ -1,6 +1,7 @@
 //! The `solve` and `example` commands: refine the control mesh to the asked level, run the
 //! core's flow, report in human text (stderr) or JSON Lines (stdout), write the surface.
 
+use crate::checks;
 use crate::exit;
 use anyhow::{anyhow, Result};
 use serde_json::json;
@@ -177,33 +178,101 @@ fn with_level<T: Scalar, R>(
 
 /// How a run of steps ended.
 struct Settled<T> {
+    /// The criterion was met by the full update: no fallback was needed.
     converged: bool,
+    /// The criterion was met at all (perhaps only after the fallback).
+    criterion_met: bool,
     /// The step after which the run went on along the normals only.
     switched: Option<u32>,
     last_change: T,
+    /// The area after the last step.
+    last_area: Option<f64>,
+}
+
+/// What a run had done so far, for naming the cause when it fails.
+fn failed_run<T: Scalar>(
+    flow: &Flow<'_, '_, '_, T>,
+    job: &Job,
+    area: Option<f64>,
+    face: Option<u32>,
+) -> checks::FailedRun {
+    let steps = flow.steps();
+    let sliding_steps = if job.flow.normal_only {
+        0
+    } else {
+        steps.min(job.flow.max_steps / 2)
+    };
+    // The face's control points' centroid: the surface itself may no longer evaluate.
+    let at = face.map(|f| {
+        let m = flow.mesh();
+        let c = m.face(f as usize);
+        let mut p = [0.0; 3];
+        for v in c {
+            let q = m.positions()[v as usize];
+            for d in 0..3 {
+                p[d] += q[d].to_f64() / 3.0;
+            }
+        }
+        p
+    });
+    checks::FailedRun {
+        area,
+        sliding_steps,
+        at,
+    }
+}
+
+/// The solver error `e` with its cause named (a film that breaks, a parametrization that
+/// slid until it degenerated; the core's message when that is the cause).
+fn solver_failure(
+    job: &Job,
+    e: impl Display,
+    run: &checks::FailedRun,
+    boundary: &checks::Boundary,
+) -> anyhow::Error {
+    let what = e.to_string();
+    exit::solver(anyhow!(
+        "{}: {}",
+        job.model,
+        checks::failure_cause(&what, run, boundary)
+    ))
 }
 
 /// Steps `flow` until it converges or `job.flow.max_steps` are done, calling `each` on
 /// every step's report. Tangential sliding can keep a full update from settling: after
-/// half the steps, the run finishes along the normals only.
+/// half the steps, the run finishes along the normals only (a fallback: the run then
+/// does not count as converged).
 fn run_steps<T: Scalar>(
     flow: &mut Flow<'_, '_, '_, T>,
     job: &Job,
+    boundary: &checks::Boundary,
     mut each: impl FnMut(&soapfilm_core::flow::StepReport<T>),
 ) -> Result<Settled<T>> {
     let mut settled = Settled {
         converged: false,
+        criterion_met: false,
         switched: None,
         last_change: T::ZERO,
+        last_area: None,
     };
     for _ in 0..job.flow.max_steps {
-        let r = flow
-            .step()
-            .map_err(|e| exit::solver(anyhow!("{}: {e}", job.model)))?;
+        let r = match flow.step() {
+            Ok(r) => r,
+            Err(e) => {
+                let face = match e {
+                    soapfilm_core::flow::StepError::Collapsed { face, .. } => Some(face),
+                    _ => None,
+                };
+                let run = failed_run(flow, job, settled.last_area, face);
+                return Err(solver_failure(job, e, &run, boundary));
+            }
+        };
+        settled.last_area = Some(r.area.to_f64());
         settled.last_change = r.max_normal_change;
         each(&r);
         if flow.converged(&r) {
-            settled.converged = true;
+            settled.criterion_met = true;
+            settled.converged = settled.switched.is_none();
             break;
         }
         if r.step == job.flow.max_steps / 2 && !job.flow.normal_only {
@@ -240,7 +309,8 @@ fn settle_coarse<T: Scalar>(mesh: &mut ControlMesh<'_, T>, job: &Job) -> Result<
     let (layout, mut words, mut scalars, _) = flow_storage(mesh, job, &mut ws)?;
     let mut flow = Flow::new(mesh, layout, job.flow, &mut words, &mut scalars, &mut ws)
         .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
-    run_steps(&mut flow, job, |_| {})?;
+    let boundary = checks::Boundary::of(flow.mesh());
+    run_steps(&mut flow, job, &boundary, |_| {})?;
     Ok(flow.steps())
 }
 
@@ -309,22 +379,51 @@ pub fn run_with<T: Scalar + Display, R>(
         let mut flow = Flow::new(mesh, layout, job.flow, &mut words, &mut scalars, &mut ws)
             .map_err(|e| exit::input(anyhow!("{}: {e}", job.model)))?;
         let setup_seconds = start.elapsed().as_secs_f64();
+        let boundary = checks::Boundary::of(flow.mesh());
+        // The initial mesh's normals: folds found after the flow that were there before
+        // it are the input's.
+        let initial =
+            checks::sample(flow.mesh(), flow.boundary_size(), false).map_err(exit::solver)?;
         let mut progress = crate::progress::Progress::new(job.flow.max_steps, job.json, job.quiet);
         let Settled {
             converged,
+            criterion_met,
             switched,
             last_change,
-        } = run_steps(&mut flow, job, |r| progress.step(r))?;
+            last_area,
+        } = run_steps(&mut flow, job, &boundary, |r| progress.step(r))?;
         progress.finish();
         let solve_seconds = start.elapsed().as_secs_f64();
-        let m = flow
-            .measures()
-            .map_err(|e| exit::solver(anyhow!("{}: {e}", job.model)))?;
+        let m = flow.measures().map_err(|e| {
+            let face = match e {
+                soapfilm_core::flow::MeasureError::Pinched { face }
+                | soapfilm_core::flow::MeasureError::Collapsed { face, .. } => Some(face),
+                _ => None,
+            };
+            solver_failure(job, e, &failed_run(&flow, job, last_area, face), &boundary)
+        })?;
         let size_t = flow.boundary_size();
         let steps = flow.steps();
         let anderson_rejected = flow.anderson_rejected();
         let size = flow.boundary_size().to_f64();
-        let h_face = face_point_curvature(mesh, size_t).map_err(exit::solver)?;
+        let tol = job.flow.tol;
+        let h_face = checks::sample(mesh, size_t, true).map_err(exit::solver)?;
+        if let Some(problem) = h_face.failure(&boundary, Some(&initial)) {
+            return Err(exit::solver(anyhow!("{}: {problem}", job.model)));
+        }
+        let mut warnings = vec![];
+        if !criterion_met {
+            warnings.push(format!(
+                "the run stopped at --max-steps {} before the criterion was met (max normal change {:.3e}, wanted at most {:.3e}): the surface is not converged",
+                job.flow.max_steps,
+                last_change.to_f64(),
+                tol * size
+            ));
+        } else if let Some(s) = switched {
+            warnings.push(format!(
+                "the full update did not settle in {s} steps; the criterion was met only after switching to normal-only motion (a fallback): not counted as converged"
+            ));
+        }
         // The same input gives the same hash on every platform (checked in CI between
         // x86-64, 32-bit ARM and the Cortex-M4F).
         let hash = mesh.positions_hash();
@@ -345,21 +444,34 @@ pub fn run_with<T: Scalar + Display, R>(
             "normal_only_from_step": switched,
             "anderson_rejected": anderson_rejected,
             "boundary_size": size,
-            "max_abs_h": h_face.all.0,
-            "max_abs_h_interior": h_face.interior.0,
-            "max_abs_h_at": h_face.all.1,
-            "max_abs_h_interior_at": h_face.interior.1,
+            "criterion": {
+                "name": "max normal change <= tol x boundary size",
+                "value": last_change.to_f64(),
+                "threshold": tol * size,
+                "met": criterion_met,
+                "fallback": switched.map(|_| "normal-only"),
+            },
+            "warnings": warnings,
+            "checks": h_face.json(&boundary),
+            "normals": h_face.normals_point(),
+            "max_abs_h": h_face.all.value,
+            "max_abs_h_interior": h_face.interior.json(),
+            "max_abs_h_at": h_face.all.at,
+            "max_abs_h_interior_at": h_face.interior.at_json(),
             "initial_mesh": job.initial_mesh,
             "extraordinary_vertices": {
                 "interior": extraordinary.iter().filter(|e| !e.boundary).count(),
                 "boundary": extraordinary.iter().filter(|e| e.boundary).count(),
             },
             "max_abs_h_interior_nearest_extraordinary":
-                nearest_extraordinary(mesh, &extraordinary, h_face.interior.1),
-            "max_abs_h_by_distance": PROFILE_DISTANCES
+                match h_face.interior.samples {
+                    0 => serde_json::Value::Null,
+                    _ => nearest_extraordinary(mesh, &extraordinary, h_face.interior.at),
+                },
+            "max_abs_h_by_distance": checks::PROFILE_DISTANCES
                 .iter()
                 .zip(h_face.by_distance)
-                .map(|(c, h)| json!([c, h]))
+                .map(|(c, h)| json!([c, h.json()]))
                 .collect::<Vec<_>>(),
             "max_abs_h_quadrature": m.max_abs_h.to_f64(),
             "area": m.area.to_f64(),
@@ -393,72 +505,6 @@ pub fn run_with<T: Scalar + Display, R>(
     })
 }
 
-/// Distances from the fixed control points, as fractions of the boundary's size, at which
-/// the summary's `max_abs_h_by_distance` is taken (the first is `INTERIOR_DISTANCE`).
-pub const PROFILE_DISTANCES: [f64; 5] = [
-    soapfilm_core::flow::INTERIOR_DISTANCE,
-    0.07,
-    0.10,
-    0.15,
-    0.20,
-];
-
-/// `max |H|` at the seven degree-5 points of every control face.
-struct FaceCurvature {
-    /// Over all points, and where.
-    all: (f64, [f64; 3]),
-    /// Over points at least `INTERIOR_DISTANCE` times the boundary's size from every fixed
-    /// control point, and where.
-    interior: (f64, [f64; 3]),
-    /// Over points at least `PROFILE_DISTANCES[i]` times the boundary's size from every
-    /// fixed control point.
-    by_distance: [f64; 5],
-}
-
-/// The distance from a point to the nearest of a set of points, exactly as the brute
-/// force minimum over all of them, in about `O(sqrt n)` per query for points along
-/// curves: the points sorted by `x`, scanned outward from the query's `x` until the gap
-/// in `x` alone exceeds the best distance found.
-struct Nearest {
-    points: Vec<[f64; 3]>,
-}
-
-impl Nearest {
-    fn new(mut points: Vec<[f64; 3]>) -> Nearest {
-        points.sort_by(|a, b| a[0].total_cmp(&b[0]));
-        Nearest { points }
-    }
-
-    fn distance(&self, p: [f64; 3]) -> f64 {
-        let d = |q: &[f64; 3]| {
-            let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-            (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-        };
-        // The computed distance is at least the x gap up to rounding; the margin keeps
-        // the nearest point inside the scan, so the minimum is the brute force one.
-        let beyond = |gap: f64, best: f64| gap > best * (1.0 + 1e-9);
-        let k = self.points.partition_point(|q| q[0] < p[0]);
-        let mut best = f64::INFINITY;
-        for q in &self.points[k..] {
-            if beyond(q[0] - p[0], best) {
-                break;
-            }
-            best = best.min(d(q));
-        }
-        for q in self.points[..k].iter().rev() {
-            if beyond(p[0] - q[0], best) {
-                break;
-            }
-            best = best.min(d(q));
-        }
-        best
-    }
-}
-
-/// `max |H|` at the seven degree-5 points of every control face (the paper's "Gaussian
-/// quadrature knots" of each triangle), over all faces and over points at least
-/// `INTERIOR_DISTANCE` (and each of [`PROFILE_DISTANCES`]) times the boundary's size from
-/// every fixed control point.
 /// A vertex of the initial mesh that is not regular: an interior one of valence other
 /// than 6, or a boundary one (not a corner) on other than 3 faces.
 struct Extraordinary {
@@ -527,45 +573,6 @@ fn nearest_extraordinary<T: Scalar>(
     })
 }
 
-fn face_point_curvature<T: Scalar>(mesh: &ControlMesh<'_, T>, size: T) -> Result<FaceCurvature> {
-    let fixed = Nearest::new(
-        (0..mesh.vertex_count() as u32)
-            .filter(|&v| !soapfilm_core::flow::is_free(mesh, v))
-            .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
-            .collect(),
-    );
-    let size = size.to_f64();
-    let min_d = soapfilm_core::flow::INTERIOR_DISTANCE * size;
-    let mut out = FaceCurvature {
-        all: (0.0, [0.0; 3]),
-        interior: (0.0, [0.0; 3]),
-        by_distance: [0.0; 5],
-    };
-    for f in 0..mesh.face_count() {
-        for (b, _) in soapfilm_core::quadrature::RULE7 {
-            let lp = evaluate(mesh, f, T::from_f64(b[1]), T::from_f64(b[2]))
-                .map_err(|e| anyhow!("{e}"))?;
-            let h = soapfilm_io::surface::mean_curvature(&lp)
-                .ok_or_else(|| anyhow!("face {f}: the limit surface is degenerate"))?
-                .abs();
-            let p = lp.position.map(|c| c.to_f64());
-            if h > out.all.0 {
-                out.all = (h, p);
-            }
-            let nearest = fixed.distance(p);
-            if nearest >= min_d && h > out.interior.0 {
-                out.interior = (h, p);
-            }
-            for (m, c) in out.by_distance.iter_mut().zip(PROFILE_DISTANCES) {
-                if nearest >= c * size {
-                    *m = m.max(h);
-                }
-            }
-        }
-    }
-    Ok(out)
-}
-
 /// Largest distance of the limit surface (7 points per face) to the exact surface, and
 /// of the limit boundary (points along boundary edges) to the exact boundary.
 fn distances<T: Scalar>(mesh: &ControlMesh<'_, T>, ex: &Exact) -> Result<(f64, f64)> {
@@ -606,35 +613,4 @@ fn distances<T: Scalar>(mesh: &ControlMesh<'_, T>, ex: &Exact) -> Result<(f64, f
         }
     }
     Ok((d, bd))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nearest_is_the_brute_force_minimum() {
-        // Points on a wavy ring and queries inside, on and outside it, with ties in x.
-        let ring: Vec<[f64; 3]> = (0..400)
-            .map(|i| {
-                let a = i as f64 * 0.0157;
-                [a.cos(), a.sin(), 0.2 * (3.0 * a).cos()]
-            })
-            .chain([[0.5, 0.0, 0.0], [0.5, 0.1, 0.0], [0.5, -0.3, 0.2]])
-            .collect();
-        let near = Nearest::new(ring.clone());
-        for k in 0..2000 {
-            let t = k as f64 * 0.731;
-            let p = [1.3 * t.sin(), 1.1 * (0.7 * t).cos(), 0.3 * (1.3 * t).sin()];
-            let brute = ring
-                .iter()
-                .map(|q| {
-                    let e = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
-                    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
-                })
-                .fold(f64::INFINITY, f64::min);
-            assert_eq!(near.distance(p).to_bits(), brute.to_bits(), "query {p:?}");
-        }
-        assert_eq!(Nearest::new(vec![]).distance([0.0; 3]), f64::INFINITY);
-    }
 }

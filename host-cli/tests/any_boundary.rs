@@ -37,7 +37,9 @@ fn circle(n: usize, r: f64, z: f64) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// The summary of `soapfilm solve FILE ARGS --json`, which must succeed and converge.
+/// The summary of `soapfilm solve FILE ARGS --json`, which must succeed and meet its stop
+/// criterion (these tests are about the meshes: a run that met it only after the
+/// normal-only fallback counts; `honest_results.rs` tests what `converged` says).
 fn solve(file: &Path, args: &[&str]) -> serde_json::Value {
     let mut all = vec!["solve", file.to_str().unwrap(), "--json"];
     all.extend_from_slice(args);
@@ -49,7 +51,7 @@ fn solve(file: &Path, args: &[&str]) -> serde_json::Value {
     );
     let text = String::from_utf8(out.stdout).unwrap();
     let v: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
-    assert_eq!(v["converged"], true, "{args:?}: {v}");
+    assert_eq!(v["criterion"]["met"], true, "{args:?}: {v}");
     v
 }
 
