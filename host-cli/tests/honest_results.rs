@@ -157,6 +157,13 @@ fn loops_give_one_surface_whatever_their_starts_and_directions() {
             let (code, v, err) = solve(&f, args);
             assert_eq!(code, Some(0), "{name} {i}: {err}");
             assert_eq!(v["converged"], true, "{name} {i}: {v}");
+            // Loops run opposite ways round in the file: joined reversed, and said so.
+            let made = v["initial_mesh"].as_str().unwrap();
+            assert_eq!(
+                made.contains("loop 2 runs the other way round to loop 1"),
+                ra != rb,
+                "{name} {i}: {made}"
+            );
             assert_eq!(v["checks"]["folded_faces"], 0, "{name} {i}: {v}");
             assert_eq!(v["checks"]["turned_triangles"], 0, "{name} {i}: {v}");
             // A twisted mesh wrinkles: |H| far above a clean surface's.

@@ -228,7 +228,7 @@ pub fn build_with(
         DiskMesh::Sectors => "--disk sectors",
         _ => "no convex lattice polygon fits the loop (its projection is not convex)",
     };
-    let made;
+    let mut made;
     let (mesh, firsts) = if loops.len() >= 3 {
         let (mesh, firsts, outer) = region(file, &loops, kink_deg, name, max_vertices, outer_loop)?;
         made = format!(
@@ -328,6 +328,9 @@ pub fn build_with(
         p.truncate(b.vertices);
         f.truncate(b.faces);
         let second = b.vertices - m;
+        if aligned.loops_run_opposite() {
+            made += "; loop 2 runs the other way round to loop 1 in the file: joined reversed";
+        }
         (aligned.in_file_order(p, f, second), vec![0usize, second])
     };
     let mut corner_angles = vec![];
@@ -570,6 +573,14 @@ impl AlignedPair {
             second_from,
             first_reversed,
         }
+    }
+
+    /// The file's two loops run opposite ways round (the aligned pair runs one way: the
+    /// second loop was taken reversed against the first).
+    fn loops_run_opposite(&self) -> bool {
+        let m = self.second_from.len();
+        let second_reversed = m > 1 && (self.second_from[1] + m - self.second_from[0]) % m != 1;
+        second_reversed != self.first_reversed
     }
 
     /// The annulus built on the aligned loops, renumbered so each loop's points are in file
