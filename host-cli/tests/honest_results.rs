@@ -374,3 +374,126 @@ fn the_terminal_gets_a_short_summary_not_json() {
     }
     assert!(text(&out.stdout).is_empty());
 }
+
+/// The loops of an OBJ file of `v` and closed `l` records.
+fn read_loops(path: &Path) -> Vec<Vec<[f64; 3]>> {
+    let t = std::fs::read_to_string(path).unwrap();
+    let v: Vec<[f64; 3]> = t
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect();
+    t.lines()
+        .filter_map(|l| l.strip_prefix("l "))
+        .map(|l| {
+            let mut idx: Vec<usize> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            if idx.len() > 1 && idx.first() == idx.last() {
+                idx.pop();
+            }
+            idx.iter().map(|&i| v[i - 1]).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn an_outer_loop_and_holes_give_one_surface_whatever_their_starts_directions_and_order() {
+    let dir = fresh_scratch("honest-regions");
+    let loops = read_loops(&data("roof-two-skylights.obj"));
+    assert_eq!(loops.len(), 3);
+    let variants: [[(usize, usize, bool); 3]; 4] = [
+        [(0, 0, false), (1, 0, false), (2, 0, false)],
+        [(0, 5, false), (1, 3, false), (2, 7, true)],
+        [(0, 11, true), (2, 1, false), (1, 0, true)],
+        [(1, 2, false), (0, 9, false), (2, 4, false)],
+    ];
+    let mut reference = None;
+    for (i, v) in variants.iter().enumerate() {
+        let ls: Vec<Vec<[f64; 3]>> = v
+            .iter()
+            .map(|&(l, k, r)| restarted(&loops[l], k, r))
+            .collect();
+        let f = loops_file(&dir, &format!("region-{i}.obj"), &ls);
+        // Along the normals the level-0 run converges (the full update slides).
+        let (code, s, err) = solve(&f, &["--normal-only"]);
+        assert_eq!(code, Some(0), "{i}: {err}");
+        assert_eq!(s["converged"], true, "{i}: {s}");
+        assert_eq!(s["checks"]["passed"], true, "{i}: {s}");
+        let area = s["area"].as_f64().unwrap();
+        match reference {
+            None => reference = Some(area),
+            Some(r) => assert!(
+                (area - r).abs() <= 1e-10 * r,
+                "{i}: area {area} against {r}"
+            ),
+        }
+    }
+}
+
+#[test]
+fn random_annuli_give_one_surface_whatever_their_starts_and_directions() {
+    let dir = fresh_scratch("honest-random");
+    // A fixed linear congruential sequence in [0, 1): the same cases on every run.
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut rnd = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for case in 0..4 {
+        // An outer ellipse, tilted and waved, around a smaller, offset, lifted one.
+        let (n, m) = (20 + (rnd() * 24.0) as usize, 12 + (rnd() * 16.0) as usize);
+        let (a, b) = (2.0 + rnd(), 1.5 + rnd());
+        let (r, cx, cy, lift) = (
+            0.4 + 0.3 * rnd(),
+            0.6 * rnd() - 0.3,
+            0.6 * rnd() - 0.3,
+            0.2 + 0.4 * rnd(),
+        );
+        let tilt = 0.2 * rnd();
+        let outer: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let t = 2.0 * PI * i as f64 / n as f64;
+                let (x, y) = (a * t.cos(), b * t.sin());
+                [x, y, tilt * x + 0.1 * (3.0 * t).sin()]
+            })
+            .collect();
+        let hole: Vec<[f64; 3]> = (0..m)
+            .map(|i| {
+                let t = 2.0 * PI * i as f64 / m as f64;
+                let (x, y) = (cx + r * t.cos(), cy + r * t.sin());
+                [x, y, lift + tilt * x]
+            })
+            .collect();
+        let mut reference = None;
+        for i in 0..4 {
+            let (ka, kb) = ((rnd() * n as f64) as usize, (rnd() * m as f64) as usize);
+            let (ra, rb) = (rnd() < 0.5, rnd() < 0.5);
+            let (ka, kb, ra, rb) = if i == 0 {
+                (0, 0, false, false)
+            } else {
+                (ka, kb, ra, rb)
+            };
+            let f = loops_file(
+                &dir,
+                &format!("random-{case}-{i}.obj"),
+                &[restarted(&outer, ka, ra), restarted(&hole, kb, rb)],
+            );
+            let (code, s, err) = solve(&f, &["--normal-only"]);
+            assert_eq!(code, Some(0), "case {case} variant {i}: {err}");
+            assert_eq!(s["converged"], true, "case {case} variant {i}: {s}");
+            assert_eq!(s["checks"]["passed"], true, "case {case} variant {i}: {s}");
+            let area = s["area"].as_f64().unwrap();
+            match reference {
+                None => reference = Some(area),
+                Some(r) => assert!(
+                    (area - r).abs() <= 1e-10 * r,
+                    "case {case} variant {i} ({ka} {ra} {kb} {rb}): area {area} against {r}"
+                ),
+            }
+        }
+    }
+}
