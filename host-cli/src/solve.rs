@@ -428,7 +428,8 @@ pub fn run_with<T: Scalar + Display, R>(
         // x86-64, 32-bit ARM and the Cortex-M4F).
         let hash = mesh.positions_hash();
         let seconds = start.elapsed().as_secs_f64();
-        let step_seconds = (seconds - setup_seconds) / f64::from(steps.max(1));
+        // The flow's steps alone: the checks and measures after it are `seconds`' rest.
+        let step_seconds = (solve_seconds - setup_seconds) / f64::from(steps.max(1));
         let mut summary = json!({
             "model": job.model,
             "level": job.level,
