@@ -11,6 +11,8 @@ use soapfilm_core::boundary::{
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
+use crate::resample;
+
 /// Loops of more points than this are not checked for crossing themselves or each other:
 /// the checks cost the product of the counts, about half a second at this size.
 pub const MAX_CHECKED_POINTS: usize = 5_000;
@@ -229,14 +231,23 @@ pub fn build_with(
         _ => "no convex lattice polygon fits the loop (its projection is not convex)",
     };
     let made;
+    // Mesh point of each loop's file point `k`: `firsts[l] + strides[l] k` (1 unless a
+    // region refined the loop).
+    let mut strides: Vec<usize> = vec![];
     let (mesh, firsts) = if loops.len() >= 3 {
-        let (mesh, firsts, outer) = region(file, &loops, kink_deg, name, max_vertices, outer_loop)?;
+        let r = region(file, &loops, kink_deg, name, max_vertices, outer_loop)?;
         made = format!(
-            "lattice region: loop {} around {} holes, every interior vertex regular",
-            outer + 1,
-            loops.len() - 1
+            "lattice region: loop {} around {} holes, every interior vertex regular{}",
+            r.outer + 1,
+            loops.len() - 1,
+            if r.note.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", r.note)
+            }
         );
-        (mesh, firsts)
+        strides = r.strides;
+        (r.mesh, r.firsts)
     } else if let Some(mesh) = lattice {
         made = "lattice disk: every interior vertex regular".to_string();
         (mesh, vec![0usize])
@@ -332,18 +343,19 @@ pub fn build_with(
     };
     let mut corner_angles = vec![];
     for (li, l) in file.loops.iter().enumerate() {
+        let s = strides.get(li).copied().unwrap_or(1);
         for &(v, a) in &file.corner_angles {
             if let Some(k) = l.iter().position(|&x| x == v) {
-                corner_angles.push(((firsts[li] + k) as u32, a));
+                corner_angles.push(((firsts[li] + s * k) as u32, a));
             }
         }
         for &c in &file.corners {
             if let Some(k) = l.iter().position(|&x| x == c) {
-                corners.push((firsts[li] + k) as u32);
+                corners.push((firsts[li] + s * k) as u32);
             }
         }
         for k in kinks(&loops[li], kink_deg) {
-            corners.push((firsts[li] + k) as u32);
+            corners.push((firsts[li] + s * k) as u32);
         }
     }
     corners.sort_unstable();
@@ -357,11 +369,41 @@ pub fn build_with(
     })
 }
 
+/// What [`region`] built.
+struct RegionMesh {
+    /// The mesh: each loop's points in file order from its first vertex, then the
+    /// interior.
+    mesh: ObjMesh,
+    /// The first vertex of each loop.
+    firsts: Vec<usize>,
+    /// The outer loop's number.
+    outer: usize,
+    /// Each loop's point `k` of the file is its mesh point `stride * k` (refined loops).
+    strides: Vec<usize>,
+    /// Which loops were refined, for the summary (empty when none).
+    note: String,
+}
+
+/// A loop whose spacing is more than this many times the finest loop's is refined (its
+/// rounds: its spacing over the finest's, in powers of two, rounded): loops whose
+/// spacings already fit keep their points.
+const REFINE_ABOVE: f64 = std::f64::consts::SQRT_2;
+
+/// Further rounds of every loop tried when the loops at matched spacings do not fit a
+/// lattice region (a hole less than a lattice row from the outer loop or from another).
+const EXTRA_ROUNDS: u32 = 2;
+
 /// Three or more loops: `outer_loop` if given, else the loop of largest vector area, is
 /// the outer loop, the others its holes, spanned by a lattice region
-/// (`boundary::LatticeRegion`) on the outer loop's plane. Returns the mesh (each loop's
-/// points in file order from its first vertex), the first vertex of each loop and the
-/// outer loop's number.
+/// (`boundary::LatticeRegion`) on the outer loop's plane. Loops that fit a region at
+/// their own points are built as given. Otherwise loops no such surface spans (crossing,
+/// a hole outside the outer loop or inside another: [`unspannable`]) are refused by name;
+/// for the others, as the lattice has one step per boundary point, loops of coarser
+/// spacing than the finest are refined exactly
+/// ([`resample::refine_loop`]: twice the points, the same limit curve, corners kept) to
+/// within [`REFINE_ABOVE`] of it; if the region still does not fit, every loop is refined
+/// up to [`EXTRA_ROUNDS`] more times (a finer lattice), within `max_vertices`. Corners
+/// (kinks and `# corners:`) are found on the given polygons.
 fn region(
     file: &ObjFile,
     loops: &[Vec<[f64; 3]>],
@@ -369,7 +411,294 @@ fn region(
     name: &str,
     max_vertices: usize,
     outer_loop: Option<usize>,
-) -> Result<(ObjMesh, Vec<usize>, usize)> {
+) -> Result<RegionMesh> {
+    // Corners of each loop, in file order, on the given polygon.
+    let corner: Vec<Vec<bool>> = loops
+        .iter()
+        .enumerate()
+        .map(|(l, points)| {
+            let mut c = vec![false; points.len()];
+            for k in kinks(points, kink_deg) {
+                c[k] = true;
+            }
+            for x in &file.corners {
+                if let Some(k) = file.loops[l].iter().position(|v| v == x) {
+                    c[k] = true;
+                }
+            }
+            c
+        })
+        .collect();
+    let spacing: Vec<f64> = loops
+        .iter()
+        .map(|l| {
+            let n = l.len();
+            (0..n).map(|i| len(sub(l[(i + 1) % n], l[i]))).sum::<f64>() / n as f64
+        })
+        .collect();
+    let finest = spacing.iter().copied().fold(f64::INFINITY, f64::min);
+    let base: Vec<u32> = spacing
+        .iter()
+        .map(|&s| {
+            let ratio = s / finest;
+            if ratio.is_finite() && ratio > REFINE_ABOVE {
+                (ratio.log2().round() as u32).clamp(1, 16)
+            } else {
+                0
+            }
+        })
+        .collect();
+    // The loops as given first: whatever fits at their own points is built as it always
+    // was (the outer loop's corners in the order the region has always been given them).
+    let given = |outer: usize, op: &[[f64; 3]], rev: bool| {
+        let n = op.len();
+        let mut c: Vec<u32> = kinks(op, kink_deg).into_iter().map(|k| k as u32).collect();
+        for x in &file.corners {
+            if let Some(k) = file.loops[outer].iter().position(|v| v == x) {
+                c.push(if rev { n - 1 - k } else { k } as u32);
+            }
+        }
+        c
+    };
+    let first_error = match region_at(loops, name, max_vertices, outer_loop, "", &given) {
+        Ok((mesh, firsts, outer)) => {
+            return Ok(RegionMesh {
+                mesh,
+                firsts,
+                outer,
+                strides: vec![1; loops.len()],
+                note: String::new(),
+            })
+        }
+        Err((e, false)) => return Err(e),
+        Err((e, true)) => e,
+    };
+    // Refused: loops that no film of an outer loop around holes spans are refused by
+    // name; the others are refined until one lattice fits them.
+    let outer = outer_loop.unwrap_or_else(|| largest_area(loops));
+    if let Some(why) = unspannable(loops, outer) {
+        bail!(
+            "{name}: {} boundary loops, spanned as loop {} around the others as holes: {why}: no surface of the outer loop around holes spans them; give an initial control mesh",
+            loops.len(),
+            outer + 1
+        );
+    }
+    for extra in 0..=EXTRA_ROUNDS {
+        let rounds: Vec<u32> = base.iter().map(|&r| r + extra).collect();
+        if rounds.iter().all(|&r| r == 0) {
+            continue;
+        }
+        // A finer lattice only while it stays within the limits.
+        let total: usize = loops.iter().zip(&rounds).map(|(l, &r)| l.len() << r).sum();
+        if total * total / 12 > max_vertices {
+            break;
+        }
+        let refined: Vec<Vec<[f64; 3]>> = loops
+            .iter()
+            .zip(&corner)
+            .zip(&rounds)
+            .map(|((l, c), &r)| resample::refine_loop_times(l, c, r))
+            .collect();
+        let outer_corners = |outer: usize, op: &[[f64; 3]], rev: bool| {
+            let n = op.len();
+            let s = 1usize << rounds[outer];
+            let mut c: Vec<u32> = (0..corner[outer].len())
+                .filter(|&k| corner[outer][k])
+                .map(|k| if rev { n - 1 - s * k } else { s * k } as u32)
+                .collect();
+            c.sort_unstable();
+            c
+        };
+        let note = refined_note(loops, &rounds);
+        match region_at(
+            &refined,
+            name,
+            max_vertices,
+            outer_loop,
+            &note,
+            &outer_corners,
+        ) {
+            Ok((mesh, firsts, outer)) => {
+                return Ok(RegionMesh {
+                    mesh,
+                    firsts,
+                    outer,
+                    strides: rounds.iter().map(|&r| 1usize << r).collect(),
+                    note,
+                })
+            }
+            Err((_, false)) => break,
+            Err((_, true)) => {}
+        }
+    }
+    Err(first_error)
+}
+
+/// The loop of largest vector area.
+fn largest_area(loops: &[Vec<[f64; 3]>]) -> usize {
+    (0..loops.len())
+        .max_by(|&a, &b| len(vector_area(&loops[a])).total_cmp(&len(vector_area(&loops[b]))))
+        .unwrap_or(0)
+}
+
+/// Why no surface of loop `outer` around the others as holes spans `loops`, seen along
+/// the outer loop's normal: a loop crossing itself or another, a hole outside the outer
+/// loop, a hole inside another ("loop N ..", numbered from 1). `None` when none is.
+fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
+    let a = vector_area(&loops[outer]);
+    let nz = len(a);
+    if nz.is_nan() || nz <= 0.0 {
+        return Some(format!(
+            "loop {}: the outer loop encloses no area",
+            outer + 1
+        ));
+    }
+    let n = a.map(|x| x / nz);
+    // An orthonormal frame of the outer loop's plane.
+    let helper = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let u = cross(n, helper);
+    let u = u.map(|x| x / len(u));
+    let v = cross(n, u);
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let flat: Vec<Vec<[f64; 2]>> = loops
+        .iter()
+        .map(|l| l.iter().map(|&p| [dot(p, u), dot(p, v)]).collect())
+        .collect();
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    // Closed segments that share a point (collinear overlaps included).
+    let meet = |p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]| {
+        let (d1, d2) = (orient(p, q, r), orient(p, q, s));
+        let (d3, d4) = (orient(r, s, p), orient(r, s, q));
+        let within = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+            c[0] >= a[0].min(b[0])
+                && c[0] <= a[0].max(b[0])
+                && c[1] >= a[1].min(b[1])
+                && c[1] <= a[1].max(b[1])
+        };
+        if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+            && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+        {
+            return true;
+        }
+        (d1 == 0.0 && within(p, q, r))
+            || (d2 == 0.0 && within(p, q, s))
+            || (d3 == 0.0 && within(r, s, p))
+            || (d4 == 0.0 && within(r, s, q))
+    };
+    let crosses = |x: &[[f64; 2]], y: &[[f64; 2]]| {
+        let (nx, ny) = (x.len(), y.len());
+        (0..nx).any(|i| (0..ny).any(|j| meet(x[i], x[(i + 1) % nx], y[j], y[(j + 1) % ny])))
+    };
+    // Even-odd rule.
+    let inside = |p: [f64; 2], poly: &[[f64; 2]]| {
+        let m = poly.len();
+        let mut c = false;
+        for i in 0..m {
+            let (a, b) = (poly[i], poly[(i + 1) % m]);
+            if (a[1] > p[1]) != (b[1] > p[1])
+                && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+            {
+                c = !c;
+            }
+        }
+        c
+    };
+    for (l, points) in loops.iter().enumerate() {
+        if points.len() <= MAX_CHECKED_POINTS {
+            if let Some((i, j)) = self_crossing(points) {
+                return Some(format!(
+                    "loop {}: crosses itself (its edges from point {} and from point {})",
+                    l + 1,
+                    i + 1,
+                    j + 1
+                ));
+            }
+        }
+    }
+    let holes: Vec<usize> = (0..loops.len()).filter(|&l| l != outer).collect();
+    for &h in &holes {
+        if crosses(&flat[h], &flat[outer]) {
+            return Some(format!(
+                "loop {}: the hole crosses or touches the outer loop {}",
+                h + 1,
+                outer + 1
+            ));
+        }
+        if !inside(flat[h][0], &flat[outer]) {
+            return Some(format!(
+                "loop {}: the hole lies outside the outer loop {}",
+                h + 1,
+                outer + 1
+            ));
+        }
+    }
+    for (i, &h) in holes.iter().enumerate() {
+        for &k in &holes[i + 1..] {
+            if crosses(&flat[h], &flat[k]) {
+                return Some(format!(
+                    "loops {} and {}: the holes cross or touch each other",
+                    h + 1,
+                    k + 1
+                ));
+            }
+            for (a, b) in [(h, k), (k, h)] {
+                if inside(flat[a][0], &flat[b]) {
+                    return Some(format!(
+                        "loop {}: the hole lies inside the hole loop {}",
+                        a + 1,
+                        b + 1
+                    ));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Which loops `rounds` refines, as the summary says it ("" when none).
+fn refined_note(loops: &[Vec<[f64; 3]>], rounds: &[u32]) -> String {
+    let parts: Vec<String> = loops
+        .iter()
+        .zip(rounds)
+        .enumerate()
+        .filter(|(_, (_, &r))| r > 0)
+        .map(|(l, (p, &r))| format!("loop {} from {} to {} points", l + 1, p.len(), p.len() << r))
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "{} (the same limit curves: exact B-spline refinement, to one lattice spacing)",
+            parts.join(", ")
+        )
+    }
+}
+
+/// [`region`] on loops as refined, `corner` their corners (file order): the mesh, the
+/// first vertex of each loop and the outer loop's number; or the refusal and whether a
+/// finer lattice may still fit (false when the mesh would be too large).
+#[allow(clippy::type_complexity)]
+fn region_at(
+    loops: &[Vec<[f64; 3]>],
+    name: &str,
+    max_vertices: usize,
+    outer_loop: Option<usize>,
+    note: &str,
+    outer_corners: &dyn Fn(usize, &[[f64; 3]], bool) -> Vec<u32>,
+) -> std::result::Result<(ObjMesh, Vec<usize>, usize), (anyhow::Error, bool)> {
     let areas: Vec<[f64; 3]> = loops.iter().map(|l| vector_area(l)).collect();
     let outer = outer_loop.unwrap_or_else(|| {
         (0..loops.len())
@@ -395,14 +724,7 @@ fn region(
         .collect();
     // The outer loop's corners, in its planned order.
     let (op, orev) = &planned[outer];
-    let n = op.len();
-    let at = |k: usize| if *orev { n - 1 - k } else { k };
-    let mut corners: Vec<u32> = kinks(op, kink_deg).into_iter().map(|k| k as u32).collect();
-    for c in &file.corners {
-        if let Some(k) = file.loops[outer].iter().position(|x| x == c) {
-            corners.push(at(k) as u32);
-        }
-    }
+    let corners = outer_corners(outer, op, *orev);
     let holes: Vec<&[[f64; 3]]> = order[1..]
         .iter()
         .map(|&l| planned[l].0.as_slice())
@@ -427,25 +749,36 @@ fn region(
             },
             RegionError::TooLarge => RegionError::TooLarge,
         };
-        anyhow!(
-            "{name}: {} boundary loops, spanned as loop {} around the others as holes: {e}; the outer loop and the holes must be convex in the outer loop's projection, the holes inside it and apart (--outer-loop names the outer loop); otherwise give an initial control mesh",
-            loops.len(),
-            outer + 1
+        let refined = if note.is_empty() {
+            String::new()
+        } else {
+            format!(" ({note})")
+        };
+        (
+            anyhow!(
+                "{name}: {} boundary loops, spanned as loop {} around the others as holes{refined}: {e}; the outer loop and the holes must be convex in the outer loop's projection, the holes inside it and apart (--outer-loop names the outer loop); otherwise give an initial control mesh",
+                loops.len(),
+                outer + 1
+            ),
+            true,
         )
     };
     let plan = LatticeRegion::plan(op, &corners, &holes).map_err(refuse)?;
     let (nv, nf) = plan.size();
     if nv > max_vertices {
-        bail!(
-            "{name}: {} boundary loops would span a control mesh of {nv} vertices, more than the limit of {max_vertices} (--max-vertices raises it)",
-            loops.len()
-        );
+        return Err((
+            anyhow!(
+                "{name}: {} boundary loops would span a control mesh of {nv} vertices, more than the limit of {max_vertices} (--max-vertices raises it)",
+                loops.len()
+            ),
+            false,
+        ));
     }
     let mut p = vec![[0.0f64; 3]; nv];
     let mut f = vec![[0u32; 3]; nf];
     let b = plan
         .build(op, &holes, &mut p, &mut f)
-        .map_err(|e| anyhow!("{name}: {} boundary loops: {e}", loops.len()))?;
+        .map_err(|e| (anyhow!("{name}: {} boundary loops: {e}", loops.len()), true))?;
     p.truncate(b.vertices);
     f.truncate(b.faces);
     // Renumber: loops in file order, each from its first point in file order.
