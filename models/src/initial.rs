@@ -478,11 +478,12 @@ fn region(
     let outer = outer_loop.unwrap_or_else(|| largest_area(loops));
     if let Some(why) = unspannable(loops, outer) {
         bail!(
-            "{name}: {} boundary loops, spanned as loop {} around the others as holes: {why}: no surface of the outer loop around holes spans them; give an initial control mesh",
+            "{name}: {} boundary loops, spanned as loop {} around the others as holes: {why}: no surface of the outer loop around holes spans them (--outer-loop names the outer loop); otherwise give an initial control mesh",
             loops.len(),
             outer + 1
         );
     }
+    let mut last_refined = None;
     for extra in 0..=EXTRA_ROUNDS {
         let rounds: Vec<u32> = base.iter().map(|&r| r + extra).collect();
         if rounds.iter().all(|&r| r == 0) {
@@ -527,11 +528,24 @@ fn region(
                     note,
                 })
             }
-            Err((_, false)) => break,
-            Err((_, true)) => {}
+            Err((e, fits)) => {
+                last_refined = Some((note, e));
+                if !fits {
+                    break;
+                }
+            }
         }
     }
-    Err(first_error)
+    // Say what the refined loops met too: a fold, or the limits, rather than only the
+    // given points' refusal.
+    match last_refined {
+        Some((note, e)) => {
+            let e = e.to_string();
+            let why = e.strip_prefix(&format!("{name}: ")).unwrap_or(&e);
+            Err(anyhow!("{first_error}; refined too ({note}): {why}"))
+        }
+        None => Err(first_error),
+    }
 }
 
 /// The loop of largest vector area.
@@ -632,14 +646,19 @@ fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
     for &h in &holes {
         if crosses(&flat[h], &flat[outer]) {
             return Some(format!(
-                "loop {}: the hole crosses or touches the outer loop {}",
+                "loop {}: a hole must lie inside the outer loop, and it crosses loop {} (seen along its normal)",
                 h + 1,
                 outer + 1
             ));
         }
         if !inside(flat[h][0], &flat[outer]) {
+            let how = if inside(flat[outer][0], &flat[h]) {
+                "encloses"
+            } else {
+                "lies outside"
+            };
             return Some(format!(
-                "loop {}: the hole lies outside the outer loop {}",
+                "loop {}: a hole must lie inside the outer loop, and it {how} loop {}",
                 h + 1,
                 outer + 1
             ));
@@ -649,7 +668,7 @@ fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
         for &k in &holes[i + 1..] {
             if crosses(&flat[h], &flat[k]) {
                 return Some(format!(
-                    "loops {} and {}: the holes cross or touch each other",
+                    "loops {} and {}: holes must lie apart from each other, and these cross",
                     h + 1,
                     k + 1
                 ));
@@ -657,7 +676,9 @@ fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
             for (a, b) in [(h, k), (k, h)] {
                 if inside(flat[a][0], &flat[b]) {
                     return Some(format!(
-                        "loop {}: the hole lies inside the hole loop {}",
+                        "loops {} and {}: holes must lie apart from each other, and loop {} lies inside loop {}",
+                        h + 1,
+                        k + 1,
                         a + 1,
                         b + 1
                     ));
@@ -1043,4 +1064,134 @@ fn centroid(p: &[[f64; 3]]) -> [f64; 3] {
         }
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rectangle `[x0, x1] x [y0, y1]` counter-clockwise from `(x0, y0)`, `nx` and `ny`
+    /// intervals along its sides, about `(cx, cy)` turned by `turn` radians.
+    fn rectangle(
+        (x0, x1, y0, y1): (f64, f64, f64, f64),
+        (nx, ny): (usize, usize),
+        (cx, cy, turn): (f64, f64, f64),
+    ) -> Vec<[f64; 3]> {
+        let mut p = vec![];
+        let side = |p: &mut Vec<[f64; 3]>, a: [f64; 2], b: [f64; 2], n: usize| {
+            for i in 0..n {
+                let t = i as f64 / n as f64;
+                p.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), 0.0]);
+            }
+        };
+        side(&mut p, [x0, y0], [x1, y0], nx);
+        side(&mut p, [x1, y0], [x1, y1], ny);
+        side(&mut p, [x1, y1], [x0, y1], nx);
+        side(&mut p, [x0, y1], [x0, y0], ny);
+        let (c, s) = (turn.cos(), turn.sin());
+        p.iter()
+            .map(|q| [cx + c * q[0] - s * q[1], cy + s * q[0] + c * q[1], 0.0])
+            .collect()
+    }
+
+    fn file_of(loops: &[Vec<[f64; 3]>]) -> ObjFile {
+        let mut positions = vec![];
+        let mut ls = vec![];
+        for l in loops {
+            let first = positions.len() as u32;
+            ls.push((first..first + l.len() as u32).collect());
+            positions.extend_from_slice(l);
+        }
+        ObjFile {
+            positions,
+            faces: vec![],
+            loops: ls,
+            corners: vec![],
+            corner_angles: vec![],
+            concave_flatness: false,
+        }
+    }
+
+    /// A 3 x 2 rectangle of 40 points (spacing 0.25) around two squares of side 0.6 of 32
+    /// points (spacing 0.075): at their own points no lattice fits (refused before), so
+    /// the outer loop is refined twice to 160 points, its limit curve unchanged.
+    fn two_fine_holes() -> Vec<Vec<[f64; 3]>> {
+        let square = |cx: f64| rectangle((-0.3, 0.3, -0.3, 0.3), (8, 8), (cx, 0.0, 0.0));
+        vec![
+            rectangle((-1.5, 1.5, -1.0, 1.0), (12, 8), (0.0, 0.0, 0.0)),
+            square(-0.75),
+            square(0.75),
+        ]
+    }
+
+    #[test]
+    fn holes_finer_than_the_outer_loop_refine_it_exactly() {
+        let loops = two_fine_holes();
+        let init = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t").unwrap();
+        assert!(
+            init.made.contains("loop 1 from 40 to 160 points"),
+            "{}",
+            init.made
+        );
+        let p = &init.mesh.positions;
+        // The outer loop refined: its corners (the rectangle's) at 4 k, the same limit.
+        let corner: Vec<bool> = (0..40).map(|k| [0, 12, 20, 32].contains(&k)).collect();
+        let refined = resample::refine_loop_times(&loops[0], &corner, 2);
+        assert_eq!(&p[..160], refined.as_slice());
+        let fine: Vec<bool> = (0..160).map(|k| k % 4 == 0 && corner[k / 4]).collect();
+        for j in 0..4000 {
+            let u = 40.0 * j as f64 / 4000.0;
+            let (a, b) = (
+                resample::limit_point(&loops[0], &corner, u),
+                resample::limit_point(&p[..160], &fine, 4.0 * u),
+            );
+            let d = sub(a, b);
+            assert!(len(d) < 1e-12, "u {u}: {a:?} {b:?}");
+        }
+        // The holes as given, after it; every corner where the file's points are.
+        assert_eq!(&p[160..192], loops[1].as_slice());
+        assert_eq!(&p[192..224], loops[2].as_slice());
+        for c in [0, 48, 80, 128, 160, 168, 176, 184, 192, 200, 208, 216] {
+            assert!(init.corners.contains(&c), "{c}: {:?}", init.corners);
+        }
+        // Holes of different counts, turned by 0: refined to their spacing too.
+        let mut loops = two_fine_holes();
+        loops[2] = rectangle((-0.3, 0.3, -0.3, 0.3), (5, 5), (0.75, 0.0, 0.0));
+        let init = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t").unwrap();
+        assert!(
+            init.made
+                .contains("loop 1 from 40 to 160 points, loop 3 from 20 to 40 points"),
+            "{}",
+            init.made
+        );
+    }
+
+    /// Holes no outer-loop-around-holes surface spans are refused naming the loop and why.
+    #[test]
+    fn holes_outside_or_across_the_outer_loop_are_refused_by_name() {
+        let square = |cx: f64| rectangle((-0.3, 0.3, -0.3, 0.3), (8, 8), (cx, 0.0, 0.0));
+        for (cx, want) in [
+            (
+                2.5,
+                "loop 3: a hole must lie inside the outer loop, and it lies outside loop 1",
+            ),
+            (
+                1.5,
+                "loop 3: a hole must lie inside the outer loop, and it crosses loop 1",
+            ),
+            (
+                -0.2,
+                "loops 2 and 3: holes must lie apart from each other, and these cross",
+            ),
+        ] {
+            let mut loops = two_fine_holes();
+            loops[2] = square(cx);
+            let e = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t")
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(e.contains(want), "{cx}: {e}");
+            assert!(e.contains("give an initial control mesh"), "{e}");
+        }
+    }
 }
