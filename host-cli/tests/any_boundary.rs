@@ -484,3 +484,142 @@ fn knotted_and_linked_loops_are_refused() {
         assert!(!out_file.exists(), "{name}: wrote {}", out_file.display());
     }
 }
+
+/// The rectangle `[-w, w] x [-h, h]` about `(cx, cy)` turned by `turn` degrees, `nx` and
+/// `ny` intervals a side, counter-clockwise, at heights `z(x, y)`.
+fn rectangle(
+    (w, h, nx, ny): (f64, f64, usize, usize),
+    (cx, cy, turn): (f64, f64, f64),
+    z: impl Fn(f64, f64) -> f64,
+) -> Vec<[f64; 3]> {
+    let corners = [[-w, -h], [w, -h], [w, h], [-w, h]];
+    let (c, s) = (turn.to_radians().cos(), turn.to_radians().sin());
+    let mut p = vec![];
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        let n = if k % 2 == 0 { nx } else { ny };
+        for i in 0..n {
+            let t = i as f64 / n as f64;
+            let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            let (x, y) = (cx + c * x - s * y, cy + s * x + c * y);
+            p.push([x, y, z(x, y)]);
+        }
+    }
+    p
+}
+
+/// An outer loop coarser than its holes (issue 22): a 3 x 2 rectangle of 40 points
+/// (spacing 0.25) around two squares of side 0.6 of 32 points (0.075) was refused ("a hole
+/// must lie inside the outer loop, a lattice row from it"); its loops are now refined
+/// exactly to the holes' spacing. Planar, the surface is the region: area 5.28 to the
+/// quadrature's error at the corners (measured 5.280263, the outer loop of 16 points
+/// 5.2799996; the same curves at matched spacing 5.281942), max |H| 0. Smooth loops
+/// (an ellipse of 24 points around circles of 32 and 40) give the area between their
+/// splines to 1.1e-6. Lifted (heights 0.1 x y outside, 0.2 on the holes) it converges
+/// with interior max |H| at 10 % of 0.061 (0.082 for the same curves at matched spacing).
+#[test]
+fn holes_of_any_spacing_are_spanned() {
+    let flat = |_: f64, _: f64| 0.0;
+    let square =
+        |n: usize, cx: f64, z: f64| rectangle((0.3, 0.3, n, n), (cx, 0.0, 0.0), move |_, _| z);
+    let cases = [
+        ("fine-holes.obj", (12, 8), 8, "loop 1 from 40 to 160 points"),
+        (
+            "coarse-outer.obj",
+            (4, 4),
+            8,
+            "loop 1 from 16 to 128 points",
+        ),
+        (
+            "unequal-holes.obj",
+            (12, 8),
+            5,
+            "loop 1 from 40 to 160 points, loop 3 from 20 to 40 points",
+        ),
+    ];
+    for (name, (nx, ny), right, refined) in cases {
+        let loops = [
+            rectangle((1.5, 1.0, nx, ny), (0.0, 0.0, 0.0), flat),
+            square(8, -0.75, 0.0),
+            square(right, 0.75, 0.0),
+        ];
+        let s = solve(&loops_file(name, &loops), &[]);
+        let made = s["initial_mesh"].as_str().unwrap();
+        assert!(made.contains(refined), "{name}: {made}");
+        assert_eq!(s["extraordinary_vertices"]["interior"], 0, "{name}: {s}");
+        let area = s["area"].as_f64().unwrap();
+        assert!((area - 5.28).abs() < 5e-4, "{name}: area {area}");
+        assert!(s["max_abs_h"].as_f64().unwrap() < 1e-9, "{name}: {s}");
+    }
+    // Smooth loops: the region between the splines, the outer one refined 24 -> 192.
+    let ellipse = |n: usize, cx: f64, rx: f64, ry: f64| -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * PI * i as f64 / n as f64;
+                [cx + rx * t.cos(), ry * t.sin(), 0.0]
+            })
+            .collect()
+    };
+    let loops = [
+        ellipse(24, 0.0, 1.5, 1.0),
+        ellipse(32, -0.7, 0.3, 0.3),
+        ellipse(40, 0.7, 0.3, 0.3),
+    ];
+    let s = solve(&loops_file("smooth-holes.obj", &loops), &[]);
+    let made = s["initial_mesh"].as_str().unwrap();
+    assert!(made.contains("loop 1 from 24 to 192 points"), "{made}");
+    let want = spline_area(&loops[0]) - spline_area(&loops[1]) - spline_area(&loops[2]);
+    let area = s["area"].as_f64().unwrap();
+    assert!(
+        (area - want).abs() < 3e-6,
+        "area {area}, between the splines {want}"
+    );
+    // Lifted: a saddle outside, the holes at 0.2.
+    let loops = [
+        rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), |x, y| 0.1 * x * y),
+        square(8, -0.75, 0.2),
+        square(8, 0.75, 0.2),
+    ];
+    let s = solve(&loops_file("lifted-holes.obj", &loops), &[]);
+    let h = max_h_at(&s, 0.1);
+    assert!(h < 0.15, "lifted: interior max |H| {h}: {s}");
+}
+
+/// A hole outside the outer loop or across it gets one line naming it and why; holes that
+/// lie apart inside it but fit no lattice even refined (at present: here 0.1 from the outer loop) say
+/// what the refined loops met.
+#[test]
+fn holes_outside_or_across_the_outer_loop_are_refused() {
+    let flat = |_: f64, _: f64| 0.0;
+    let outer = rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), flat);
+    let square = |cx: f64, cy: f64| rectangle((0.3, 0.3, 8, 8), (cx, cy, 0.0), flat);
+    let cases = [
+        (
+            "hole-outside.obj",
+            square(2.5, 0.0),
+            "loop 3: a hole must lie inside the outer loop, and it lies outside loop 1",
+        ),
+        (
+            "hole-across.obj",
+            square(1.5, 0.0),
+            "loop 3: a hole must lie inside the outer loop, and it crosses loop 1",
+        ),
+        (
+            "holes-across.obj",
+            square(-0.2, 0.0),
+            "loops 2 and 3: holes must lie apart from each other, and these cross",
+        ),
+        (
+            "hole-near.obj",
+            square(1.1, 0.6),
+            "refined (loop 1 from 40 to 160 points",
+        ),
+    ];
+    for (name, hole, want) in cases {
+        let file = loops_file(name, &[outer.clone(), square(-0.75, 0.0), hole]);
+        assert_refused(
+            &["solve", file.to_str().unwrap(), "-o", "/dev/null/x.obj"],
+            &[want, "give an initial control mesh"],
+        );
+    }
+}

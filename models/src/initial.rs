@@ -470,8 +470,8 @@ fn region(
                 note: String::new(),
             })
         }
-        Err((e, false)) => return Err(e),
-        Err((e, true)) => e,
+        Err((e, false, _)) => return Err(e),
+        Err((e, true, _)) => e,
     };
     // Refused: loops that no film of an outer loop around holes spans are refused by
     // name; the others are refined until one lattice fits them.
@@ -483,7 +483,7 @@ fn region(
             outer + 1
         );
     }
-    let mut last_refined = None;
+    let mut first_refined = None;
     for extra in 0..=EXTRA_ROUNDS {
         let rounds: Vec<u32> = base.iter().map(|&r| r + extra).collect();
         if rounds.iter().all(|&r| r == 0) {
@@ -528,22 +528,18 @@ fn region(
                     note,
                 })
             }
-            Err((e, fits)) => {
-                last_refined = Some((note, e));
+            Err((_, fits, why)) => {
+                first_refined.get_or_insert((note, why));
                 if !fits {
                     break;
                 }
             }
         }
     }
-    // Say what the refined loops met too: a fold, or the limits, rather than only the
-    // given points' refusal.
-    match last_refined {
-        Some((note, e)) => {
-            let e = e.to_string();
-            let why = e.strip_prefix(&format!("{name}: ")).unwrap_or(&e);
-            Err(anyhow!("{first_error}; refined too ({note}): {why}"))
-        }
+    // Say what the loops refined to the finest spacing met too (a fold, the limits),
+    // not only the given points' refusal.
+    match first_refined {
+        Some((note, why)) => Err(anyhow!("{first_error}; refined ({note}): {why}")),
         None => Err(first_error),
     }
 }
@@ -719,7 +715,7 @@ fn region_at(
     outer_loop: Option<usize>,
     note: &str,
     outer_corners: &dyn Fn(usize, &[[f64; 3]], bool) -> Vec<u32>,
-) -> std::result::Result<(ObjMesh, Vec<usize>, usize), (anyhow::Error, bool)> {
+) -> std::result::Result<(ObjMesh, Vec<usize>, usize), (anyhow::Error, bool, String)> {
     let areas: Vec<[f64; 3]> = loops.iter().map(|l| vector_area(l)).collect();
     let outer = outer_loop.unwrap_or_else(|| {
         (0..loops.len())
@@ -782,6 +778,7 @@ fn region_at(
                 outer + 1
             ),
             true,
+            e.to_string(),
         )
     };
     let plan = LatticeRegion::plan(op, &corners, &holes).map_err(refuse)?;
@@ -793,13 +790,18 @@ fn region_at(
                 loops.len()
             ),
             false,
+            format!("a control mesh of {nv} vertices, more than the limit of {max_vertices}"),
         ));
     }
     let mut p = vec![[0.0f64; 3]; nv];
     let mut f = vec![[0u32; 3]; nf];
-    let b = plan
-        .build(op, &holes, &mut p, &mut f)
-        .map_err(|e| (anyhow!("{name}: {} boundary loops: {e}", loops.len()), true))?;
+    let b = plan.build(op, &holes, &mut p, &mut f).map_err(|e| {
+        (
+            anyhow!("{name}: {} boundary loops: {e}", loops.len()),
+            true,
+            e.to_string(),
+        )
+    })?;
     p.truncate(b.vertices);
     f.truncate(b.faces);
     // Renumber: loops in file order, each from its first point in file order.
