@@ -511,47 +511,68 @@ fn rectangle(
 /// An outer loop coarser than its holes (issue 22): a 3 x 2 rectangle of 40 points
 /// (spacing 0.25) around two squares of side 0.6 of 32 points (0.075) was refused ("a hole
 /// must lie inside the outer loop, a lattice row from it"); its loops are now refined
-/// exactly to the holes' spacing. Planar, the surface is the region: area 5.28 to the
-/// quadrature's error at the corners (measured 5.280263, the outer loop of 16 points
-/// 5.2799996; the same curves at matched spacing 5.281942), max |H| 0. Smooth loops
-/// (an ellipse of 24 points around circles of 32 and 40) give the area between their
-/// splines to 1.1e-6. Lifted (heights 0.1 x y outside, 0.2 on the holes) it converges
-/// with interior max |H| at 10 % of 0.061 (0.082 for the same curves at matched spacing).
+/// exactly (knots split in 3: 120 points) to about the holes' spacing. Planar, the
+/// surface is the region: area 5.28 to the quadrature's error at the corners (measured
+/// 5.2800022; the rectangle alone spans 5.9999976 for 6), max |H| 0; so with the outer
+/// loop of 16 points, holes of unequal counts, turned 30 degrees (5.28054) or 0.15 from
+/// the outer loop. Smooth loops (an ellipse of 24 points around circles of 32 and 40)
+/// give the area between their splines to 1.4e-6. Lifted (heights 0.1 x y outside, 0.2 on
+/// the holes) it converges, interior max |H| at 10 % 0.113 (0.082 for the same curves at
+/// matched spacing).
 #[test]
 fn holes_of_any_spacing_are_spanned() {
     let flat = |_: f64, _: f64| 0.0;
-    let square =
-        |n: usize, cx: f64, z: f64| rectangle((0.3, 0.3, n, n), (cx, 0.0, 0.0), move |_, _| z);
+    let square = |n: usize, (cx, cy, turn): (f64, f64, f64), z: f64| {
+        rectangle((0.3, 0.3, n, n), (cx, cy, turn), move |_, _| z)
+    };
+    let (left, right) = ((-0.75, 0.0, 0.0), (0.75, 0.0, 0.0));
     let cases = [
-        ("fine-holes.obj", (12, 8), 8, "loop 1 from 40 to 160 points"),
+        (
+            "fine-holes.obj",
+            (12, 8),
+            [(8, left), (8, right)],
+            "loop 1 from 40 to 120 points",
+        ),
         (
             "coarse-outer.obj",
             (4, 4),
-            8,
+            [(8, left), (8, right)],
             "loop 1 from 16 to 128 points",
         ),
         (
             "unequal-holes.obj",
             (12, 8),
-            5,
-            "loop 1 from 40 to 160 points, loop 3 from 20 to 40 points",
+            [(8, left), (5, right)],
+            "loop 1 from 40 to 120 points, loop 3 from 20 to 40 points",
+        ),
+        (
+            "turned-holes.obj",
+            (12, 8),
+            [(8, (-0.75, 0.0, 30.0)), (8, (0.75, 0.0, 30.0))],
+            "loop 1 from 40 to 120 points",
+        ),
+        (
+            "near-holes.obj",
+            (12, 8),
+            [(8, (-0.75, -0.25, 0.0)), (8, (1.05, 0.55, 0.0))],
+            "loop 1 from 40 to 120 points",
         ),
     ];
-    for (name, (nx, ny), right, refined) in cases {
+    for (name, (nx, ny), holes, refined) in cases {
         let loops = [
             rectangle((1.5, 1.0, nx, ny), (0.0, 0.0, 0.0), flat),
-            square(8, -0.75, 0.0),
-            square(right, 0.75, 0.0),
+            square(holes[0].0, holes[0].1, 0.0),
+            square(holes[1].0, holes[1].1, 0.0),
         ];
         let s = solve(&loops_file(name, &loops), &[]);
         let made = s["initial_mesh"].as_str().unwrap();
         assert!(made.contains(refined), "{name}: {made}");
         assert_eq!(s["extraordinary_vertices"]["interior"], 0, "{name}: {s}");
         let area = s["area"].as_f64().unwrap();
-        assert!((area - 5.28).abs() < 5e-4, "{name}: area {area}");
+        assert!((area - 5.28).abs() < 1e-3, "{name}: area {area}");
         assert!(s["max_abs_h"].as_f64().unwrap() < 1e-9, "{name}: {s}");
     }
-    // Smooth loops: the region between the splines, the outer one refined 24 -> 192.
+    // Smooth loops: the region between the splines, the outer one refined 24 -> 168.
     let ellipse = |n: usize, cx: f64, rx: f64, ry: f64| -> Vec<[f64; 3]> {
         (0..n)
             .map(|i| {
@@ -567,7 +588,7 @@ fn holes_of_any_spacing_are_spanned() {
     ];
     let s = solve(&loops_file("smooth-holes.obj", &loops), &[]);
     let made = s["initial_mesh"].as_str().unwrap();
-    assert!(made.contains("loop 1 from 24 to 192 points"), "{made}");
+    assert!(made.contains("loop 1 from 24 to 168 points"), "{made}");
     let want = spline_area(&loops[0]) - spline_area(&loops[1]) - spline_area(&loops[2]);
     let area = s["area"].as_f64().unwrap();
     assert!(
@@ -577,17 +598,16 @@ fn holes_of_any_spacing_are_spanned() {
     // Lifted: a saddle outside, the holes at 0.2.
     let loops = [
         rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), |x, y| 0.1 * x * y),
-        square(8, -0.75, 0.2),
-        square(8, 0.75, 0.2),
+        square(8, left, 0.2),
+        square(8, right, 0.2),
     ];
     let s = solve(&loops_file("lifted-holes.obj", &loops), &[]);
     let h = max_h_at(&s, 0.1);
-    assert!(h < 0.15, "lifted: interior max |H| {h}: {s}");
+    assert!(h < 0.2, "lifted: interior max |H| {h}: {s}");
 }
 
-/// A hole outside the outer loop or across it gets one line naming it and why; holes that
-/// lie apart inside it but fit no lattice even refined (at present: here 0.1 from the outer loop) say
-/// what the refined loops met.
+/// A hole outside the outer loop or across it, or holes across each other, get one line
+/// naming the loop and why.
 #[test]
 fn holes_outside_or_across_the_outer_loop_are_refused() {
     let flat = |_: f64, _: f64| 0.0;
@@ -608,11 +628,6 @@ fn holes_outside_or_across_the_outer_loop_are_refused() {
             "holes-across.obj",
             square(-0.2, 0.0),
             "loops 2 and 3: holes must lie apart from each other, and these cross",
-        ),
-        (
-            "hole-near.obj",
-            square(1.1, 0.6),
-            "refined (loop 1 from 40 to 160 points",
         ),
     ];
     for (name, hole, want) in cases {

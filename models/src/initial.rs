@@ -384,26 +384,25 @@ struct RegionMesh {
     note: String,
 }
 
-/// A loop whose spacing is more than this many times the finest loop's is refined (its
-/// rounds: its spacing over the finest's, in powers of two, rounded): loops whose
-/// spacings already fit keep their points.
-const REFINE_ABOVE: f64 = std::f64::consts::SQRT_2;
+/// Lattices tried when the loops at their own points fit no region: steps of the finest
+/// loop's spacing over 1, 2, .. up to this (each loop refined by the whole factor nearest
+/// its spacing over the step), the first that fits kept.
+const FINER: usize = 3;
 
-/// Further rounds of every loop tried when the loops at matched spacings do not fit a
-/// lattice region (a hole less than a lattice row from the outer loop or from another).
-const EXTRA_ROUNDS: u32 = 2;
+/// The largest factor a loop is refined by.
+const MAX_FACTOR: usize = 64;
 
 /// Three or more loops: `outer_loop` if given, else the loop of largest vector area, is
 /// the outer loop, the others its holes, spanned by a lattice region
 /// (`boundary::LatticeRegion`) on the outer loop's plane. Loops that fit a region at
 /// their own points are built as given. Otherwise loops no such surface spans (crossing,
 /// a hole outside the outer loop or inside another: [`unspannable`]) are refused by name;
-/// for the others, as the lattice has one step per boundary point, loops of coarser
-/// spacing than the finest are refined exactly
-/// ([`resample::refine_loop`]: twice the points, the same limit curve, corners kept) to
-/// within [`REFINE_ABOVE`] of it; if the region still does not fit, every loop is refined
-/// up to [`EXTRA_ROUNDS`] more times (a finer lattice), within `max_vertices`. Corners
-/// (kinks and `# corners:`) are found on the given polygons.
+/// for the others, as the lattice has one step per boundary point, each loop is refined
+/// exactly ([`resample::refine_loop_by`]: `k` times the points, the same limit curve,
+/// corners kept) by the whole factor that brings its spacing nearest the finest loop's,
+/// then nearest a half and a third of it ([`FINER`]), the first region that fits kept,
+/// within `max_vertices`. Corners (kinks and `# corners:`) are found on the given
+/// polygons.
 fn region(
     file: &ObjFile,
     loops: &[Vec<[f64; 3]>],
@@ -437,17 +436,6 @@ fn region(
         })
         .collect();
     let finest = spacing.iter().copied().fold(f64::INFINITY, f64::min);
-    let base: Vec<u32> = spacing
-        .iter()
-        .map(|&s| {
-            let ratio = s / finest;
-            if ratio.is_finite() && ratio > REFINE_ABOVE {
-                (ratio.log2().round() as u32).clamp(1, 16)
-            } else {
-                0
-            }
-        })
-        .collect();
     // The loops as given first: whatever fits at their own points is built as it always
     // was (the outer loop's corners in the order the region has always been given them).
     let given = |outer: usize, op: &[[f64; 3]], rev: bool| {
@@ -484,25 +472,40 @@ fn region(
         );
     }
     let mut first_refined = None;
-    for extra in 0..=EXTRA_ROUNDS {
-        let rounds: Vec<u32> = base.iter().map(|&r| r + extra).collect();
-        if rounds.iter().all(|&r| r == 0) {
+    let mut tried: Vec<Vec<usize>> = vec![];
+    for finer in 1..=FINER {
+        // Each loop refined by the whole factor that brings its spacing nearest the
+        // lattice's: the finest loop's spacing over `finer`.
+        let step = finest / finer as f64;
+        let factors: Vec<usize> = spacing
+            .iter()
+            .map(|&s| {
+                let k = (s / step).round();
+                if k.is_finite() && k >= 1.0 {
+                    (k as usize).min(MAX_FACTOR)
+                } else {
+                    1
+                }
+            })
+            .collect();
+        if factors.iter().all(|&k| k == 1) || tried.contains(&factors) {
             continue;
         }
+        tried.push(factors.clone());
         // A finer lattice only while it stays within the limits.
-        let total: usize = loops.iter().zip(&rounds).map(|(l, &r)| l.len() << r).sum();
+        let total: usize = loops.iter().zip(&factors).map(|(l, &k)| l.len() * k).sum();
         if total * total / 12 > max_vertices {
             break;
         }
         let refined: Vec<Vec<[f64; 3]>> = loops
             .iter()
             .zip(&corner)
-            .zip(&rounds)
-            .map(|((l, c), &r)| resample::refine_loop_times(l, c, r))
+            .zip(&factors)
+            .map(|((l, c), &k)| resample::refine_loop_by(l, c, k))
             .collect();
         let outer_corners = |outer: usize, op: &[[f64; 3]], rev: bool| {
             let n = op.len();
-            let s = 1usize << rounds[outer];
+            let s = factors[outer];
             let mut c: Vec<u32> = (0..corner[outer].len())
                 .filter(|&k| corner[outer][k])
                 .map(|k| if rev { n - 1 - s * k } else { s * k } as u32)
@@ -510,7 +513,7 @@ fn region(
             c.sort_unstable();
             c
         };
-        let note = refined_note(loops, &rounds);
+        let note = refined_note(loops, &factors);
         match region_at(
             &refined,
             name,
@@ -524,7 +527,7 @@ fn region(
                     mesh,
                     firsts,
                     outer,
-                    strides: rounds.iter().map(|&r| 1usize << r).collect(),
+                    strides: factors,
                     note,
                 })
             }
@@ -685,20 +688,20 @@ fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
     None
 }
 
-/// Which loops `rounds` refines, as the summary says it ("" when none).
-fn refined_note(loops: &[Vec<[f64; 3]>], rounds: &[u32]) -> String {
+/// Which loops `factors` refines, as the summary says it ("" when none).
+fn refined_note(loops: &[Vec<[f64; 3]>], factors: &[usize]) -> String {
     let parts: Vec<String> = loops
         .iter()
-        .zip(rounds)
+        .zip(factors)
         .enumerate()
-        .filter(|(_, (_, &r))| r > 0)
-        .map(|(l, (p, &r))| format!("loop {} from {} to {} points", l + 1, p.len(), p.len() << r))
+        .filter(|(_, (_, &k))| k > 1)
+        .map(|(l, (p, &k))| format!("loop {} from {} to {} points", l + 1, p.len(), p.len() * k))
         .collect();
     if parts.is_empty() {
         String::new()
     } else {
         format!(
-            "{} (the same limit curves: exact B-spline refinement, to one lattice spacing)",
+            "{} (the same limit curves: exact B-spline knot refinement, to one lattice spacing)",
             parts.join(", ")
         )
     }
@@ -1116,7 +1119,7 @@ mod tests {
 
     /// A 3 x 2 rectangle of 40 points (spacing 0.25) around two squares of side 0.6 of 32
     /// points (spacing 0.075): at their own points no lattice fits (refused before), so
-    /// the outer loop is refined twice to 160 points, its limit curve unchanged.
+    /// the outer loop is refined threefold to 120 points, its limit curve unchanged.
     fn two_fine_holes() -> Vec<Vec<[f64; 3]>> {
         let square = |cx: f64| rectangle((-0.3, 0.3, -0.3, 0.3), (8, 8), (cx, 0.0, 0.0));
         vec![
@@ -1131,29 +1134,29 @@ mod tests {
         let loops = two_fine_holes();
         let init = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t").unwrap();
         assert!(
-            init.made.contains("loop 1 from 40 to 160 points"),
+            init.made.contains("loop 1 from 40 to 120 points"),
             "{}",
             init.made
         );
         let p = &init.mesh.positions;
-        // The outer loop refined: its corners (the rectangle's) at 4 k, the same limit.
+        // The outer loop refined: its corners (the rectangle's) at 3 k, the same limit.
         let corner: Vec<bool> = (0..40).map(|k| [0, 12, 20, 32].contains(&k)).collect();
-        let refined = resample::refine_loop_times(&loops[0], &corner, 2);
-        assert_eq!(&p[..160], refined.as_slice());
-        let fine: Vec<bool> = (0..160).map(|k| k % 4 == 0 && corner[k / 4]).collect();
+        let refined = resample::refine_loop_by(&loops[0], &corner, 3);
+        assert_eq!(&p[..120], refined.as_slice());
+        let fine: Vec<bool> = (0..120).map(|k| k % 3 == 0 && corner[k / 3]).collect();
         for j in 0..4000 {
             let u = 40.0 * j as f64 / 4000.0;
             let (a, b) = (
                 resample::limit_point(&loops[0], &corner, u),
-                resample::limit_point(&p[..160], &fine, 4.0 * u),
+                resample::limit_point(&p[..120], &fine, 3.0 * u),
             );
             let d = sub(a, b);
             assert!(len(d) < 1e-12, "u {u}: {a:?} {b:?}");
         }
         // The holes as given, after it; every corner where the file's points are.
-        assert_eq!(&p[160..192], loops[1].as_slice());
-        assert_eq!(&p[192..224], loops[2].as_slice());
-        for c in [0, 48, 80, 128, 160, 168, 176, 184, 192, 200, 208, 216] {
+        assert_eq!(&p[120..152], loops[1].as_slice());
+        assert_eq!(&p[152..184], loops[2].as_slice());
+        for c in [0, 36, 60, 96, 120, 128, 136, 144, 152, 160, 168, 176] {
             assert!(init.corners.contains(&c), "{c}: {:?}", init.corners);
         }
         // Holes of different counts, turned by 0: refined to their spacing too.
@@ -1162,7 +1165,7 @@ mod tests {
         let init = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t").unwrap();
         assert!(
             init.made
-                .contains("loop 1 from 40 to 160 points, loop 3 from 20 to 40 points"),
+                .contains("loop 1 from 40 to 120 points, loop 3 from 20 to 40 points"),
             "{}",
             init.made
         );

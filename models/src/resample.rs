@@ -52,6 +52,65 @@ pub fn refine_loop_times(points: &[[f64; 3]], corner: &[bool], rounds: u32) -> V
     p
 }
 
+/// The loop refined `k`-fold (any `k >= 1`): the knots of its uniform cubic B-spline
+/// split into `k` equal pieces, so `k n` points with the same limit curve, point `i` at
+/// `k i` and a corner at `k` times its place. Each new point is the blossom of one span's
+/// cubic at three consecutive new knots (a corner's neighbour reflected through it, as
+/// [`limit_point`] does): for `k = 2` the points of [`refine_loop`], to rounding.
+pub fn refine_loop_by(points: &[[f64; 3]], corner: &[bool], k: usize) -> Vec<[f64; 3]> {
+    let n = points.len();
+    if k <= 1 || n == 0 {
+        return points.to_vec();
+    }
+    let is_corner = |i: usize| corner.get(i % n).copied().unwrap_or(false);
+    let reflect =
+        |c: [f64; 3], q: [f64; 3]| [2.0 * c[0] - q[0], 2.0 * c[1] - q[1], 2.0 * c[2] - q[2]];
+    let mix = |a: [f64; 3], wa: f64, b: [f64; 3], wb: f64| {
+        [
+            wa * a[0] + wb * b[0],
+            wa * a[1] + wb * b[1],
+            wa * a[2] + wb * b[2],
+        ]
+    };
+    let mut out = Vec::with_capacity(k * n);
+    for i in 0..n {
+        // Span i (from point i to i + 1): its four control points, the blossoms
+        // f(-2,-1,0), f(-1,0,1), f(0,1,2), f(1,2,3) of its cubic on [0, 1].
+        let (b, c) = (points[i], points[(i + 1) % n]);
+        let a = if is_corner(i) {
+            reflect(b, c)
+        } else {
+            points[(i + n - 1) % n]
+        };
+        let d = if is_corner(i + 1) {
+            reflect(c, b)
+        } else {
+            points[(i + 2) % n]
+        };
+        let cp = [a, b, c, d];
+        for j in 0..k {
+            let kf = k as f64;
+            let (x, y, z) = ((j as f64 - 1.0) / kf, j as f64 / kf, (j as f64 + 1.0) / kf);
+            // de Boor on the blossom: f(x, m, m + 1) for m = -1, 0, 1, then f(x, y, m + 1)
+            // for m = -1, 0, then f(x, y, z).
+            let r: Vec<[f64; 3]> = (0..3)
+                .map(|q| {
+                    let m = q as f64 - 1.0;
+                    mix(cp[q], (m + 2.0 - x) / 3.0, cp[q + 1], (x - m + 1.0) / 3.0)
+                })
+                .collect();
+            let s: Vec<[f64; 3]> = (0..2)
+                .map(|q| {
+                    let m = q as f64 - 1.0;
+                    mix(r[q], (m + 2.0 - y) / 2.0, r[q + 1], (y - m) / 2.0)
+                })
+                .collect();
+            out.push(mix(s[0], 1.0 - z, s[1], z));
+        }
+    }
+    out
+}
+
 /// The limit curve of the closed control polygon `p` with corners `corner` at parameter
 /// `u` in `[0, n)`: point `i` at `u = i` (its limit), the segment of edge `i` on `[i, i +
 /// 1)`. Uniform cubic B-spline pieces, a corner's neighbour reflected through it
@@ -151,6 +210,38 @@ mod tests {
         for k in [0, 4, 5] {
             assert_eq!(q[4 * k], p[k]);
             assert!(dist(limit_point(&p, &corners, k as f64), p[k]) < 1e-15);
+        }
+    }
+
+    /// Any factor keeps the limit curve, corners or not; 2 is the crease rules' round.
+    #[test]
+    fn refinement_by_any_factor_keeps_the_limit_curve() {
+        let p = skew();
+        let mut corners = vec![false; p.len()];
+        corners[0] = true;
+        corners[4] = true;
+        corners[5] = true;
+        for c in [vec![false; p.len()], corners] {
+            for k in [1usize, 2, 3, 5, 10] {
+                let q = refine_loop_by(&p, &c, k);
+                assert_eq!(q.len(), k * p.len());
+                let mut qc = vec![false; q.len()];
+                for (i, &x) in c.iter().enumerate() {
+                    qc[k * i] = x;
+                    if x {
+                        assert!(dist(q[k * i], p[i]) < 1e-15, "corner {i} moved");
+                    }
+                }
+                let e = (0..4000)
+                    .map(|j| 11.0 * j as f64 / 4000.0)
+                    .map(|u| dist(limit_point(&p, &c, u), limit_point(&q, &qc, k as f64 * u)))
+                    .fold(0.0, f64::max);
+                assert!(e < 1e-12, "k {k}: {e}");
+            }
+            let (a, b) = (refine_loop_by(&p, &c, 2), refine_loop(&p, &c));
+            for (x, y) in a.iter().zip(&b) {
+                assert!(dist(*x, *y) < 1e-15);
+            }
         }
     }
 
