@@ -556,15 +556,22 @@ fn largest_area(loops: &[Vec<[f64; 3]>]) -> usize {
 
 /// Why no surface of loop `outer` around the others as holes spans `loops`, seen along
 /// the outer loop's normal: a loop crossing itself or another, a hole outside the outer
-/// loop, a hole inside another ("loop N ..", numbered from 1). `None` when none is.
+/// loop, a hole inside another ("loop N ..", numbered from 1). `None` when none is, or
+/// when the loops are not checked (fewer than 3 or more than [`MAX_CHECKED_POINTS`]
+/// points, an outer loop of no area).
 fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
+    // Loops too short or too long to check, or an outer loop of no area, keep the
+    // lattice's own refusal.
+    if loops
+        .iter()
+        .any(|l| l.len() < 3 || l.len() > MAX_CHECKED_POINTS)
+    {
+        return None;
+    }
     let a = vector_area(&loops[outer]);
     let nz = len(a);
     if nz.is_nan() || nz <= 0.0 {
-        return Some(format!(
-            "loop {}: the outer loop encloses no area",
-            outer + 1
-        ));
+        return None;
     }
     let n = a.map(|x| x / nz);
     // An orthonormal frame of the outer loop's plane.
@@ -630,15 +637,13 @@ fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
         c
     };
     for (l, points) in loops.iter().enumerate() {
-        if points.len() <= MAX_CHECKED_POINTS {
-            if let Some((i, j)) = self_crossing(points) {
-                return Some(format!(
-                    "loop {}: crosses itself (its edges from point {} and from point {})",
-                    l + 1,
-                    i + 1,
-                    j + 1
-                ));
-            }
+        if let Some((i, j)) = self_crossing(points) {
+            return Some(format!(
+                "loop {}: crosses itself (its edges from point {} and from point {})",
+                l + 1,
+                i + 1,
+                j + 1
+            ));
         }
     }
     let holes: Vec<usize> = (0..loops.len()).filter(|&l| l != outer).collect();
