@@ -8,7 +8,7 @@
 //! |---|---|
 //! | [`on_curve`] | boundaries given as points on the curve: the B-spline control points whose limit passes through them |
 //! | [`initial`] | initial control meshes: a user's mesh as given, or a disk or annulus spanning boundary loops, corners at kinks |
-//! | [`resample`] | exact refinement of boundary control polygons: twice the points, the same limit curve |
+//! | [`resample`] | exact refinement of boundary control polygons: `k` times the points, the same limit curve |
 //! | [`paper`] | the paper's nine models (Pan & Xu 2011, Table 4.1), the analytic ones with their exact surfaces |
 
 pub mod initial;

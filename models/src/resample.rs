@@ -1,5 +1,5 @@
-//! Exact refinement of closed boundary control polygons: one round of the crease rules
-//! doubles a loop's points and keeps its limit curve (holes of any spacing, one lattice).
+//! Exact refinement of closed boundary control polygons: more points, the same limit
+//! curve (holes of any spacing, one lattice).
 //!
 //! A boundary loop's limit is the uniform cubic B-spline of its control polygon, with the
 //! corners interpolated (Biermann's rules; `soapfilm_core::refine` applies them to a
@@ -8,6 +8,9 @@
 //! rules the mesh refinement applies to the boundary itself, so the refined polygon has
 //! the same limit: its point `2 i` is point `i`'s vertex point, `2 i + 1` the midpoint of
 //! edge `i`, and a corner at `k` is a corner at `2 k` (at `2^r k` after `r` rounds).
+//! [`refine_loop_by`] splits every knot interval into any number `k` of pieces (knot
+//! refinement through the blossom of each span's cubic), so a loop's spacing can be
+//! brought within a factor `(k + 1/2) / k` of any other's, not only of a power of two.
 
 /// One round of the boundary crease rules on the closed polygon `points` whose points
 /// `corner[i]` are corners: `2 n` points, vertex point `i` at `2 i`, edge point `i` (from
