@@ -473,7 +473,9 @@ impl FlowArgs {
 
     /// The job these arguments ask for on the initial mesh `init`: the command line's
     /// creases and corners added to the file's, its corner angles replacing the file's
-    /// vertex by vertex, and the flow's options and outputs. Errors are usage errors.
+    /// vertex by vertex (corners and angles numbered as the mesh on the loops as given,
+    /// [`Initial::mesh_vertex`]), and the flow's options and outputs. Errors are usage
+    /// errors.
     pub fn job(
         &self,
         model: String,
@@ -483,13 +485,17 @@ impl FlowArgs {
         corners: &[u32],
         notes: Vec<String>,
     ) -> Result<Job> {
+        // Numbered as the mesh on the loops as given: onto refined loops' points.
+        let corners: Vec<u32> = corners.iter().map(|&v| init.mesh_vertex(v)).collect();
+        let angles: Vec<(u32, f64)> = parse_corner_angles(&self.corner_angle)
+            .map_err(exit::usage)?
+            .into_iter()
+            .map(|(v, a)| (init.mesh_vertex(v), a))
+            .collect();
         let mut job = Job::new(model, init, exact);
         job.creases = creases;
         job.corners.extend(corners);
-        job.corner_angles = merge_corner_angles(
-            &job.corner_angles,
-            parse_corner_angles(&self.corner_angle).map_err(exit::usage)?,
-        );
+        job.corner_angles = merge_corner_angles(&job.corner_angles, angles);
         job.concave_flatness |= self.concave_flatness;
         job.level = self.level;
         job.coarse_to_fine = self.coarse_to_fine;

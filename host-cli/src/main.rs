@@ -78,13 +78,14 @@ fn run(cli: Cli) -> Result<()> {
                     0.0,
                 ),
             };
-            let init = soapfilm_models::initial::build_with(
+            let init = soapfilm_models::initial::build_with_corners(
                 &file,
                 kink,
                 &name,
                 flow.max_vertices,
                 disk.mesh(),
                 outer_loop.map(|n| n as usize - 1),
+                &corner,
             )
             .map_err(exit::input)?;
             let creases = [

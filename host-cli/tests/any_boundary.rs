@@ -638,3 +638,47 @@ fn holes_outside_or_across_the_outer_loop_are_refused() {
         );
     }
 }
+
+/// `--corner` and `--corner-angle` number the vertices as the loops give them, also when
+/// a region refines the loops: the rectangle's and squares' corners named on the command
+/// line with `--kink 0` give the surface the kinks give (the same positions hash), and
+/// the refinement keeps them as it keeps the file's.
+#[test]
+fn command_line_corners_follow_refined_loops() {
+    let flat = |_: f64, _: f64| 0.0;
+    let square = |cx: f64| rectangle((0.3, 0.3, 8, 8), (cx, 0.0, 0.0), flat);
+    let file = loops_file(
+        "corners-refined.obj",
+        &[
+            rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), flat),
+            square(-0.75),
+            square(0.75),
+        ],
+    );
+    let corners: Vec<String> = [0, 12, 20, 32, 40, 48, 56, 64, 72, 80, 88, 96]
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    let corners = corners.join(",");
+    let kinks = solve(&file, &["--corner-angle", "0:80"]);
+    let named = solve(
+        &file,
+        &[
+            "--kink",
+            "0",
+            "--corner",
+            &corners,
+            "--corner-angle",
+            "0:80",
+        ],
+    );
+    assert!(
+        kinks["initial_mesh"]
+            .as_str()
+            .unwrap()
+            .contains("loop 1 from 40 to 120 points"),
+        "{kinks}"
+    );
+    assert_eq!(kinks["positions_hash"], named["positions_hash"]);
+    assert_eq!(kinks["area"], named["area"]);
+}

@@ -30,6 +30,32 @@ pub struct Initial {
     /// How the mesh was made, and why it has irregular interior vertices if it has
     /// (the summary's `initial_mesh`).
     pub made: String,
+    /// Refined loops (a region's): each loop's first vertex and count as given, its first
+    /// mesh vertex and the factor it was refined by; the vertices as given, and in the
+    /// mesh ([`Initial::mesh_vertex`]).
+    refined: Option<(Vec<[usize; 4]>, usize, usize)>,
+}
+
+impl Initial {
+    /// The vertex of this mesh that vertex `v` of the mesh built on the loops as given
+    /// is: `v` itself unless a region refined its loops, when point `k` of a loop refined
+    /// `s`-fold is its mesh point `s k` (and the interior vertices, after the loops, keep
+    /// their place after them). What the command line's corners and corner angles name.
+    pub fn mesh_vertex(&self, v: u32) -> u32 {
+        let Some((loops, given, mesh)) = &self.refined else {
+            return v;
+        };
+        let v = v as usize;
+        for &[first, n, mesh_first, s] in loops {
+            if (first..first + n).contains(&v) {
+                return (mesh_first + s * (v - first)) as u32;
+            }
+        }
+        if v >= *given {
+            return (v - given + mesh) as u32;
+        }
+        v as u32
+    }
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -107,6 +133,30 @@ pub fn build_with(
     disk_mesh: DiskMesh,
     outer_loop: Option<usize>,
 ) -> Result<Initial> {
+    build_with_corners(
+        file,
+        kink_deg,
+        name,
+        max_vertices,
+        disk_mesh,
+        outer_loop,
+        &[],
+    )
+}
+
+/// [`build_with`], told of corners the command line will add (`extra_corners`, vertices
+/// of the mesh on the loops as given, which [`Initial::mesh_vertex`] maps): loops a
+/// region refines are refined with those corners kept too, so their limit curves are the
+/// given loops' with those corners. They change nothing else: the caller adds them.
+pub fn build_with_corners(
+    file: &ObjFile,
+    kink_deg: f64,
+    name: &str,
+    max_vertices: usize,
+    disk_mesh: DiskMesh,
+    outer_loop: Option<usize>,
+    extra_corners: &[u32],
+) -> Result<Initial> {
     if !file.faces.is_empty() {
         if !file.loops.is_empty() {
             bail!("{name}: holds both faces and boundary loops; give one or the other");
@@ -120,6 +170,7 @@ pub fn build_with(
             corner_angles: file.corner_angles.clone(),
             concave_flatness: file.concave_flatness,
             made: "the file's faces".into(),
+            refined: None,
         });
     }
     let loops: Vec<Vec<[f64; 3]>> = file
@@ -234,8 +285,17 @@ pub fn build_with(
     // Mesh point of each loop's file point `k`: `firsts[l] + strides[l] k` (1 unless a
     // region refined the loop).
     let mut strides: Vec<usize> = vec![];
+    let mut refined = None;
     let (mesh, firsts) = if loops.len() >= 3 {
-        let r = region(file, &loops, kink_deg, name, max_vertices, outer_loop)?;
+        let r = region(
+            file,
+            &loops,
+            kink_deg,
+            name,
+            max_vertices,
+            outer_loop,
+            extra_corners,
+        )?;
         made = format!(
             "lattice region: loop {} around {} holes, every interior vertex regular{}",
             r.outer + 1,
@@ -246,6 +306,20 @@ pub fn build_with(
                 format!("; {}", r.note)
             }
         );
+        if r.strides.iter().any(|&k| k > 1) {
+            let mut given = 0;
+            let spans = loops
+                .iter()
+                .zip(&r.firsts)
+                .zip(&r.strides)
+                .map(|((l, &first), &k)| {
+                    given += l.len();
+                    [given - l.len(), l.len(), first, k]
+                })
+                .collect();
+            let mesh: usize = loops.iter().zip(&r.strides).map(|(l, k)| l.len() * k).sum();
+            refined = Some((spans, given, mesh));
+        }
         strides = r.strides;
         (r.mesh, r.firsts)
     } else if let Some(mesh) = lattice {
@@ -366,6 +440,7 @@ pub fn build_with(
         corner_angles,
         concave_flatness: file.concave_flatness,
         made,
+        refined,
     })
 }
 
@@ -410,8 +485,11 @@ fn region(
     name: &str,
     max_vertices: usize,
     outer_loop: Option<usize>,
+    extra_corners: &[u32],
 ) -> Result<RegionMesh> {
-    // Corners of each loop, in file order, on the given polygon.
+    // Corners of each loop, in file order, on the given polygon; with the command
+    // line's (numbered as the loops as given: each loop's points after the one before).
+    let mut before = 0;
     let corner: Vec<Vec<bool>> = loops
         .iter()
         .enumerate()
@@ -425,6 +503,14 @@ fn region(
                     c[k] = true;
                 }
             }
+            for &v in extra_corners {
+                if let Some(k) = (v as usize).checked_sub(before) {
+                    if k < points.len() {
+                        c[k] = true;
+                    }
+                }
+            }
+            before += points.len();
             c
         })
         .collect();
