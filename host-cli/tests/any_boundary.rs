@@ -679,6 +679,7 @@ fn command_line_corners_follow_refined_loops() {
             .contains("loop 1 from 40 to 120 points"),
         "{kinks}"
     );
+    assert!(kinks["positions_hash"].is_string(), "{kinks}");
     assert_eq!(kinks["positions_hash"], named["positions_hash"]);
     assert_eq!(kinks["area"], named["area"]);
 }
