@@ -486,3 +486,202 @@ fn knotted_and_linked_loops_are_refused() {
         assert!(!out_file.exists(), "{name}: wrote {}", out_file.display());
     }
 }
+
+/// The rectangle `[-w, w] x [-h, h]` about `(cx, cy)` turned by `turn` degrees, `nx` and
+/// `ny` intervals a side, counter-clockwise, at heights `z(x, y)`.
+fn rectangle(
+    (w, h, nx, ny): (f64, f64, usize, usize),
+    (cx, cy, turn): (f64, f64, f64),
+    z: impl Fn(f64, f64) -> f64,
+) -> Vec<[f64; 3]> {
+    let corners = [[-w, -h], [w, -h], [w, h], [-w, h]];
+    let (c, s) = (turn.to_radians().cos(), turn.to_radians().sin());
+    let mut p = vec![];
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        let n = if k % 2 == 0 { nx } else { ny };
+        for i in 0..n {
+            let t = i as f64 / n as f64;
+            let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            let (x, y) = (cx + c * x - s * y, cy + s * x + c * y);
+            p.push([x, y, z(x, y)]);
+        }
+    }
+    p
+}
+
+/// An outer loop coarser than its holes (issue 22): a 3 x 2 rectangle of 40 points
+/// (spacing 0.25) around two squares of side 0.6 of 32 points (0.075) was refused ("a hole
+/// must lie inside the outer loop, a lattice row from it"); its loops are now refined
+/// exactly (knots split in 3: 120 points) to about the holes' spacing. Planar, the
+/// surface is the region: area 5.28 to the quadrature's error at the corners (measured
+/// 5.2800022; the rectangle alone spans 5.9999976 for 6), max |H| 0; so with the outer
+/// loop of 16 points, holes of unequal counts, turned 30 degrees (5.28054) or 0.15 from
+/// the outer loop. Smooth loops (an ellipse of 24 points around circles of 32 and 40)
+/// give the area between their splines to 1.4e-6. Lifted (heights 0.1 x y outside, 0.2 on
+/// the holes) it converges, interior max |H| at 10 % 0.113 (0.082 for the same curves at
+/// matched spacing).
+#[test]
+fn holes_of_any_spacing_are_spanned() {
+    let flat = |_: f64, _: f64| 0.0;
+    let square = |n: usize, (cx, cy, turn): (f64, f64, f64), z: f64| {
+        rectangle((0.3, 0.3, n, n), (cx, cy, turn), move |_, _| z)
+    };
+    let (left, right) = ((-0.75, 0.0, 0.0), (0.75, 0.0, 0.0));
+    let cases = [
+        (
+            "fine-holes.obj",
+            (12, 8),
+            [(8, left), (8, right)],
+            "loop 1 from 40 to 120 points",
+        ),
+        (
+            "coarse-outer.obj",
+            (4, 4),
+            [(8, left), (8, right)],
+            "loop 1 from 16 to 128 points",
+        ),
+        (
+            "unequal-holes.obj",
+            (12, 8),
+            [(8, left), (5, right)],
+            "loop 1 from 40 to 120 points, loop 3 from 20 to 40 points",
+        ),
+        (
+            "turned-holes.obj",
+            (12, 8),
+            [(8, (-0.75, 0.0, 30.0)), (8, (0.75, 0.0, 30.0))],
+            "loop 1 from 40 to 120 points",
+        ),
+        (
+            "near-holes.obj",
+            (12, 8),
+            [(8, (-0.75, -0.25, 0.0)), (8, (1.05, 0.55, 0.0))],
+            "loop 1 from 40 to 120 points",
+        ),
+    ];
+    for (name, (nx, ny), holes, refined) in cases {
+        let loops = [
+            rectangle((1.5, 1.0, nx, ny), (0.0, 0.0, 0.0), flat),
+            square(holes[0].0, holes[0].1, 0.0),
+            square(holes[1].0, holes[1].1, 0.0),
+        ];
+        let s = solve(&loops_file(name, &loops), &[]);
+        let made = s["initial_mesh"].as_str().unwrap();
+        assert!(made.contains(refined), "{name}: {made}");
+        assert_eq!(s["extraordinary_vertices"]["interior"], 0, "{name}: {s}");
+        let area = s["area"].as_f64().unwrap();
+        assert!((area - 5.28).abs() < 1e-3, "{name}: area {area}");
+        assert!(s["max_abs_h"].as_f64().unwrap() < 1e-9, "{name}: {s}");
+    }
+    // Smooth loops: the region between the splines, the outer one refined 24 -> 168.
+    let ellipse = |n: usize, cx: f64, rx: f64, ry: f64| -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * PI * i as f64 / n as f64;
+                [cx + rx * t.cos(), ry * t.sin(), 0.0]
+            })
+            .collect()
+    };
+    let loops = [
+        ellipse(24, 0.0, 1.5, 1.0),
+        ellipse(32, -0.7, 0.3, 0.3),
+        ellipse(40, 0.7, 0.3, 0.3),
+    ];
+    let s = solve(&loops_file("smooth-holes.obj", &loops), &[]);
+    let made = s["initial_mesh"].as_str().unwrap();
+    assert!(made.contains("loop 1 from 24 to 168 points"), "{made}");
+    let want = spline_area(&loops[0]) - spline_area(&loops[1]) - spline_area(&loops[2]);
+    let area = s["area"].as_f64().unwrap();
+    assert!(
+        (area - want).abs() < 3e-6,
+        "area {area}, between the splines {want}"
+    );
+    // Lifted: a saddle outside, the holes at 0.2.
+    let loops = [
+        rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), |x, y| 0.1 * x * y),
+        square(8, left, 0.2),
+        square(8, right, 0.2),
+    ];
+    let s = solve(&loops_file("lifted-holes.obj", &loops), &[]);
+    let h = max_h_at(&s, 0.1);
+    assert!(h < 0.2, "lifted: interior max |H| {h}: {s}");
+}
+
+/// A hole outside the outer loop or across it, or holes across each other, get one line
+/// naming the loop and why.
+#[test]
+fn holes_outside_or_across_the_outer_loop_are_refused() {
+    let flat = |_: f64, _: f64| 0.0;
+    let outer = rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), flat);
+    let square = |cx: f64, cy: f64| rectangle((0.3, 0.3, 8, 8), (cx, cy, 0.0), flat);
+    let cases = [
+        (
+            "hole-outside.obj",
+            square(2.5, 0.0),
+            "loop 3: a hole must lie inside the outer loop, and it lies outside loop 1",
+        ),
+        (
+            "hole-across.obj",
+            square(1.5, 0.0),
+            "loop 3: a hole must lie inside the outer loop, and it crosses loop 1",
+        ),
+        (
+            "holes-across.obj",
+            square(-0.2, 0.0),
+            "loops 2 and 3: holes must lie apart from each other, and these cross",
+        ),
+    ];
+    for (name, hole, want) in cases {
+        let file = loops_file(name, &[outer.clone(), square(-0.75, 0.0), hole]);
+        assert_refused(
+            &["solve", file.to_str().unwrap(), "-o", "/dev/null/x.obj"],
+            &[want, "give an initial control mesh"],
+        );
+    }
+}
+
+/// `--corner` and `--corner-angle` number the vertices as the loops give them, also when
+/// a region refines the loops: the rectangle's and squares' corners named on the command
+/// line with `--kink 0` give the surface the kinks give (the same positions hash), and
+/// the refinement keeps them as it keeps the file's.
+#[test]
+fn command_line_corners_follow_refined_loops() {
+    let flat = |_: f64, _: f64| 0.0;
+    let square = |cx: f64| rectangle((0.3, 0.3, 8, 8), (cx, 0.0, 0.0), flat);
+    let file = loops_file(
+        "corners-refined.obj",
+        &[
+            rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), flat),
+            square(-0.75),
+            square(0.75),
+        ],
+    );
+    let corners: Vec<String> = [0, 12, 20, 32, 40, 48, 56, 64, 72, 80, 88, 96]
+        .iter()
+        .map(|k| k.to_string())
+        .collect();
+    let corners = corners.join(",");
+    let kinks = solve(&file, &["--corner-angle", "0:80"]);
+    let named = solve(
+        &file,
+        &[
+            "--kink",
+            "0",
+            "--corner",
+            &corners,
+            "--corner-angle",
+            "0:80",
+        ],
+    );
+    assert!(
+        kinks["initial_mesh"]
+            .as_str()
+            .unwrap()
+            .contains("loop 1 from 40 to 120 points"),
+        "{kinks}"
+    );
+    assert!(kinks["positions_hash"].is_string(), "{kinks}");
+    assert_eq!(kinks["positions_hash"], named["positions_hash"]);
+    assert_eq!(kinks["area"], named["area"]);
+}

@@ -11,6 +11,8 @@ use soapfilm_core::boundary::{
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
+use crate::resample;
+
 /// Loops of more points than this are not checked for crossing themselves or each other:
 /// the checks cost the product of the counts, about half a second at this size.
 pub const MAX_CHECKED_POINTS: usize = 5_000;
@@ -28,6 +30,32 @@ pub struct Initial {
     /// How the mesh was made, and why it has irregular interior vertices if it has
     /// (the summary's `initial_mesh`).
     pub made: String,
+    /// Refined loops (a region's): each loop's first vertex and count as given, its first
+    /// mesh vertex and the factor it was refined by; the vertices as given, and in the
+    /// mesh ([`Initial::mesh_vertex`]).
+    refined: Option<(Vec<[usize; 4]>, usize, usize)>,
+}
+
+impl Initial {
+    /// The vertex of this mesh that vertex `v` of the mesh built on the loops as given
+    /// is: `v` itself unless a region refined its loops, when point `k` of a loop refined
+    /// `s`-fold is its mesh point `s k` (and the interior vertices, after the loops, keep
+    /// their place after them). What the command line's corners and corner angles name.
+    pub fn mesh_vertex(&self, v: u32) -> u32 {
+        let Some((loops, given, mesh)) = &self.refined else {
+            return v;
+        };
+        let v = v as usize;
+        for &[first, n, mesh_first, s] in loops {
+            if (first..first + n).contains(&v) {
+                return (mesh_first + s * (v - first)) as u32;
+            }
+        }
+        if v >= *given {
+            return (v - given + mesh) as u32;
+        }
+        v as u32
+    }
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -105,6 +133,30 @@ pub fn build_with(
     disk_mesh: DiskMesh,
     outer_loop: Option<usize>,
 ) -> Result<Initial> {
+    build_with_corners(
+        file,
+        kink_deg,
+        name,
+        max_vertices,
+        disk_mesh,
+        outer_loop,
+        &[],
+    )
+}
+
+/// [`build_with`], told of corners the command line will add (`extra_corners`, vertices
+/// of the mesh on the loops as given, which [`Initial::mesh_vertex`] maps): loops a
+/// region refines are refined with those corners kept too, so their limit curves are the
+/// given loops' with those corners. They change nothing else: the caller adds them.
+pub fn build_with_corners(
+    file: &ObjFile,
+    kink_deg: f64,
+    name: &str,
+    max_vertices: usize,
+    disk_mesh: DiskMesh,
+    outer_loop: Option<usize>,
+    extra_corners: &[u32],
+) -> Result<Initial> {
     if !file.faces.is_empty() {
         if !file.loops.is_empty() {
             bail!("{name}: holds both faces and boundary loops; give one or the other");
@@ -118,6 +170,7 @@ pub fn build_with(
             corner_angles: file.corner_angles.clone(),
             concave_flatness: file.concave_flatness,
             made: "the file's faces".into(),
+            refined: None,
         });
     }
     let loops: Vec<Vec<[f64; 3]>> = file
@@ -229,14 +282,46 @@ pub fn build_with(
         _ => "no convex lattice polygon fits the loop (its projection is not convex)",
     };
     let mut made;
+    // Mesh point of each loop's file point `k`: `firsts[l] + strides[l] k` (1 unless a
+    // region refined the loop).
+    let mut strides: Vec<usize> = vec![];
+    let mut refined = None;
     let (mesh, firsts) = if loops.len() >= 3 {
-        let (mesh, firsts, outer) = region(file, &loops, kink_deg, name, max_vertices, outer_loop)?;
+        let r = region(
+            file,
+            &loops,
+            kink_deg,
+            name,
+            max_vertices,
+            outer_loop,
+            extra_corners,
+        )?;
         made = format!(
-            "lattice region: loop {} around {} holes, every interior vertex regular",
-            outer + 1,
-            loops.len() - 1
+            "lattice region: loop {} around {} holes, every interior vertex regular{}",
+            r.outer + 1,
+            loops.len() - 1,
+            if r.note.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", r.note)
+            }
         );
-        (mesh, firsts)
+        if r.strides.iter().any(|&k| k > 1) {
+            let mut given = 0;
+            let spans = loops
+                .iter()
+                .zip(&r.firsts)
+                .zip(&r.strides)
+                .map(|((l, &first), &k)| {
+                    given += l.len();
+                    [given - l.len(), l.len(), first, k]
+                })
+                .collect();
+            let mesh: usize = loops.iter().zip(&r.strides).map(|(l, k)| l.len() * k).sum();
+            refined = Some((spans, given, mesh));
+        }
+        strides = r.strides;
+        (r.mesh, r.firsts)
     } else if let Some(mesh) = lattice {
         made = "lattice disk: every interior vertex regular".to_string();
         (mesh, vec![0usize])
@@ -335,18 +420,19 @@ pub fn build_with(
     };
     let mut corner_angles = vec![];
     for (li, l) in file.loops.iter().enumerate() {
+        let s = strides.get(li).copied().unwrap_or(1);
         for &(v, a) in &file.corner_angles {
             if let Some(k) = l.iter().position(|&x| x == v) {
-                corner_angles.push(((firsts[li] + k) as u32, a));
+                corner_angles.push(((firsts[li] + s * k) as u32, a));
             }
         }
         for &c in &file.corners {
             if let Some(k) = l.iter().position(|&x| x == c) {
-                corners.push((firsts[li] + k) as u32);
+                corners.push((firsts[li] + s * k) as u32);
             }
         }
         for k in kinks(&loops[li], kink_deg) {
-            corners.push((firsts[li] + k) as u32);
+            corners.push((firsts[li] + s * k) as u32);
         }
     }
     corners.sort_unstable();
@@ -357,14 +443,44 @@ pub fn build_with(
         corner_angles,
         concave_flatness: file.concave_flatness,
         made,
+        refined,
     })
 }
 
+/// What [`region`] built.
+struct RegionMesh {
+    /// The mesh: each loop's points in file order from its first vertex, then the
+    /// interior.
+    mesh: ObjMesh,
+    /// The first vertex of each loop.
+    firsts: Vec<usize>,
+    /// The outer loop's number.
+    outer: usize,
+    /// Each loop's point `k` of the file is its mesh point `stride * k` (refined loops).
+    strides: Vec<usize>,
+    /// Which loops were refined, for the summary (empty when none).
+    note: String,
+}
+
+/// Lattices tried when the loops at their own points fit no region: steps of the finest
+/// loop's spacing over 1, 2, .. up to this (each loop refined by the whole factor nearest
+/// its spacing over the step), the first that fits kept.
+const FINER: usize = 3;
+
+/// The largest factor a loop is refined by.
+const MAX_FACTOR: usize = 64;
+
 /// Three or more loops: `outer_loop` if given, else the loop of largest vector area, is
 /// the outer loop, the others its holes, spanned by a lattice region
-/// (`boundary::LatticeRegion`) on the outer loop's plane. Returns the mesh (each loop's
-/// points in file order from its first vertex), the first vertex of each loop and the
-/// outer loop's number.
+/// (`boundary::LatticeRegion`) on the outer loop's plane. Loops that fit a region at
+/// their own points are built as given. Otherwise loops no such surface spans (crossing,
+/// a hole outside the outer loop or inside another: [`unspannable`]) are refused by name;
+/// for the others, as the lattice has one step per boundary point, each loop is refined
+/// exactly ([`resample::refine_loop_by`]: `k` times the points, the same limit curve,
+/// corners kept) by the whole factor that brings its spacing nearest the finest loop's,
+/// then nearest a half and a third of it ([`FINER`]), the first region that fits kept,
+/// within `max_vertices`. Corners (kinks and `# corners:`) are found on the given
+/// polygons.
 fn region(
     file: &ObjFile,
     loops: &[Vec<[f64; 3]>],
@@ -372,7 +488,331 @@ fn region(
     name: &str,
     max_vertices: usize,
     outer_loop: Option<usize>,
-) -> Result<(ObjMesh, Vec<usize>, usize)> {
+    extra_corners: &[u32],
+) -> Result<RegionMesh> {
+    // Corners of each loop, in file order, on the given polygon; with the command
+    // line's (numbered as the loops as given: each loop's points after the one before).
+    let mut before = 0;
+    let corner: Vec<Vec<bool>> = loops
+        .iter()
+        .enumerate()
+        .map(|(l, points)| {
+            let mut c = vec![false; points.len()];
+            for k in kinks(points, kink_deg) {
+                c[k] = true;
+            }
+            for x in &file.corners {
+                if let Some(k) = file.loops[l].iter().position(|v| v == x) {
+                    c[k] = true;
+                }
+            }
+            for &v in extra_corners {
+                if let Some(k) = (v as usize).checked_sub(before) {
+                    if k < points.len() {
+                        c[k] = true;
+                    }
+                }
+            }
+            before += points.len();
+            c
+        })
+        .collect();
+    let spacing: Vec<f64> = loops
+        .iter()
+        .map(|l| {
+            let n = l.len();
+            (0..n).map(|i| len(sub(l[(i + 1) % n], l[i]))).sum::<f64>() / n as f64
+        })
+        .collect();
+    let finest = spacing.iter().copied().fold(f64::INFINITY, f64::min);
+    // The loops as given first: whatever fits at their own points is built as it always
+    // was (the outer loop's corners in the order the region has always been given them).
+    let given = |outer: usize, op: &[[f64; 3]], rev: bool| {
+        let n = op.len();
+        let mut c: Vec<u32> = kinks(op, kink_deg).into_iter().map(|k| k as u32).collect();
+        for x in &file.corners {
+            if let Some(k) = file.loops[outer].iter().position(|v| v == x) {
+                c.push(if rev { n - 1 - k } else { k } as u32);
+            }
+        }
+        c
+    };
+    let first_error = match region_at(loops, name, max_vertices, outer_loop, "", &given) {
+        Ok((mesh, firsts, outer)) => {
+            return Ok(RegionMesh {
+                mesh,
+                firsts,
+                outer,
+                strides: vec![1; loops.len()],
+                note: String::new(),
+            })
+        }
+        Err((e, false, _)) => return Err(e),
+        Err((e, true, _)) => e,
+    };
+    // Refused: loops that no film of an outer loop around holes spans are refused by
+    // name; the others are refined until one lattice fits them.
+    let outer = outer_loop.unwrap_or_else(|| largest_area(loops));
+    if let Some(why) = unspannable(loops, outer) {
+        bail!(
+            "{name}: {} boundary loops, spanned as loop {} around the others as holes: {why}: no surface of the outer loop around holes spans them (--outer-loop names the outer loop); otherwise give an initial control mesh",
+            loops.len(),
+            outer + 1
+        );
+    }
+    let mut first_refined = None;
+    let mut tried: Vec<Vec<usize>> = vec![];
+    for finer in 1..=FINER {
+        // Each loop refined by the whole factor that brings its spacing nearest the
+        // lattice's: the finest loop's spacing over `finer`.
+        let step = finest / finer as f64;
+        let factors: Vec<usize> = spacing
+            .iter()
+            .map(|&s| {
+                let k = (s / step).round();
+                if k.is_finite() && k >= 1.0 {
+                    (k as usize).min(MAX_FACTOR)
+                } else {
+                    1
+                }
+            })
+            .collect();
+        if factors.iter().all(|&k| k == 1) || tried.contains(&factors) {
+            continue;
+        }
+        tried.push(factors.clone());
+        // A finer lattice only while it stays within the limits.
+        let total: usize = loops.iter().zip(&factors).map(|(l, &k)| l.len() * k).sum();
+        if total * total / 12 > max_vertices {
+            break;
+        }
+        let refined: Vec<Vec<[f64; 3]>> = loops
+            .iter()
+            .zip(&corner)
+            .zip(&factors)
+            .map(|((l, c), &k)| resample::refine_loop_by(l, c, k))
+            .collect();
+        let outer_corners = |outer: usize, op: &[[f64; 3]], rev: bool| {
+            let n = op.len();
+            let s = factors[outer];
+            let mut c: Vec<u32> = (0..corner[outer].len())
+                .filter(|&k| corner[outer][k])
+                .map(|k| if rev { n - 1 - s * k } else { s * k } as u32)
+                .collect();
+            c.sort_unstable();
+            c
+        };
+        let note = refined_note(loops, &factors);
+        match region_at(
+            &refined,
+            name,
+            max_vertices,
+            outer_loop,
+            &note,
+            &outer_corners,
+        ) {
+            Ok((mesh, firsts, outer)) => {
+                return Ok(RegionMesh {
+                    mesh,
+                    firsts,
+                    outer,
+                    strides: factors,
+                    note,
+                })
+            }
+            Err((_, fits, why)) => {
+                first_refined.get_or_insert((note, why));
+                if !fits {
+                    break;
+                }
+            }
+        }
+    }
+    // Say what the loops refined to the finest spacing met too (a fold, the limits),
+    // not only the given points' refusal.
+    match first_refined {
+        Some((note, why)) => Err(anyhow!("{first_error}; refined ({note}): {why}")),
+        None => Err(first_error),
+    }
+}
+
+/// The loop of largest vector area.
+fn largest_area(loops: &[Vec<[f64; 3]>]) -> usize {
+    (0..loops.len())
+        .max_by(|&a, &b| len(vector_area(&loops[a])).total_cmp(&len(vector_area(&loops[b]))))
+        .unwrap_or(0)
+}
+
+/// Why no surface of loop `outer` around the others as holes spans `loops`, seen along
+/// the outer loop's normal: a loop crossing itself or another, a hole outside the outer
+/// loop, a hole inside another ("loop N ..", numbered from 1). `None` when none is, or
+/// when the loops are not checked (fewer than 3 or more than [`MAX_CHECKED_POINTS`]
+/// points, an outer loop of no area).
+fn unspannable(loops: &[Vec<[f64; 3]>], outer: usize) -> Option<String> {
+    // Loops too short or too long to check, or an outer loop of no area, keep the
+    // lattice's own refusal.
+    if loops
+        .iter()
+        .any(|l| l.len() < 3 || l.len() > MAX_CHECKED_POINTS)
+    {
+        return None;
+    }
+    let a = vector_area(&loops[outer]);
+    let nz = len(a);
+    if nz.is_nan() || nz <= 0.0 {
+        return None;
+    }
+    let n = a.map(|x| x / nz);
+    // An orthonormal frame of the outer loop's plane.
+    let helper = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let u = cross(n, helper);
+    let u = u.map(|x| x / len(u));
+    let v = cross(n, u);
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let flat: Vec<Vec<[f64; 2]>> = loops
+        .iter()
+        .map(|l| l.iter().map(|&p| [dot(p, u), dot(p, v)]).collect())
+        .collect();
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    // Closed segments that share a point (collinear overlaps included).
+    let meet = |p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]| {
+        let (d1, d2) = (orient(p, q, r), orient(p, q, s));
+        let (d3, d4) = (orient(r, s, p), orient(r, s, q));
+        let within = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+            c[0] >= a[0].min(b[0])
+                && c[0] <= a[0].max(b[0])
+                && c[1] >= a[1].min(b[1])
+                && c[1] <= a[1].max(b[1])
+        };
+        if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+            && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+        {
+            return true;
+        }
+        (d1 == 0.0 && within(p, q, r))
+            || (d2 == 0.0 && within(p, q, s))
+            || (d3 == 0.0 && within(r, s, p))
+            || (d4 == 0.0 && within(r, s, q))
+    };
+    let crosses = |x: &[[f64; 2]], y: &[[f64; 2]]| {
+        let (nx, ny) = (x.len(), y.len());
+        (0..nx).any(|i| (0..ny).any(|j| meet(x[i], x[(i + 1) % nx], y[j], y[(j + 1) % ny])))
+    };
+    // Even-odd rule.
+    let inside = |p: [f64; 2], poly: &[[f64; 2]]| {
+        let m = poly.len();
+        let mut c = false;
+        for i in 0..m {
+            let (a, b) = (poly[i], poly[(i + 1) % m]);
+            if (a[1] > p[1]) != (b[1] > p[1])
+                && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+            {
+                c = !c;
+            }
+        }
+        c
+    };
+    for (l, points) in loops.iter().enumerate() {
+        if let Some((i, j)) = self_crossing(points) {
+            return Some(format!(
+                "loop {}: crosses itself (its edges from point {} and from point {})",
+                l + 1,
+                i + 1,
+                j + 1
+            ));
+        }
+    }
+    let holes: Vec<usize> = (0..loops.len()).filter(|&l| l != outer).collect();
+    for &h in &holes {
+        if crosses(&flat[h], &flat[outer]) {
+            return Some(format!(
+                "loop {}: a hole must lie inside the outer loop, and it crosses loop {} (seen along its normal)",
+                h + 1,
+                outer + 1
+            ));
+        }
+        if !inside(flat[h][0], &flat[outer]) {
+            let how = if inside(flat[outer][0], &flat[h]) {
+                "encloses"
+            } else {
+                "lies outside"
+            };
+            return Some(format!(
+                "loop {}: a hole must lie inside the outer loop, and it {how} loop {}",
+                h + 1,
+                outer + 1
+            ));
+        }
+    }
+    for (i, &h) in holes.iter().enumerate() {
+        for &k in &holes[i + 1..] {
+            if crosses(&flat[h], &flat[k]) {
+                return Some(format!(
+                    "loops {} and {}: holes must lie apart from each other, and these cross",
+                    h + 1,
+                    k + 1
+                ));
+            }
+            for (a, b) in [(h, k), (k, h)] {
+                if inside(flat[a][0], &flat[b]) {
+                    return Some(format!(
+                        "loops {} and {}: holes must lie apart from each other, and loop {} lies inside loop {}",
+                        h + 1,
+                        k + 1,
+                        a + 1,
+                        b + 1
+                    ));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Which loops `factors` refines, as the summary says it ("" when none).
+fn refined_note(loops: &[Vec<[f64; 3]>], factors: &[usize]) -> String {
+    let parts: Vec<String> = loops
+        .iter()
+        .zip(factors)
+        .enumerate()
+        .filter(|(_, (_, &k))| k > 1)
+        .map(|(l, (p, &k))| format!("loop {} from {} to {} points", l + 1, p.len(), p.len() * k))
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "{} (the same limit curves: exact B-spline knot refinement, to one lattice spacing)",
+            parts.join(", ")
+        )
+    }
+}
+
+/// [`region`] on loops as refined, `corner` their corners (file order): the mesh, the
+/// first vertex of each loop and the outer loop's number; or the refusal and whether a
+/// finer lattice may still fit (false when the mesh would be too large).
+#[allow(clippy::type_complexity)]
+fn region_at(
+    loops: &[Vec<[f64; 3]>],
+    name: &str,
+    max_vertices: usize,
+    outer_loop: Option<usize>,
+    note: &str,
+    outer_corners: &dyn Fn(usize, &[[f64; 3]], bool) -> Vec<u32>,
+) -> std::result::Result<(ObjMesh, Vec<usize>, usize), (anyhow::Error, bool, String)> {
     let areas: Vec<[f64; 3]> = loops.iter().map(|l| vector_area(l)).collect();
     let outer = outer_loop.unwrap_or_else(|| {
         (0..loops.len())
@@ -398,14 +838,7 @@ fn region(
         .collect();
     // The outer loop's corners, in its planned order.
     let (op, orev) = &planned[outer];
-    let n = op.len();
-    let at = |k: usize| if *orev { n - 1 - k } else { k };
-    let mut corners: Vec<u32> = kinks(op, kink_deg).into_iter().map(|k| k as u32).collect();
-    for c in &file.corners {
-        if let Some(k) = file.loops[outer].iter().position(|x| x == c) {
-            corners.push(at(k) as u32);
-        }
-    }
+    let corners = outer_corners(outer, op, *orev);
     let holes: Vec<&[[f64; 3]]> = order[1..]
         .iter()
         .map(|&l| planned[l].0.as_slice())
@@ -430,25 +863,42 @@ fn region(
             },
             RegionError::TooLarge => RegionError::TooLarge,
         };
-        anyhow!(
-            "{name}: {} boundary loops, spanned as loop {} around the others as holes: {e}; the outer loop and the holes must be convex in the outer loop's projection, the holes inside it and apart (--outer-loop names the outer loop); otherwise give an initial control mesh",
-            loops.len(),
-            outer + 1
+        let refined = if note.is_empty() {
+            String::new()
+        } else {
+            format!(" ({note})")
+        };
+        (
+            anyhow!(
+                "{name}: {} boundary loops, spanned as loop {} around the others as holes{refined}: {e}; the outer loop and the holes must be convex in the outer loop's projection, the holes inside it and apart (--outer-loop names the outer loop); otherwise give an initial control mesh",
+                loops.len(),
+                outer + 1
+            ),
+            true,
+            e.to_string(),
         )
     };
     let plan = LatticeRegion::plan(op, &corners, &holes).map_err(refuse)?;
     let (nv, nf) = plan.size();
     if nv > max_vertices {
-        bail!(
-            "{name}: {} boundary loops would span a control mesh of {nv} vertices, more than the limit of {max_vertices} (--max-vertices raises it)",
-            loops.len()
-        );
+        return Err((
+            anyhow!(
+                "{name}: {} boundary loops would span a control mesh of {nv} vertices, more than the limit of {max_vertices} (--max-vertices raises it)",
+                loops.len()
+            ),
+            false,
+            format!("a control mesh of {nv} vertices, more than the limit of {max_vertices}"),
+        ));
     }
     let mut p = vec![[0.0f64; 3]; nv];
     let mut f = vec![[0u32; 3]; nf];
-    let b = plan
-        .build(op, &holes, &mut p, &mut f)
-        .map_err(|e| anyhow!("{name}: {} boundary loops: {e}", loops.len()))?;
+    let b = plan.build(op, &holes, &mut p, &mut f).map_err(|e| {
+        (
+            anyhow!("{name}: {} boundary loops: {e}", loops.len()),
+            true,
+            e.to_string(),
+        )
+    })?;
     p.truncate(b.vertices);
     f.truncate(b.faces);
     // Renumber: loops in file order, each from its first point in file order.
@@ -721,4 +1171,134 @@ fn centroid(p: &[[f64; 3]]) -> [f64; 3] {
         }
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rectangle `[x0, x1] x [y0, y1]` counter-clockwise from `(x0, y0)`, `nx` and `ny`
+    /// intervals along its sides, about `(cx, cy)` turned by `turn` radians.
+    fn rectangle(
+        (x0, x1, y0, y1): (f64, f64, f64, f64),
+        (nx, ny): (usize, usize),
+        (cx, cy, turn): (f64, f64, f64),
+    ) -> Vec<[f64; 3]> {
+        let mut p = vec![];
+        let side = |p: &mut Vec<[f64; 3]>, a: [f64; 2], b: [f64; 2], n: usize| {
+            for i in 0..n {
+                let t = i as f64 / n as f64;
+                p.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), 0.0]);
+            }
+        };
+        side(&mut p, [x0, y0], [x1, y0], nx);
+        side(&mut p, [x1, y0], [x1, y1], ny);
+        side(&mut p, [x1, y1], [x0, y1], nx);
+        side(&mut p, [x0, y1], [x0, y0], ny);
+        let (c, s) = (turn.cos(), turn.sin());
+        p.iter()
+            .map(|q| [cx + c * q[0] - s * q[1], cy + s * q[0] + c * q[1], 0.0])
+            .collect()
+    }
+
+    fn file_of(loops: &[Vec<[f64; 3]>]) -> ObjFile {
+        let mut positions = vec![];
+        let mut ls = vec![];
+        for l in loops {
+            let first = positions.len() as u32;
+            ls.push((first..first + l.len() as u32).collect());
+            positions.extend_from_slice(l);
+        }
+        ObjFile {
+            positions,
+            faces: vec![],
+            loops: ls,
+            corners: vec![],
+            corner_angles: vec![],
+            concave_flatness: false,
+        }
+    }
+
+    /// A 3 x 2 rectangle of 40 points (spacing 0.25) around two squares of side 0.6 of 32
+    /// points (spacing 0.075): at their own points no lattice fits (refused before), so
+    /// the outer loop is refined threefold to 120 points, its limit curve unchanged.
+    fn two_fine_holes() -> Vec<Vec<[f64; 3]>> {
+        let square = |cx: f64| rectangle((-0.3, 0.3, -0.3, 0.3), (8, 8), (cx, 0.0, 0.0));
+        vec![
+            rectangle((-1.5, 1.5, -1.0, 1.0), (12, 8), (0.0, 0.0, 0.0)),
+            square(-0.75),
+            square(0.75),
+        ]
+    }
+
+    #[test]
+    fn holes_finer_than_the_outer_loop_refine_it_exactly() {
+        let loops = two_fine_holes();
+        let init = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t").unwrap();
+        assert!(
+            init.made.contains("loop 1 from 40 to 120 points"),
+            "{}",
+            init.made
+        );
+        let p = &init.mesh.positions;
+        // The outer loop refined: its corners (the rectangle's) at 3 k, the same limit.
+        let corner: Vec<bool> = (0..40).map(|k| [0, 12, 20, 32].contains(&k)).collect();
+        let refined = resample::refine_loop_by(&loops[0], &corner, 3);
+        assert_eq!(&p[..120], refined.as_slice());
+        let fine: Vec<bool> = (0..120).map(|k| k % 3 == 0 && corner[k / 3]).collect();
+        for j in 0..4000 {
+            let u = 40.0 * j as f64 / 4000.0;
+            let (a, b) = (
+                resample::limit_point(&loops[0], &corner, u),
+                resample::limit_point(&p[..120], &fine, 3.0 * u),
+            );
+            let d = sub(a, b);
+            assert!(len(d) < 1e-12, "u {u}: {a:?} {b:?}");
+        }
+        // The holes as given, after it; every corner where the file's points are.
+        assert_eq!(&p[120..152], loops[1].as_slice());
+        assert_eq!(&p[152..184], loops[2].as_slice());
+        for c in [0, 36, 60, 96, 120, 128, 136, 144, 152, 160, 168, 176] {
+            assert!(init.corners.contains(&c), "{c}: {:?}", init.corners);
+        }
+        // Holes of different counts, turned by 0: refined to their spacing too.
+        let mut loops = two_fine_holes();
+        loops[2] = rectangle((-0.3, 0.3, -0.3, 0.3), (5, 5), (0.75, 0.0, 0.0));
+        let init = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t").unwrap();
+        assert!(
+            init.made
+                .contains("loop 1 from 40 to 120 points, loop 3 from 20 to 40 points"),
+            "{}",
+            init.made
+        );
+    }
+
+    /// Holes no outer-loop-around-holes surface spans are refused naming the loop and why.
+    #[test]
+    fn holes_outside_or_across_the_outer_loop_are_refused_by_name() {
+        let square = |cx: f64| rectangle((-0.3, 0.3, -0.3, 0.3), (8, 8), (cx, 0.0, 0.0));
+        for (cx, want) in [
+            (
+                2.5,
+                "loop 3: a hole must lie inside the outer loop, and it lies outside loop 1",
+            ),
+            (
+                1.5,
+                "loop 3: a hole must lie inside the outer loop, and it crosses loop 1",
+            ),
+            (
+                -0.2,
+                "loops 2 and 3: holes must lie apart from each other, and these cross",
+            ),
+        ] {
+            let mut loops = two_fine_holes();
+            loops[2] = square(cx);
+            let e = build(&file_of(&loops), DEFAULT_KINK_DEGREES, "t")
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(e.contains(want), "{cx}: {e}");
+            assert!(e.contains("give an initial control mesh"), "{e}");
+        }
+    }
 }
