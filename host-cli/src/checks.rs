@@ -25,13 +25,15 @@ pub const PROFILE_DISTANCES: [f64; 5] = [
     0.20,
 ];
 
-/// `|H|` times the boundary's size above which a solved surface counts as blowing up.
-/// Minimal surfaces spanning smooth boundaries stay far below it (the nine models at
-/// levels 0 to 2: at most 47); re-entrant corners raise it in the faces at the corner
-/// (the skylight corners of `data/roof-two-skylights.obj`: 135 to 512 at levels 0 to 2),
-/// so the limit is 20 times that. Away from the boundary the core's own pinch test
-/// (100) already stops a run.
-pub const BLOW_UP_CURVATURE: f64 = 1.0e4;
+/// `|H|` times the boundary's size, at least `INTERIOR_DISTANCE` times the size from every
+/// corner, above which a solved surface counts as blowing up. Minimal surfaces stay far
+/// below it: the nine models at levels 0 to 2 and the files in `data/` at most 47 (the
+/// helicoid at level 1, at its boundary). At a re-entrant corner the film's own curvature
+/// grows without bound and with the level (`data/roof-two-skylights.obj`, its skylight
+/// corners: 369, 135, 512, 8987 at levels 0 to 3, and 7.3 at most away from them), so
+/// corners are left out. Away from the boundary the core's own pinch test (100) already
+/// stops a run.
+pub const BLOW_UP_CURVATURE: f64 = 1000.0;
 
 /// Neighbouring triangles of the fold check's grid (a quarter of a control face's edge
 /// apart) whose normals' cosine is below this, away from corners, are a wrinkle: the
@@ -283,6 +285,9 @@ impl Folds {
 pub struct SurfaceChecks {
     /// Over all samples.
     pub all: Max,
+    /// Over samples at least `INTERIOR_DISTANCE` times the boundary's size from every
+    /// corner (where a re-entrant corner's own curvature grows without bound).
+    pub off_corners: Max,
     /// Over samples at least `INTERIOR_DISTANCE` times the boundary's size from every fixed
     /// control point.
     pub interior: Max,
@@ -350,10 +355,17 @@ pub fn sample<T: Scalar>(
             .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
             .collect(),
     );
+    let corners = Nearest::new(
+        (0..mesh.vertex_count() as u32)
+            .filter(|&v| mesh.tag(v) == VertexTag::Corner)
+            .map(|v| mesh.positions()[v as usize].map(|c| c.to_f64()))
+            .collect(),
+    );
     let size = size.to_f64();
     let min_d = soapfilm_core::flow::INTERIOR_DISTANCE * size;
     let mut out = SurfaceChecks {
         all: Max::new(),
+        off_corners: Max::new(),
         interior: Max::new(),
         by_distance: [Max::new(); 5],
         folds: Folds {
@@ -406,6 +418,9 @@ pub fn sample<T: Scalar>(
                 continue;
             };
             out.all.take(h, p);
+            if corners.distance(p) >= min_d {
+                out.off_corners.take(h, p);
+            }
             let nearest = fixed.distance(p);
             if nearest >= min_d {
                 out.interior.take(h, p);
@@ -590,12 +605,12 @@ impl SurfaceChecks {
                 boundary.place(self.degenerate.1)
             ));
         }
-        if self.all.value * self.size > BLOW_UP_CURVATURE {
+        if self.off_corners.value * self.size > BLOW_UP_CURVATURE {
             return Some(format!(
-                "the mean curvature blows up: |H| {:.3e} {} is {:.0} over the boundary's size, against {:.3e} in the interior (a minimal surface stays below {BLOW_UP_CURVATURE:.0}); the film pinches there or the boundary has a kink that is not a corner (see --kink)",
-                self.all.value,
-                boundary.place(self.all.at),
-                self.all.value * self.size,
+                "the mean curvature blows up: |H| {:.3e} {} is {:.0} over the boundary's size, against {:.3e} in the interior (a minimal surface stays below {BLOW_UP_CURVATURE:.0} away from corners); the film pinches there or the boundary has a kink that is not a corner (see --kink)",
+                self.off_corners.value,
+                boundary.place(self.off_corners.at),
+                self.off_corners.value * self.size,
                 self.interior.value
             ));
         }
@@ -616,6 +631,7 @@ impl SurfaceChecks {
             "wrinkle_limit_cos": WRINKLE_COS,
             "degenerate_samples": self.degenerate.0,
             "max_abs_h_times_size": self.all.value * self.size,
+            "max_abs_h_off_corners_times_size": self.off_corners.value * self.size,
             "blow_up_limit": BLOW_UP_CURVATURE,
             "boundary_loops": boundary.loops.len(),
             "normals": self.normals_point(),
