@@ -68,6 +68,11 @@ fn run(cli: Cli) -> Result<()> {
             let name = input.display().to_string();
             let notes = args::welding_note(&name, read.dropped_vertices)
                 .into_iter()
+                .chain(
+                    file.notes
+                        .iter()
+                        .map(|n| format!("soapfilm: note: {name}: {n}")),
+                )
                 .collect();
             // Points on the curve: fit the control points; corners are decided on the
             // points (kinks included), so none are looked for on the fitted polygon.

@@ -167,6 +167,8 @@ struct ObjScan {
     corner_angles: Vec<(usize, usize, f64)>,
     /// The last `# concave-flatness:` line's value.
     concave_flatness: bool,
+    /// The last `# points:` line's value.
+    points: Option<obj::Points>,
 }
 
 fn scan_obj(text: &str) -> Result<ObjScan> {
@@ -177,6 +179,7 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
         corners: vec![],
         corner_angles: vec![],
         concave_flatness: false,
+        points: None,
     };
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
@@ -197,6 +200,9 @@ fn scan_obj(text: &str) -> Result<ObjScan> {
             }
             if let Some(value) = rest.trim().strip_prefix("concave-flatness:") {
                 s.concave_flatness = crate::obj::parse_switch(value, line)?;
+            }
+            if let Some(value) = rest.trim().strip_prefix("points:") {
+                s.points = Some(crate::obj::parse_points(value, line)?);
             }
             continue;
         }
@@ -366,6 +372,8 @@ pub fn obj_from_text(text: &str, name: &str) -> Result<Input> {
             corners,
             corner_angles,
             concave_flatness: scan.concave_flatness,
+            points: scan.points,
+            notes: vec![],
         },
         creases,
         sources,
@@ -589,6 +597,8 @@ pub fn gltf_document(g: &Document, name: &str) -> Result<Input> {
             corners,
             corner_angles,
             concave_flatness,
+            points: None,
+            notes: vec![],
         },
         creases,
         sources,

@@ -1,7 +1,7 @@
 //! The strict Wavefront OBJ pass: boundary-loop files (`l` loops) and the models' own
 //! files, in file order with line-numbered errors; and the tag lines every OBJ reader shares
-//! (`# corners:`, `# corner-angles:`, `# concave-flatness:`). Face files from users go
-//! through [`crate::input`] (checks, welding).
+//! (`# corners:`, `# corner-angles:`, `# concave-flatness:`, `# points:`). Face files
+//! from users go through [`crate::input`] (checks, welding).
 
 use anyhow::{bail, Context, Result};
 
@@ -29,6 +29,29 @@ pub struct ObjFile {
     /// `# concave-flatness: on`: the file asks for Biermann's flatness modification at
     /// concave corners, as `--concave-flatness` does (a solved control mesh records it).
     pub concave_flatness: bool,
+    /// `# points: control` or `# points: on-curve`: what the points of the `l` loops are
+    /// (`None`: the file does not say).
+    pub points: Option<Points>,
+    /// Notes on what was read (a repeated last point dropped), for the user.
+    pub notes: Vec<String>,
+}
+
+/// What the points of a file's `l` loops are, as its `# points:` line says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Points {
+    /// `control`: the cubic B-spline control points of the boundary.
+    Control,
+    /// `on-curve`: points on the wanted boundary curve.
+    OnCurve,
+}
+
+/// The value of a `# points:` line: `control` or `on-curve`.
+pub(crate) fn parse_points(value: &str, line: usize) -> Result<Points> {
+    match value.trim() {
+        "control" => Ok(Points::Control),
+        "on-curve" => Ok(Points::OnCurve),
+        other => bail!("line {line}: points `{other}` is not `control` or `on-curve`"),
+    }
 }
 
 /// Corner angles are accepted in `(0, MAX_CORNER_DEGREES)` degrees, in every format and
@@ -149,7 +172,8 @@ fn check_simple_loop(idx: &[u32], positions: &[[f64; 3]], line: usize) -> Result
 /// B-spline control points (the last index may repeat the first; no other point may
 /// repeat); a comment line
 /// `# corners: 3 7` marks vertices (1-based, as in `f` and `l`) as corners, and
-/// `# corner-angles: 3:90 7:120` gives corners their sector angles in degrees. `vt`, `vn`,
+/// `# corner-angles: 3:90 7:120` gives corners their sector angles in degrees, and
+/// `# points: on-curve` (or `control`) says what the loops' points are. `vt`, `vn`,
 /// `o`, `g`, `s`, `usemtl`, `mtllib` and other comments are ignored.
 pub fn parse_any(text: &str) -> Result<ObjFile> {
     let mut positions = vec![];
@@ -158,11 +182,16 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
     let mut corners = vec![];
     let mut corner_angles = vec![];
     let mut concave_flatness = false;
+    let mut points = None;
+    let mut notes = vec![];
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         if let Some(rest) = raw.trim().strip_prefix('#') {
             if let Some(value) = rest.trim().strip_prefix("concave-flatness:") {
                 concave_flatness = parse_switch(value, line)?;
+            }
+            if let Some(value) = rest.trim().strip_prefix("points:") {
+                points = Some(parse_points(value, line)?);
             }
             if let Some(list) = rest.trim().strip_prefix("corners:") {
                 for tok in list.split_whitespace() {
@@ -219,6 +248,17 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
                 if idx.len() > 1 && idx.first() == idx.last() {
                     idx.pop();
                 }
+                // A last point at the first one's position closes the loop again: it
+                // would be an edge of no length.
+                if idx.len() > 3
+                    && positions[idx[0] as usize] == positions[idx[idx.len() - 1] as usize]
+                {
+                    idx.pop();
+                    notes.push(format!(
+                        "loop {}: the last point repeats the first; dropped",
+                        loops.len() + 1
+                    ));
+                }
                 if idx.len() < 3 {
                     bail!("line {line}: a boundary loop needs at least 3 points");
                 }
@@ -237,6 +277,8 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
         corners,
         corner_angles,
         concave_flatness,
+        points,
+        notes,
     })
 }
 
@@ -262,7 +304,13 @@ mod tests {
         );
         // A point on the one before it is the builders' and the fitter's to name.
         assert!(parse_any(&format!("{square}l 1 2 2 2 3 4\n")).is_ok());
-        assert!(parse_any(&format!("{square}v 0 0 0\nl 1 2 3 4 5\n")).is_ok());
+        // The first point repeated at the end as another vertex: dropped with a note.
+        let f = parse_any(&format!("{square}v 0 0 0\nl 1 2 3 4 5\n")).unwrap();
+        assert_eq!(f.loops, [vec![0, 1, 2, 3]]);
+        assert_eq!(
+            f.notes,
+            ["loop 1: the last point repeats the first; dropped"]
+        );
         // 4 KB of a loop round three points 666 times: its disk took over five minutes to
         // build (the sector disk's harmonic interior costs n^3 for n points).
         let text = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nl {}\n", "1 2 3 ".repeat(666));
@@ -270,6 +318,23 @@ mod tests {
         assert_eq!(
             err(&text),
             "line 4: the boundary loop visits vertex 1 twice"
+        );
+    }
+
+    #[test]
+    fn a_points_line_says_what_the_points_are() {
+        let square = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2 3 4\n";
+        assert_eq!(parse_any(square).unwrap().points, None);
+        for (line, want) in [("control", Points::Control), ("on-curve", Points::OnCurve)] {
+            let f = parse_any(&format!("# points: {line}\n{square}")).unwrap();
+            assert_eq!(f.points, Some(want));
+        }
+        let e = parse_any(&format!("{square}#points: knots\n"))
+            .err()
+            .unwrap();
+        assert_eq!(
+            format!("{e:#}"),
+            "line 6: points `knots` is not `control` or `on-curve`"
         );
     }
 }

@@ -71,6 +71,8 @@ pub fn fit_file(file: &ObjFile, kink_deg: f64, name: &str) -> Result<ObjFile> {
         corners: vec![],
         corner_angles: vec![],
         concave_flatness: file.concave_flatness,
+        points: Some(soapfilm_io::obj::Points::Control),
+        notes: vec![],
     };
     for (li, l) in file.loops.iter().enumerate() {
         let curve: Vec<[f64; 3]> = l.iter().map(|&i| file.positions[i as usize]).collect();

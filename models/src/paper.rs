@@ -137,6 +137,8 @@ fn mesh_file(mesh: ObjMesh, corners: Vec<u32>) -> ObjFile {
         corners,
         corner_angles: vec![],
         concave_flatness: false,
+        points: None,
+        notes: vec![],
     }
 }
 
