@@ -8,7 +8,8 @@ use crate::table;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use soapfilm_core::flow::FlowOptions;
-use soapfilm_models::initial::Initial;
+use soapfilm_io::obj::ObjMesh;
+use soapfilm_models::initial::{CornerFrom, FoundCorner, Initial};
 use soapfilm_models::Exact;
 use std::path::PathBuf;
 
@@ -351,6 +352,30 @@ pub fn welding_note(name: &str, dropped_vertices: usize) -> Option<String> {
     })
 }
 
+/// The summary's `corners`: each corner's vertex, its position in the initial mesh, how
+/// it was found (`file`: a `# corners:` line, `kink`: a boundary turn sharper than
+/// `--kink`, with the turn, `option`: `--corner`).
+pub fn corners_json(found: &[FoundCorner], mesh: &ObjMesh) -> serde_json::Value {
+    found
+        .iter()
+        .map(|c| {
+            let mut o = serde_json::json!({
+                "vertex": c.vertex,
+                "at": mesh.positions.get(c.vertex as usize),
+                "from": match c.from {
+                    CornerFrom::File => "file",
+                    CornerFrom::Kink(_) => "kink",
+                    CornerFrom::Option => "option",
+                },
+            });
+            if let CornerFrom::Kink(turn) = c.from {
+                o["turn_degrees"] = serde_json::json!(turn);
+            }
+            o
+        })
+        .collect()
+}
+
 /// The file's corner angles, with the command line's replacing them vertex by vertex.
 pub fn merge_corner_angles(file: &[(u32, f64)], cli: Vec<(u32, f64)>) -> Vec<(u32, f64)> {
     let mut out: Vec<(u32, f64)> = file
@@ -486,6 +511,15 @@ impl FlowArgs {
         let mut job = Job::new(model, init, exact);
         job.creases = creases;
         job.corners.extend(corners);
+        for &vertex in corners {
+            if !job.found_corners.iter().any(|c| c.vertex == vertex) {
+                job.found_corners.push(FoundCorner {
+                    vertex,
+                    from: CornerFrom::Option,
+                });
+            }
+        }
+        job.found_corners.sort_by_key(|c| c.vertex);
         job.corner_angles = merge_corner_angles(
             &job.corner_angles,
             parse_corner_angles(&self.corner_angle).map_err(exit::usage)?,

@@ -115,12 +115,8 @@ fn run(cli: Cli) -> Result<()> {
             .segments(&name)
             .map_err(exit::usage)?;
             let m = soapfilm_models::model(&name, segments.unwrap_or(0)).map_err(exit::usage)?;
-            let init = soapfilm_models::initial::build(
-                &m.file,
-                soapfilm_models::initial::DEFAULT_KINK_DEGREES,
-                &name,
-            )
-            .map_err(exit::input)?;
+            let init = soapfilm_models::initial::build(&m.file, m.kink_degrees(), &name)
+                .map_err(exit::input)?;
             let job = flow.job(name.clone(), init, m.exact, vec![], &[], vec![])?;
             report::run_job(job, flow.precision, &flow.extras(vec![])?)?;
             if let Some(h) = m.paper.get(flow.level as usize).filter(|_| !flow.quiet) {

@@ -10,7 +10,7 @@ use soapfilm_core::refine::{refine, refined_size, Refinement};
 use soapfilm_core::tables::StencilWorkspace;
 use soapfilm_core::{evaluate, Scalar};
 use soapfilm_io::obj::ObjMesh;
-use soapfilm_models::initial::Initial;
+use soapfilm_models::initial::{FoundCorner, Initial};
 use soapfilm_models::Exact;
 use std::fmt::Display;
 use std::path::PathBuf;
@@ -35,6 +35,8 @@ pub struct Job {
     pub creases: Vec<[u32; 2]>,
     /// Extra corners.
     pub corners: Vec<u32>,
+    /// The corners and how each was found (the summary's `corners`).
+    pub found_corners: Vec<FoundCorner>,
     /// Corner sector angles (radians) replacing the measured ones, per vertex.
     pub corner_angles: Vec<(u32, f64)>,
     /// Biermann's flatness modification at concave corners.
@@ -77,6 +79,7 @@ impl Job {
             mesh: init.mesh,
             creases: vec![],
             corners: init.corners,
+            found_corners: init.found,
             corner_angles: init.corner_angles,
             concave_flatness: init.concave_flatness,
             level: 0,
@@ -105,6 +108,7 @@ impl Job {
             },
             creases: self.creases.clone(),
             corners: self.corners.clone(),
+            found_corners: self.found_corners.clone(),
             corner_angles: self.corner_angles.clone(),
             concave_flatness: self.concave_flatness,
             level: self.level,
@@ -350,6 +354,7 @@ pub fn run_with<T: Scalar + Display, R>(
             "max_abs_h_at": h_face.all.1,
             "max_abs_h_interior_at": h_face.interior.1,
             "initial_mesh": job.initial_mesh,
+            "corners": crate::args::corners_json(&job.found_corners, &job.mesh),
             "extraordinary_vertices": {
                 "interior": extraordinary.iter().filter(|e| !e.boundary).count(),
                 "boundary": extraordinary.iter().filter(|e| e.boundary).count(),

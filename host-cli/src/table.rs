@@ -80,7 +80,7 @@ pub fn run(
         let segments = resolution.segments(name).map_err(crate::exit::usage)?;
         for level in 0..=max_level {
             let m = paper::model(name, segments.unwrap_or(0)).map_err(crate::exit::usage)?;
-            let init = initial::build(&m.file, initial::DEFAULT_KINK_DEGREES, name)?;
+            let init = initial::build(&m.file, m.kink_degrees(), name)?;
             let mut job = Job::new(name.clone(), init, m.exact);
             job.level = level;
             job.coarse_to_fine = coarse_to_fine;

@@ -32,6 +32,9 @@ pub struct ObjFile {
     /// `# points: control` or `# points: on-curve`: what the points of the `l` loops are
     /// (`None`: the file does not say).
     pub points: Option<Points>,
+    /// Corners among `corners` that `on_curve::fit_file` found as kinks of the points'
+    /// polyline, with the turn (degrees); empty as read.
+    pub kinked: Vec<(u32, f64)>,
     /// Notes on what was read (a repeated last point dropped), for the user.
     pub notes: Vec<String>,
 }
@@ -278,6 +281,7 @@ pub fn parse_any(text: &str) -> Result<ObjFile> {
         corner_angles,
         concave_flatness,
         points,
+        kinked: vec![],
         notes,
     })
 }

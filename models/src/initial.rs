@@ -1,6 +1,6 @@
 //! Initial control meshes: a user's mesh as given, or one built from boundary loops (one
 //! loop: a disk, two loops of any counts: an annulus, more: an outer loop around holes),
-//! with corners where the boundary has kinks.
+//! with corners where the boundary has kinks (of loops, and of a mesh's boundary loops).
 
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::crossing::vector_area;
@@ -15,12 +15,36 @@ use soapfilm_io::obj::{ObjFile, ObjMesh};
 /// the checks cost the product of the counts, about half a second at this size.
 pub const MAX_CHECKED_POINTS: usize = 5_000;
 
+/// How a corner was found (the summary's `corners`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CornerFrom {
+    /// A `# corners:` line of the file.
+    File,
+    /// The boundary's control polygon turns there by this many degrees, more than the
+    /// kink angle (`--kink`).
+    Kink(f64),
+    /// `--corner` on the command line.
+    Option,
+}
+
+/// A corner of the initial mesh and how it was found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FoundCorner {
+    /// The vertex (mesh numbering).
+    pub vertex: u32,
+    /// How it was found.
+    pub from: CornerFrom,
+}
+
 /// A control mesh ready for tagging.
 pub struct Initial {
     /// The mesh.
     pub mesh: ObjMesh,
     /// Corner vertices (mesh numbering).
     pub corners: Vec<u32>,
+    /// The same corners, each once (by vertex) with how it was found: a `# corners:` line
+    /// before a kink.
+    pub found: Vec<FoundCorner>,
     /// Corner sector angles from the file (mesh numbering, radians).
     pub corner_angles: Vec<(u32, f64)>,
     /// The file asks for the flatness modification at concave corners.
@@ -39,18 +63,82 @@ fn len(a: [f64; 3]) -> f64 {
 
 /// Loop positions whose control polygon turns by more than `kink_deg` degrees.
 pub(crate) fn kinks(points: &[[f64; 3]], kink_deg: f64) -> Vec<usize> {
+    kink_turns(points, kink_deg)
+        .into_iter()
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Loop positions whose control polygon turns by more than `kink_deg` degrees, with the
+/// turn (degrees).
+pub(crate) fn kink_turns(points: &[[f64; 3]], kink_deg: f64) -> Vec<(usize, f64)> {
     if kink_deg <= 0.0 {
         return vec![];
     }
     let n = points.len();
     (0..n)
-        .filter(|&i| {
+        .filter_map(|i| {
             let a = sub(points[i], points[(i + n - 1) % n]);
             let b = sub(points[(i + 1) % n], points[i]);
             let c = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (len(a) * len(b));
-            c.clamp(-1.0, 1.0).acos().to_degrees() > kink_deg
+            let turn = c.clamp(-1.0, 1.0).acos().to_degrees();
+            (turn > kink_deg).then_some((i, turn))
         })
         .collect()
+}
+
+/// The boundary loops of a triangle mesh, each in order along its half-edges without a
+/// twin. A vertex with other than one outgoing boundary half-edge (where two boundary
+/// loops touch) ends the loops through it, which are left out.
+pub fn boundary_loops(faces: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    use std::collections::{HashMap, HashSet};
+    let edges: HashSet<(u32, u32)> = faces
+        .iter()
+        .flat_map(|f| (0..3).map(move |k| (f[k], f[(k + 1) % 3])))
+        .collect();
+    let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
+    for f in faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            if !edges.contains(&(b, a)) {
+                next.entry(a).or_default().push(b);
+            }
+        }
+    }
+    let mut starts: Vec<u32> = next.keys().copied().collect();
+    starts.sort_unstable();
+    let mut seen = HashSet::new();
+    let mut loops = vec![];
+    for s in starts {
+        if seen.contains(&s) {
+            continue;
+        }
+        let mut l = vec![];
+        let mut v = s;
+        let closed = loop {
+            match next.get(&v).map(Vec::as_slice) {
+                Some(&[w]) if seen.insert(v) => {
+                    l.push(v);
+                    if w == s {
+                        break true;
+                    }
+                    v = w;
+                }
+                _ => break false,
+            }
+        };
+        if closed && l.len() >= 3 {
+            loops.push(l);
+        }
+    }
+    loops
+}
+
+/// Records `vertex` as found `from`, unless it is recorded already.
+fn found_at(found: &mut Vec<FoundCorner>, vertex: u32, from: CornerFrom) {
+    if !found.iter().any(|c| c.vertex == vertex) {
+        found.push(FoundCorner { vertex, from });
+    }
 }
 
 /// Control-polygon turns sharper than this (degrees) become corners, by default.
@@ -109,12 +197,25 @@ pub fn build_with(
         if !file.loops.is_empty() {
             bail!("{name}: holds both faces and boundary loops; give one or the other");
         }
+        // Corners: the file's, and kinks of the mesh's boundary loops.
+        let mut found = vec![];
+        for &c in &file.corners {
+            found_at(&mut found, c, CornerFrom::File);
+        }
+        for l in boundary_loops(&file.faces) {
+            let points: Vec<[f64; 3]> = l.iter().map(|&v| file.positions[v as usize]).collect();
+            for (k, turn) in kink_turns(&points, kink_deg) {
+                found_at(&mut found, l[k], CornerFrom::Kink(turn));
+            }
+        }
+        found.sort_by_key(|c| c.vertex);
         return Ok(Initial {
             mesh: ObjMesh {
                 positions: file.positions.clone(),
                 faces: file.faces.clone(),
             },
-            corners: file.corners.clone(),
+            corners: found.iter().map(|c| c.vertex).collect(),
+            found,
             corner_angles: file.corner_angles.clone(),
             concave_flatness: file.concave_flatness,
             made: "the file's faces".into(),
@@ -126,7 +227,7 @@ pub fn build_with(
         .map(|l| l.iter().map(|&i| file.positions[i as usize]).collect())
         .collect();
     // Corners: by directive (file vertex -> position in a loop) and by kinks.
-    let mut corners = vec![];
+    let mut found = vec![];
     if loops.is_empty() {
         bail!("{name}: no faces and no boundary loops (`l` records)");
     }
@@ -339,18 +440,23 @@ pub fn build_with(
         }
         for &c in &file.corners {
             if let Some(k) = l.iter().position(|&x| x == c) {
-                corners.push((firsts[li] + k) as u32);
+                // A corner the fitter found as a kink of the points is a kink.
+                let from = match file.kinked.iter().find(|&&(v, _)| v == c) {
+                    Some(&(_, turn)) => CornerFrom::Kink(turn),
+                    None => CornerFrom::File,
+                };
+                found_at(&mut found, (firsts[li] + k) as u32, from);
             }
         }
-        for k in kinks(&loops[li], kink_deg) {
-            corners.push((firsts[li] + k) as u32);
+        for (k, turn) in kink_turns(&loops[li], kink_deg) {
+            found_at(&mut found, (firsts[li] + k) as u32, CornerFrom::Kink(turn));
         }
     }
-    corners.sort_unstable();
-    corners.dedup();
+    found.sort_by_key(|c| c.vertex);
     Ok(Initial {
         mesh,
-        corners,
+        corners: found.iter().map(|c| c.vertex).collect(),
+        found,
         corner_angles,
         concave_flatness: file.concave_flatness,
         made,
@@ -710,4 +816,33 @@ fn centroid(p: &[[f64; 3]]) -> [f64; 3] {
         }
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The boundary loops of a face mesh, and its corners where they turn sharply.
+    #[test]
+    fn a_face_meshs_boundary_kinks_are_corners() {
+        // A 3 x 3 grid of vertices, 8 triangles.
+        let mut text = String::new();
+        for i in 0..3 {
+            for j in 0..3 {
+                text += &format!("v {j} {i} 0\n");
+            }
+        }
+        for i in 0..2 {
+            for j in 0..2 {
+                let a = i * 3 + j + 1;
+                text += &format!("f {} {} {}\nf {} {} {}\n", a, a + 1, a + 4, a, a + 4, a + 3);
+            }
+        }
+        let file = soapfilm_io::obj::parse_any(&text).unwrap();
+        assert_eq!(boundary_loops(&file.faces), [vec![0, 1, 2, 5, 8, 7, 6, 3]]);
+        let init = build(&file, 40.0, "grid.obj").unwrap();
+        assert_eq!(init.corners, [0, 2, 6, 8]);
+        assert!(init.found.iter().all(|c| c.from == CornerFrom::Kink(90.0)));
+        assert!(build(&file, 0.0, "grid.obj").unwrap().corners.is_empty());
+    }
 }

@@ -72,6 +72,7 @@ pub fn fit_file(file: &ObjFile, kink_deg: f64, name: &str) -> Result<ObjFile> {
         corner_angles: vec![],
         concave_flatness: file.concave_flatness,
         points: Some(soapfilm_io::obj::Points::Control),
+        kinked: vec![],
         notes: vec![],
     };
     for (li, l) in file.loops.iter().enumerate() {
@@ -82,17 +83,18 @@ pub fn fit_file(file: &ObjFile, kink_deg: f64, name: &str) -> Result<ObjFile> {
             .filter(|(_, v)| file.corners.contains(v))
             .map(|(k, _)| k as u32)
             .collect();
+        let base = out.positions.len() as u32;
         if curve.windows(2).all(|w| w[0] != w[1]) {
-            corners.extend(
-                crate::initial::kinks(&curve, kink_deg)
-                    .iter()
-                    .map(|&k| k as u32),
-            );
+            for (k, turn) in crate::initial::kink_turns(&curve, kink_deg) {
+                if !corners.contains(&(k as u32)) {
+                    out.kinked.push((base + k as u32, turn));
+                }
+                corners.push(k as u32);
+            }
         }
         corners.sort_unstable();
         corners.dedup();
         let control = fit_loop(&curve, &corners).map_err(|e| describe(e, name, li, l))?;
-        let base = out.positions.len() as u32;
         out.positions.extend(control);
         out.loops
             .push((0..l.len() as u32).map(|k| base + k).collect());

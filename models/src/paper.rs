@@ -43,6 +43,20 @@ pub struct Model {
     pub paper: [f64; 6],
 }
 
+impl Model {
+    /// The kink angle (degrees) its initial mesh is built with: the default for the
+    /// boundary files; 0 (none) for the analytic models' control meshes, whose boundaries
+    /// are smooth curves however coarse their polygons (45-degree turns at 8 segments)
+    /// and whose corners the construction names.
+    pub fn kink_degrees(&self) -> f64 {
+        if self.file.faces.is_empty() {
+            crate::initial::DEFAULT_KINK_DEGREES
+        } else {
+            0.0
+        }
+    }
+}
+
 /// The names `soapfilm example` knows, in the order of the rows of the paper's Table 4.1
 /// (Fig 4.1(a) to Fig 4.3(c)).
 pub const NAMES: &[&str] = &[
@@ -138,6 +152,7 @@ fn mesh_file(mesh: ObjMesh, corners: Vec<u32>) -> ObjFile {
         corner_angles: vec![],
         concave_flatness: false,
         points: None,
+        kinked: vec![],
         notes: vec![],
     }
 }
@@ -766,7 +781,7 @@ mod tests {
 
     /// Builds the initial mesh and tags it with the core; returns the corners it tagged.
     fn tagged(m: &Model, name: &str) -> Vec<u32> {
-        let init = crate::initial::build(&m.file, 40.0, name).unwrap();
+        let init = crate::initial::build(&m.file, m.kink_degrees(), name).unwrap();
         let l = MeshLayout::new(init.mesh.positions.len(), init.mesh.faces.len());
         let mut p = init.mesh.positions.clone();
         let mut w = vec![0u32; l.words()];
