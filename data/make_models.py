@@ -53,6 +53,7 @@ def write(name, description, loops, corners=(), tangent_angles=False):
     lines = ["# soapfilm boundary: " + name + " (written by data/make_models.py)"]
     lines += ["# " + d for d in description]
     lines.append("# `l` records: closed loops of cubic B-spline control points.")
+    lines.append("# points: control")
     base = []
     count = 0
     for pts in loops:

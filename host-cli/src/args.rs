@@ -190,20 +190,22 @@ pub enum Command {
     /// boundary control points (and any crease or corner) stay fixed.
     Solve {
         /// Initial control mesh (OBJ triangles), or boundary loops (OBJ `l` records of
-        /// B-spline control points: one loop spans a disk, two an annulus, more an outer
-        /// loop around holes).
+        /// points on the boundary, or of its B-spline control points, see `--points`: one
+        /// loop spans a disk, two an annulus, more an outer loop around holes).
         input: PathBuf,
-        /// Boundary loops: control-polygon turns sharper than this (degrees) become corners
-        /// (0: none; `# corners: i j` lines in the file name corners too).
+        /// Boundary loops, and the boundary of a control mesh: control-polygon turns
+        /// sharper than this (degrees) become corners (0: none; `# corners: i j` lines in
+        /// the file name corners too; the summary's `corners` lists them).
         #[arg(long, default_value_t = soapfilm_models::initial::DEFAULT_KINK_DEGREES)]
         kink: f64,
-        /// What the points of `l` loops are: B-spline control points (`control`, the
-        /// default), or points on the wanted boundary (`on-curve`: control points are
-        /// fitted so that the limit boundary passes through every point; corners, from
-        /// `# corners:` lines and from kinks of the point polyline, split a loop into
-        /// spans fitted separately).
-        #[arg(long, value_enum, default_value = "control")]
-        points: PointsMeaning,
+        /// What the points of `l` loops are: points on the wanted boundary (`on-curve`,
+        /// the default: control points are fitted so that the limit boundary passes
+        /// through every point; corners, from `# corners:` lines and from kinks of the
+        /// point polyline, split a loop into spans fitted separately), or B-spline
+        /// control points (`control`). Default: the file's `# points:` line, else
+        /// `on-curve`.
+        #[arg(long, value_enum)]
+        points: Option<PointsMeaning>,
         /// One boundary loop: how the disk spanning it is made.
         #[arg(long, value_enum, default_value = "auto")]
         disk: DiskArg,
@@ -227,12 +229,13 @@ pub enum Command {
     Compare {
         /// Initial control mesh, or boundary loops (as for `solve`).
         input: PathBuf,
-        /// Boundary loops: turns sharper than this (degrees) become corners (0: none).
+        /// Boundary loops and a control mesh's boundary: turns sharper than this (degrees)
+        /// become corners (0: none).
         #[arg(long, default_value_t = soapfilm_models::initial::DEFAULT_KINK_DEGREES)]
         kink: f64,
         /// What the points of `l` loops are (as for `solve`).
-        #[arg(long, value_enum, default_value = "control")]
-        points: PointsMeaning,
+        #[arg(long, value_enum)]
+        points: Option<PointsMeaning>,
         /// One boundary loop: how the disk spanning it is made.
         #[arg(long, value_enum, default_value = "auto")]
         disk: DiskArg,

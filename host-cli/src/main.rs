@@ -74,6 +74,14 @@ fn run(cli: Cli) -> Result<()> {
                         .map(|n| format!("soapfilm: note: {name}: {n}")),
                 )
                 .collect();
+            // The option, else the file's `# points:` line, else points on the curve (a
+            // file of faces has no loops to fit).
+            let points = points.unwrap_or(match file.points {
+                Some(soapfilm_io::obj::Points::Control) => PointsMeaning::Control,
+                Some(soapfilm_io::obj::Points::OnCurve) => PointsMeaning::OnCurve,
+                None if !file.faces.is_empty() => PointsMeaning::Control,
+                None => PointsMeaning::OnCurve,
+            });
             // Points on the curve: fit the control points; corners are decided on the
             // points (kinks included), so none are looked for on the fitted polygon.
             let (file, kink) = match points {

@@ -8,7 +8,8 @@ use common::{run, scratch, write_file};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-/// An OBJ file of `l` loops, each a list of points.
+/// An OBJ file of `l` loops, each a list of B-spline control points (`# points: control`;
+/// a test that means points on the curve says `--points on-curve`).
 fn loops_file(name: &str, loops: &[Vec<[f64; 3]>]) -> PathBuf {
     let mut text = String::new();
     let mut first = 1;
@@ -24,6 +25,7 @@ fn loops_file(name: &str, loops: &[Vec<[f64; 3]>]) -> PathBuf {
         records += "\n";
         first += l.len();
     }
+    text += "# points: control\n";
     write_file(&scratch("any-boundary"), name, &(text + &records))
 }
 

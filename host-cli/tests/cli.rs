@@ -899,7 +899,7 @@ fn square_loop(extra: &str) -> String {
         }
     }
     text += "l 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 1\n# corners: 1 5 9 13\n";
-    text + extra
+    text + extra + "# points: control\n"
 }
 
 #[test]

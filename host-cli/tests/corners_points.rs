@@ -1,4 +1,5 @@
-//! Issue 22: the corners of a face mesh's boundary are kept and listed.
+//! Issue 22: the corners of a face mesh's boundary are kept and listed, and what the points
+//! of `l` loops mean (`# points:` line, `--points`, the on-curve default).
 
 mod common;
 
@@ -135,4 +136,90 @@ fn a_face_meshs_corners_are_kept_and_listed() {
         ]),
         "{s}"
     );
+}
+
+/// A sail's edge as 32 points on the wanted curve.
+fn sail(points_line: &str) -> String {
+    let mut s = String::from(points_line);
+    let n = 32;
+    for i in 0..n {
+        let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+        let r = 2.0 * (1.0 - 0.08 * (2.0 * t).cos().powi(2));
+        s += &format!(
+            "v {} {} {}\n",
+            r * t.cos(),
+            r * t.sin(),
+            0.8 * (2.0 * t).cos()
+        );
+    }
+    let ids: Vec<String> = (1..=n).map(|i| i.to_string()).collect();
+    s + &format!("l {} 1\n", ids.join(" "))
+}
+
+/// The largest distance from a point of `input` to the surface.
+fn off(input: &std::path::Path, surface: &[[f64; 3]]) -> f64 {
+    vertices(input)
+        .into_iter()
+        .map(|p| nearest(p, surface))
+        .fold(0.0, f64::max)
+}
+
+/// Without `# points:` or `--points`, a loop's points are on the curve: the surface passes
+/// through every one (as control points, up to 21 mm off on this 4 m sail). The option
+/// overrides the file's line.
+#[test]
+fn the_points_of_loops_are_on_the_curve_unless_told() {
+    let plain = file("sail.obj", &sail(""));
+    let (_, surface, _) = solve(&plain, &[]);
+    let d = off(&plain, &surface);
+    assert!(d < 1e-9, "default: points {d} m off the surface");
+    let (_, surface, _) = solve(&plain, &["--points", "control"]);
+    let d = off(&plain, &surface);
+    assert!(d > 0.01, "--points control: points only {d} m off");
+
+    let control = file("sail-control.obj", &sail("# points: control\n"));
+    let (_, surface, _) = solve(&control, &[]);
+    let d = off(&control, &surface);
+    assert!(d > 0.01, "# points: control: points only {d} m off");
+    let (_, surface, _) = solve(&control, &["--points", "on-curve"]);
+    let d = off(&control, &surface);
+    assert!(
+        d < 1e-9,
+        "--points on-curve over the file's line: {d} m off"
+    );
+
+    let on = file("sail-on.obj", &sail("# points: on-curve\n"));
+    let (_, surface, _) = solve(&on, &[]);
+    assert!(off(&on, &surface) < 1e-9);
+
+    let bad = file("sail-bad.obj", &sail("# points: spline\n"));
+    let o = run(&["solve", bad.to_str().unwrap(), "-q"]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("line 1: points `spline` is not `control` or `on-curve`"),
+        "{err}"
+    );
+}
+
+/// The first point repeated as the last vertex of a closed loop (another `v` at the same
+/// place) is dropped with a note, in both meanings of the points.
+#[test]
+fn a_repeated_closing_point_is_dropped_with_a_note() {
+    let text = sail("").replace(" 1\n", " 33\n");
+    let first = text.lines().next().unwrap().to_string();
+    let text = text.replacen("l ", &format!("{first}\nl "), 1);
+    let input = file("sail-closed.obj", &text);
+    let name = input.display().to_string();
+    for points in ["on-curve", "control"] {
+        let o = run(&["solve", &name, "--points", points, "--max-steps", "2"]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{points}: {stderr}");
+        assert!(
+            stderr.contains(&format!(
+                "soapfilm: note: {name}: loop 1: the last point repeats the first; dropped"
+            )),
+            "{points}: {stderr}"
+        );
+    }
 }

@@ -30,7 +30,7 @@ fn rings(h: f64, n: usize) -> String {
         let ids: Vec<String> = (0..=n).map(|i| (l * n + i % n + 1).to_string()).collect();
         s += &format!("l {}\n", ids.join(" "));
     }
-    s
+    s + "# points: control\n"
 }
 
 /// One planar boundary loop of `n` control points on the unit circle.
@@ -44,7 +44,7 @@ fn big_loop(n: usize) -> String {
     for i in 0..=n {
         s += &format!(" {}", i % n + 1);
     }
-    s + "\n"
+    s + "\n# points: control\n"
 }
 
 /// Runs `soapfilm args`, with `-o OUT.obj` added; checks the code, that stdout is empty
