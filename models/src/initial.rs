@@ -360,7 +360,13 @@ pub fn build_with(
         check(nv, n)?;
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
-        let b = disk(&loops[0], &mut p, &mut f).map_err(|e| anyhow!("{name}: {e}"))?;
+        let b = disk(&loops[0], &mut p, &mut f).map_err(|e| match e {
+            soapfilm_core::boundary::BoundaryError::Folded { face } => {
+                let why = why_folded(&loops[0], &file.loops[0]);
+                anyhow!("{name}: face {face} of the initial disk of rings folds over: {why}; smooth the loop or give an initial control mesh (`f` faces)")
+            }
+            e => anyhow!("{name}: {e}"),
+        })?;
         p.truncate(b.vertices);
         f.truncate(b.faces);
         (
@@ -796,6 +802,79 @@ impl Shape {
 }
 
 /// The point at fraction `t` of a closed polygon's points (linear between them).
+/// Why a disk of rings on the loop `points` (file vertices `ids`, 0-based) folded, for
+/// the user: the loop's projection on its plane (along its vector area, about its area
+/// centroid, as `boundary::disk` places the rings) is not star-shaped about the centroid
+/// (the first edge running backward around it), else its sharpest reflex turn, else its
+/// uneven spacing.
+fn why_folded(points: &[[f64; 3]], ids: &[u32]) -> String {
+    let n = points.len();
+    let va = vector_area(points);
+    let nl = len(va);
+    let nrm = [va[0] / nl, va[1] / nl, va[2] / nl];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    // Area centroid of the projection (a fan from the mean), in the plane.
+    let mean = centroid(points);
+    let q = |i: usize| {
+        let d = sub(points[i % n], mean);
+        let h = dot(d, nrm);
+        [d[0] - h * nrm[0], d[1] - h * nrm[1], d[2] - h * nrm[2]]
+    };
+    let (mut acc, mut area) = ([0.0; 3], 0.0);
+    for i in 0..n {
+        let (a, b) = (q(i), q(i + 1));
+        let w = dot(cross(a, b), nrm);
+        area += w;
+        for d in 0..3 {
+            acc[d] += w * (a[d] + b[d]);
+        }
+    }
+    let c = [
+        acc[0] / (3.0 * area),
+        acc[1] / (3.0 * area),
+        acc[2] / (3.0 * area),
+    ];
+    let r = |i: usize| sub(q(i), c);
+    let v = |k: usize| ids.get(k % n).map_or(k % n + 1, |&x| x as usize + 1);
+    if let Some(i) = (0..n).find(|&i| dot(cross(r(i), r(i + 1)), nrm) <= 0.0) {
+        return format!(
+            "the loop is not star-shaped about its centroid (seen along its normal, its edge from file vertex {} to {} runs backward around it)",
+            v(i),
+            v(i + 1)
+        );
+    }
+    // Star-shaped: the sharpest inward (reflex) turn of the projected polygon.
+    let turn = |i: usize| {
+        let a = sub(q(i + n), q(i + n - 1));
+        let b = sub(q(i + 1), q(i));
+        dot(cross(a, b), nrm).atan2(dot(a, b)).to_degrees()
+    };
+    let (k, t) = (0..n)
+        .map(|i| (i, turn(i)))
+        .fold((0, 0.0f64), |m, x| if x.1 < m.1 { x } else { m });
+    if t < 0.0 {
+        return format!(
+            "the loop is star-shaped about its centroid, but too jagged for concentric rings: seen along its normal it turns inward by {:.0} degrees at file vertex {} (a sharp reflex corner)",
+            -t,
+            v(k)
+        );
+    }
+    let edges: Vec<f64> = (0..n).map(|i| len(sub(q(i + 1), q(i)))).collect();
+    let (lo, hi) = edges.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
+        (lo.min(e), hi.max(e))
+    });
+    format!(
+        "the loop is star-shaped about its centroid and convex, but its points are spaced very unevenly (edges {lo:.3e} to {hi:.3e} long)"
+    )
+}
+
 fn at(p: &[[f64; 3]], t: f64) -> [f64; 3] {
     let x = t * p.len() as f64;
     let i = (x.floor() as usize) % p.len();
@@ -821,6 +900,63 @@ fn centroid(p: &[[f64; 3]]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn loop_file(points: &[[f64; 3]]) -> ObjFile {
+        let mut text = String::new();
+        for p in points {
+            text += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+        let ids: Vec<String> = (1..=points.len()).map(|i| i.to_string()).collect();
+        text += &format!("l {}\n", ids.join(" "));
+        soapfilm_io::obj::parse_any(&text).unwrap()
+    }
+
+    /// `n` points at angles `2 pi i / n`, at radius `r(i)`, in z = 0.
+    fn polar(n: usize, r: impl Fn(usize) -> f64) -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                [r(i) * t.cos(), r(i) * t.sin(), 0.0]
+            })
+            .collect()
+    }
+
+    /// A star-shaped but jagged loop is refused for what it is: its sharp reflex corner,
+    /// not for failing to be star-shaped about its centroid.
+    #[test]
+    fn a_folded_disk_names_the_loops_actual_problem() {
+        // 23 points (no sectors): a star, valleys at 0.7 of the tips' radius.
+        let star = loop_file(&polar(23, |i| if i % 2 == 1 { 1.0 } else { 0.7 }));
+        let e = build(&star, 40.0, "star.obj").err().unwrap().to_string();
+        assert!(
+            e.contains("the loop is star-shaped about its centroid, but too jagged"),
+            "{e}"
+        );
+        assert!(
+            e.contains("turns inward by 89 degrees at file vertex"),
+            "{e}"
+        );
+        // A "C" (300 degrees of a thick ring): not star-shaped about its centroid.
+        let mut c: Vec<[f64; 3]> = (0..=20)
+            .map(|i| {
+                let t = (30.0 + 15.0 * i as f64).to_radians();
+                [t.cos(), t.sin(), 0.0]
+            })
+            .collect();
+        c.extend((0..=20).rev().map(|i| {
+            let t = (30.0 + 15.0 * i as f64).to_radians();
+            [0.6 * t.cos(), 0.6 * t.sin(), 0.0]
+        }));
+        c.pop(); // 41 points: no sectors
+        let e = build(&loop_file(&c), 0.0, "c.obj")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("the loop is not star-shaped about its centroid"),
+            "{e}"
+        );
+    }
 
     /// The boundary loops of a face mesh, and its corners where they turn sharply.
     #[test]
