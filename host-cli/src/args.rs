@@ -8,7 +8,8 @@ use crate::table;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use soapfilm_core::flow::FlowOptions;
-use soapfilm_models::initial::Initial;
+use soapfilm_io::obj::ObjMesh;
+use soapfilm_models::initial::{CornerFrom, FoundCorner, Initial};
 use soapfilm_models::Exact;
 use std::path::PathBuf;
 
@@ -193,20 +194,22 @@ pub enum Command {
     /// boundary control points (and any crease or corner) stay fixed.
     Solve {
         /// Initial control mesh (OBJ triangles), or boundary loops (OBJ `l` records of
-        /// B-spline control points: one loop spans a disk, two an annulus, more an outer
-        /// loop around holes).
+        /// points on the boundary, or of its B-spline control points, see `--points`: one
+        /// loop spans a disk, two an annulus, more an outer loop around holes).
         input: PathBuf,
-        /// Boundary loops: control-polygon turns sharper than this (degrees) become corners
-        /// (0: none; `# corners: i j` lines in the file name corners too).
+        /// Boundary loops, and the boundary of a control mesh: control-polygon turns
+        /// sharper than this (degrees) become corners (0: none; `# corners: i j` lines in
+        /// the file name corners too; the summary's `corners` lists them).
         #[arg(long, default_value_t = soapfilm_models::initial::DEFAULT_KINK_DEGREES)]
         kink: f64,
-        /// What the points of `l` loops are: B-spline control points (`control`, the
-        /// default), or points on the wanted boundary (`on-curve`: control points are
-        /// fitted so that the limit boundary passes through every point; corners, from
-        /// `# corners:` lines and from kinks of the point polyline, split a loop into
-        /// spans fitted separately).
-        #[arg(long, value_enum, default_value = "control")]
-        points: PointsMeaning,
+        /// What the points of `l` loops are: points on the wanted boundary (`on-curve`,
+        /// the default: control points are fitted so that the limit boundary passes
+        /// through every point; corners, from `# corners:` lines and from kinks of the
+        /// point polyline, split a loop into spans fitted separately), or B-spline
+        /// control points (`control`). Default: the file's `# points:` line, else
+        /// `on-curve`.
+        #[arg(long, value_enum)]
+        points: Option<PointsMeaning>,
         /// One boundary loop: how the disk spanning it is made.
         #[arg(long, value_enum, default_value = "auto")]
         disk: DiskArg,
@@ -230,12 +233,13 @@ pub enum Command {
     Compare {
         /// Initial control mesh, or boundary loops (as for `solve`).
         input: PathBuf,
-        /// Boundary loops: turns sharper than this (degrees) become corners (0: none).
+        /// Boundary loops and a control mesh's boundary: turns sharper than this (degrees)
+        /// become corners (0: none).
         #[arg(long, default_value_t = soapfilm_models::initial::DEFAULT_KINK_DEGREES)]
         kink: f64,
         /// What the points of `l` loops are (as for `solve`).
-        #[arg(long, value_enum, default_value = "control")]
-        points: PointsMeaning,
+        #[arg(long, value_enum)]
+        points: Option<PointsMeaning>,
         /// One boundary loop: how the disk spanning it is made.
         #[arg(long, value_enum, default_value = "auto")]
         disk: DiskArg,
@@ -353,6 +357,30 @@ pub fn welding_note(name: &str, dropped_vertices: usize) -> Option<String> {
             "soapfilm: note: {name}: {dropped_vertices} vertices merged into equal ones or on no face; vertex numbers are the welded mesh's"
         )
     })
+}
+
+/// The summary's `corners`: each corner's vertex, its position in the initial mesh, how
+/// it was found (`file`: a `# corners:` line, `kink`: a boundary turn sharper than
+/// `--kink`, with the turn, `option`: `--corner`).
+pub fn corners_json(found: &[FoundCorner], mesh: &ObjMesh) -> serde_json::Value {
+    found
+        .iter()
+        .map(|c| {
+            let mut o = serde_json::json!({
+                "vertex": c.vertex,
+                "at": mesh.positions.get(c.vertex as usize),
+                "from": match c.from {
+                    CornerFrom::File => "file",
+                    CornerFrom::Kink(_) => "kink",
+                    CornerFrom::Option => "option",
+                },
+            });
+            if let CornerFrom::Kink(turn) = c.from {
+                o["turn_degrees"] = serde_json::json!(turn);
+            }
+            o
+        })
+        .collect()
 }
 
 /// The file's corner angles, with the command line's replacing them vertex by vertex.
@@ -498,7 +526,16 @@ impl FlowArgs {
             .collect();
         let mut job = Job::new(model, init, exact);
         job.creases = creases;
-        job.corners.extend(corners);
+        job.corners.extend(&corners);
+        for &vertex in &corners {
+            if !job.found_corners.iter().any(|c| c.vertex == vertex) {
+                job.found_corners.push(FoundCorner {
+                    vertex,
+                    from: CornerFrom::Option,
+                });
+            }
+        }
+        job.found_corners.sort_by_key(|c| c.vertex);
         job.corner_angles = merge_corner_angles(&job.corner_angles, angles);
         if self.flip {
             for f in &mut job.mesh.faces {

@@ -69,7 +69,20 @@ fn run(cli: Cli) -> Result<()> {
             let name = input.display().to_string();
             let notes = args::welding_note(&name, read.dropped_vertices)
                 .into_iter()
+                .chain(
+                    file.notes
+                        .iter()
+                        .map(|n| format!("soapfilm: note: {name}: {n}")),
+                )
                 .collect();
+            // The option, else the file's `# points:` line, else points on the curve (a
+            // file of faces has no loops to fit).
+            let points = points.unwrap_or(match file.points {
+                Some(soapfilm_io::obj::Points::Control) => PointsMeaning::Control,
+                Some(soapfilm_io::obj::Points::OnCurve) => PointsMeaning::OnCurve,
+                None if !file.faces.is_empty() => PointsMeaning::Control,
+                None => PointsMeaning::OnCurve,
+            });
             // Points on the curve: fit the control points; corners are decided on the
             // points (kinks included), so none are looked for on the fitted polygon.
             let (file, kink) = match points {
@@ -112,12 +125,8 @@ fn run(cli: Cli) -> Result<()> {
             .segments(&name)
             .map_err(exit::usage)?;
             let m = soapfilm_models::model(&name, segments.unwrap_or(0)).map_err(exit::usage)?;
-            let init = soapfilm_models::initial::build(
-                &m.file,
-                soapfilm_models::initial::DEFAULT_KINK_DEGREES,
-                &name,
-            )
-            .map_err(exit::input)?;
+            let init = soapfilm_models::initial::build(&m.file, m.kink_degrees(), &name)
+                .map_err(exit::input)?;
             let job = flow.job(name.clone(), init, m.exact, vec![], &[], vec![])?;
             report::run_job(job, flow.precision, &flow.extras(vec![])?)?;
             if let Some(h) = m.paper.get(flow.level as usize).filter(|_| !flow.quiet) {

@@ -1,6 +1,6 @@
 //! Initial control meshes: a user's mesh as given, or one built from boundary loops (one
 //! loop: a disk, two loops of any counts: an annulus, more: an outer loop around holes),
-//! with corners where the boundary has kinks.
+//! with corners where the boundary has kinks (of loops, and of a mesh's boundary loops).
 
 use anyhow::{anyhow, bail, Result};
 use soapfilm_core::boundary::crossing::vector_area;
@@ -17,12 +17,36 @@ use crate::resample;
 /// the checks cost the product of the counts, about half a second at this size.
 pub const MAX_CHECKED_POINTS: usize = 5_000;
 
+/// How a corner was found (the summary's `corners`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CornerFrom {
+    /// A `# corners:` line of the file.
+    File,
+    /// The boundary's control polygon turns there by this many degrees, more than the
+    /// kink angle (`--kink`).
+    Kink(f64),
+    /// `--corner` on the command line.
+    Option,
+}
+
+/// A corner of the initial mesh and how it was found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FoundCorner {
+    /// The vertex (mesh numbering).
+    pub vertex: u32,
+    /// How it was found.
+    pub from: CornerFrom,
+}
+
 /// A control mesh ready for tagging.
 pub struct Initial {
     /// The mesh.
     pub mesh: ObjMesh,
     /// Corner vertices (mesh numbering).
     pub corners: Vec<u32>,
+    /// The same corners, each once (by vertex) with how it was found: a `# corners:` line
+    /// before a kink.
+    pub found: Vec<FoundCorner>,
     /// Corner sector angles from the file (mesh numbering, radians).
     pub corner_angles: Vec<(u32, f64)>,
     /// The file asks for the flatness modification at concave corners.
@@ -67,18 +91,82 @@ fn len(a: [f64; 3]) -> f64 {
 
 /// Loop positions whose control polygon turns by more than `kink_deg` degrees.
 pub(crate) fn kinks(points: &[[f64; 3]], kink_deg: f64) -> Vec<usize> {
+    kink_turns(points, kink_deg)
+        .into_iter()
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Loop positions whose control polygon turns by more than `kink_deg` degrees, with the
+/// turn (degrees).
+pub(crate) fn kink_turns(points: &[[f64; 3]], kink_deg: f64) -> Vec<(usize, f64)> {
     if kink_deg <= 0.0 {
         return vec![];
     }
     let n = points.len();
     (0..n)
-        .filter(|&i| {
+        .filter_map(|i| {
             let a = sub(points[i], points[(i + n - 1) % n]);
             let b = sub(points[(i + 1) % n], points[i]);
             let c = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (len(a) * len(b));
-            c.clamp(-1.0, 1.0).acos().to_degrees() > kink_deg
+            let turn = c.clamp(-1.0, 1.0).acos().to_degrees();
+            (turn > kink_deg).then_some((i, turn))
         })
         .collect()
+}
+
+/// The boundary loops of a triangle mesh, each in order along its half-edges without a
+/// twin. A vertex with other than one outgoing boundary half-edge (where two boundary
+/// loops touch) ends the loops through it, which are left out.
+pub fn boundary_loops(faces: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    use std::collections::{HashMap, HashSet};
+    let edges: HashSet<(u32, u32)> = faces
+        .iter()
+        .flat_map(|f| (0..3).map(move |k| (f[k], f[(k + 1) % 3])))
+        .collect();
+    let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
+    for f in faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            if !edges.contains(&(b, a)) {
+                next.entry(a).or_default().push(b);
+            }
+        }
+    }
+    let mut starts: Vec<u32> = next.keys().copied().collect();
+    starts.sort_unstable();
+    let mut seen = HashSet::new();
+    let mut loops = vec![];
+    for s in starts {
+        if seen.contains(&s) {
+            continue;
+        }
+        let mut l = vec![];
+        let mut v = s;
+        let closed = loop {
+            match next.get(&v).map(Vec::as_slice) {
+                Some(&[w]) if seen.insert(v) => {
+                    l.push(v);
+                    if w == s {
+                        break true;
+                    }
+                    v = w;
+                }
+                _ => break false,
+            }
+        };
+        if closed && l.len() >= 3 {
+            loops.push(l);
+        }
+    }
+    loops
+}
+
+/// Records `vertex` as found `from`, unless it is recorded already.
+fn found_at(found: &mut Vec<FoundCorner>, vertex: u32, from: CornerFrom) {
+    if !found.iter().any(|c| c.vertex == vertex) {
+        found.push(FoundCorner { vertex, from });
+    }
 }
 
 /// Control-polygon turns sharper than this (degrees) become corners, by default.
@@ -161,12 +249,25 @@ pub fn build_with_corners(
         if !file.loops.is_empty() {
             bail!("{name}: holds both faces and boundary loops; give one or the other");
         }
+        // Corners: the file's, and kinks of the mesh's boundary loops.
+        let mut found = vec![];
+        for &c in &file.corners {
+            found_at(&mut found, c, CornerFrom::File);
+        }
+        for l in boundary_loops(&file.faces) {
+            let points: Vec<[f64; 3]> = l.iter().map(|&v| file.positions[v as usize]).collect();
+            for (k, turn) in kink_turns(&points, kink_deg) {
+                found_at(&mut found, l[k], CornerFrom::Kink(turn));
+            }
+        }
+        found.sort_by_key(|c| c.vertex);
         return Ok(Initial {
             mesh: ObjMesh {
                 positions: file.positions.clone(),
                 faces: file.faces.clone(),
             },
-            corners: file.corners.clone(),
+            corners: found.iter().map(|c| c.vertex).collect(),
+            found,
             corner_angles: file.corner_angles.clone(),
             concave_flatness: file.concave_flatness,
             made: "the file's faces".into(),
@@ -179,7 +280,7 @@ pub fn build_with_corners(
         .map(|l| l.iter().map(|&i| file.positions[i as usize]).collect())
         .collect();
     // Corners: by directive (file vertex -> position in a loop) and by kinks.
-    let mut corners = vec![];
+    let mut found = vec![];
     if loops.is_empty() {
         bail!("{name}: no faces and no boundary loops (`l` records)");
     }
@@ -344,7 +445,13 @@ pub fn build_with_corners(
         check(nv, n)?;
         let mut p = vec![[0.0f64; 3]; nv];
         let mut f = vec![[0u32; 3]; nf];
-        let b = disk(&loops[0], &mut p, &mut f).map_err(|e| anyhow!("{name}: {e}"))?;
+        let b = disk(&loops[0], &mut p, &mut f).map_err(|e| match e {
+            soapfilm_core::boundary::BoundaryError::Folded { face } => {
+                let why = why_folded(&loops[0], &file.loops[0]);
+                anyhow!("{name}: face {face} of the initial disk of rings folds over: {why}; smooth the loop or give an initial control mesh (`f` faces)")
+            }
+            e => anyhow!("{name}: {e}"),
+        })?;
         p.truncate(b.vertices);
         f.truncate(b.faces);
         (
@@ -428,18 +535,27 @@ pub fn build_with_corners(
         }
         for &c in &file.corners {
             if let Some(k) = l.iter().position(|&x| x == c) {
-                corners.push((firsts[li] + s * k) as u32);
+                // A corner the fitter found as a kink of the points is a kink.
+                let from = match file.kinked.iter().find(|&&(v, _)| v == c) {
+                    Some(&(_, turn)) => CornerFrom::Kink(turn),
+                    None => CornerFrom::File,
+                };
+                found_at(&mut found, (firsts[li] + s * k) as u32, from);
             }
         }
-        for k in kinks(&loops[li], kink_deg) {
-            corners.push((firsts[li] + s * k) as u32);
+        for (k, turn) in kink_turns(&loops[li], kink_deg) {
+            found_at(
+                &mut found,
+                (firsts[li] + s * k) as u32,
+                CornerFrom::Kink(turn),
+            );
         }
     }
-    corners.sort_unstable();
-    corners.dedup();
+    found.sort_by_key(|c| c.vertex);
     Ok(Initial {
         mesh,
-        corners,
+        corners: found.iter().map(|c| c.vertex).collect(),
+        found,
         corner_angles,
         concave_flatness: file.concave_flatness,
         made,
@@ -1151,6 +1267,79 @@ impl Shape {
 }
 
 /// The point at fraction `t` of a closed polygon's points (linear between them).
+/// Why a disk of rings on the loop `points` (file vertices `ids`, 0-based) folded, for
+/// the user: the loop's projection on its plane (along its vector area, about its area
+/// centroid, as `boundary::disk` places the rings) is not star-shaped about the centroid
+/// (the first edge running backward around it), else its sharpest reflex turn, else its
+/// uneven spacing.
+fn why_folded(points: &[[f64; 3]], ids: &[u32]) -> String {
+    let n = points.len();
+    let va = vector_area(points);
+    let nl = len(va);
+    let nrm = [va[0] / nl, va[1] / nl, va[2] / nl];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    // Area centroid of the projection (a fan from the mean), in the plane.
+    let mean = centroid(points);
+    let q = |i: usize| {
+        let d = sub(points[i % n], mean);
+        let h = dot(d, nrm);
+        [d[0] - h * nrm[0], d[1] - h * nrm[1], d[2] - h * nrm[2]]
+    };
+    let (mut acc, mut area) = ([0.0; 3], 0.0);
+    for i in 0..n {
+        let (a, b) = (q(i), q(i + 1));
+        let w = dot(cross(a, b), nrm);
+        area += w;
+        for d in 0..3 {
+            acc[d] += w * (a[d] + b[d]);
+        }
+    }
+    let c = [
+        acc[0] / (3.0 * area),
+        acc[1] / (3.0 * area),
+        acc[2] / (3.0 * area),
+    ];
+    let r = |i: usize| sub(q(i), c);
+    let v = |k: usize| ids.get(k % n).map_or(k % n + 1, |&x| x as usize + 1);
+    if let Some(i) = (0..n).find(|&i| dot(cross(r(i), r(i + 1)), nrm) <= 0.0) {
+        return format!(
+            "the loop is not star-shaped about its centroid (seen along its normal, its edge from file vertex {} to {} runs backward around it)",
+            v(i),
+            v(i + 1)
+        );
+    }
+    // Star-shaped: the sharpest inward (reflex) turn of the projected polygon.
+    let turn = |i: usize| {
+        let a = sub(q(i + n), q(i + n - 1));
+        let b = sub(q(i + 1), q(i));
+        dot(cross(a, b), nrm).atan2(dot(a, b)).to_degrees()
+    };
+    let (k, t) = (0..n)
+        .map(|i| (i, turn(i)))
+        .fold((0, 0.0f64), |m, x| if x.1 < m.1 { x } else { m });
+    if t < 0.0 {
+        return format!(
+            "the loop is star-shaped about its centroid, but too jagged for concentric rings: seen along its normal it turns inward by {:.0} degrees at file vertex {} (a sharp reflex corner)",
+            -t,
+            v(k)
+        );
+    }
+    let edges: Vec<f64> = (0..n).map(|i| len(sub(q(i + 1), q(i)))).collect();
+    let (lo, hi) = edges.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
+        (lo.min(e), hi.max(e))
+    });
+    format!(
+        "the loop is star-shaped about its centroid and convex, but its points are spaced very unevenly (edges {lo:.3e} to {hi:.3e} long)"
+    )
+}
+
 fn at(p: &[[f64; 3]], t: f64) -> [f64; 3] {
     let x = t * p.len() as f64;
     let i = (x.floor() as usize) % p.len();
@@ -1216,6 +1405,9 @@ mod tests {
             corners: vec![],
             corner_angles: vec![],
             concave_flatness: false,
+            points: None,
+            kinked: vec![],
+            notes: vec![],
         }
     }
 
@@ -1300,5 +1492,86 @@ mod tests {
             assert!(e.contains(want), "{cx}: {e}");
             assert!(e.contains("give an initial control mesh"), "{e}");
         }
+    }
+
+    fn loop_file(points: &[[f64; 3]]) -> ObjFile {
+        let mut text = String::new();
+        for p in points {
+            text += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+        let ids: Vec<String> = (1..=points.len()).map(|i| i.to_string()).collect();
+        text += &format!("l {}\n", ids.join(" "));
+        soapfilm_io::obj::parse_any(&text).unwrap()
+    }
+
+    /// `n` points at angles `2 pi i / n`, at radius `r(i)`, in z = 0.
+    fn polar(n: usize, r: impl Fn(usize) -> f64) -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+                [r(i) * t.cos(), r(i) * t.sin(), 0.0]
+            })
+            .collect()
+    }
+
+    /// A star-shaped but jagged loop is refused for what it is: its sharp reflex corner,
+    /// not for failing to be star-shaped about its centroid.
+    #[test]
+    fn a_folded_disk_names_the_loops_actual_problem() {
+        // 23 points (no sectors): a star, valleys at 0.7 of the tips' radius.
+        let star = loop_file(&polar(23, |i| if i % 2 == 1 { 1.0 } else { 0.7 }));
+        let e = build(&star, 40.0, "star.obj").err().unwrap().to_string();
+        assert!(
+            e.contains("the loop is star-shaped about its centroid, but too jagged"),
+            "{e}"
+        );
+        assert!(
+            e.contains("turns inward by 89 degrees at file vertex"),
+            "{e}"
+        );
+        // A "C" (300 degrees of a thick ring): not star-shaped about its centroid.
+        let mut c: Vec<[f64; 3]> = (0..=20)
+            .map(|i| {
+                let t = (30.0 + 15.0 * i as f64).to_radians();
+                [t.cos(), t.sin(), 0.0]
+            })
+            .collect();
+        c.extend((0..=20).rev().map(|i| {
+            let t = (30.0 + 15.0 * i as f64).to_radians();
+            [0.6 * t.cos(), 0.6 * t.sin(), 0.0]
+        }));
+        c.pop(); // 41 points: no sectors
+        let e = build(&loop_file(&c), 0.0, "c.obj")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("the loop is not star-shaped about its centroid"),
+            "{e}"
+        );
+    }
+
+    /// The boundary loops of a face mesh, and its corners where they turn sharply.
+    #[test]
+    fn a_face_meshs_boundary_kinks_are_corners() {
+        // A 3 x 3 grid of vertices, 8 triangles.
+        let mut text = String::new();
+        for i in 0..3 {
+            for j in 0..3 {
+                text += &format!("v {j} {i} 0\n");
+            }
+        }
+        for i in 0..2 {
+            for j in 0..2 {
+                let a = i * 3 + j + 1;
+                text += &format!("f {} {} {}\nf {} {} {}\n", a, a + 1, a + 4, a, a + 4, a + 3);
+            }
+        }
+        let file = soapfilm_io::obj::parse_any(&text).unwrap();
+        assert_eq!(boundary_loops(&file.faces), [vec![0, 1, 2, 5, 8, 7, 6, 3]]);
+        let init = build(&file, 40.0, "grid.obj").unwrap();
+        assert_eq!(init.corners, [0, 2, 6, 8]);
+        assert!(init.found.iter().all(|c| c.from == CornerFrom::Kink(90.0)));
+        assert!(build(&file, 0.0, "grid.obj").unwrap().corners.is_empty());
     }
 }

@@ -71,6 +71,9 @@ pub fn fit_file(file: &ObjFile, kink_deg: f64, name: &str) -> Result<ObjFile> {
         corners: vec![],
         corner_angles: vec![],
         concave_flatness: file.concave_flatness,
+        points: Some(soapfilm_io::obj::Points::Control),
+        kinked: vec![],
+        notes: vec![],
     };
     for (li, l) in file.loops.iter().enumerate() {
         let curve: Vec<[f64; 3]> = l.iter().map(|&i| file.positions[i as usize]).collect();
@@ -80,17 +83,18 @@ pub fn fit_file(file: &ObjFile, kink_deg: f64, name: &str) -> Result<ObjFile> {
             .filter(|(_, v)| file.corners.contains(v))
             .map(|(k, _)| k as u32)
             .collect();
+        let base = out.positions.len() as u32;
         if curve.windows(2).all(|w| w[0] != w[1]) {
-            corners.extend(
-                crate::initial::kinks(&curve, kink_deg)
-                    .iter()
-                    .map(|&k| k as u32),
-            );
+            for (k, turn) in crate::initial::kink_turns(&curve, kink_deg) {
+                if !corners.contains(&(k as u32)) {
+                    out.kinked.push((base + k as u32, turn));
+                }
+                corners.push(k as u32);
+            }
         }
         corners.sort_unstable();
         corners.dedup();
         let control = fit_loop(&curve, &corners).map_err(|e| describe(e, name, li, l))?;
-        let base = out.positions.len() as u32;
         out.positions.extend(control);
         out.loops
             .push((0..l.len() as u32).map(|k| base + k).collect());
