@@ -19,7 +19,8 @@ fn tmp(name: &str, text: &str) -> PathBuf {
 
 /// A closed loop of `n` points on a saddle-shaped curve, as OBJ `v` and `l` records.
 fn saddle_loop(n: usize) -> String {
-    let mut s = String::new();
+    // The points are the B-spline's control points (what these tests were measured on).
+    let mut s = String::from("# points: control\n");
     for i in 0..n {
         let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
         s += &format!("v {} {} {}\n", a.cos(), a.sin(), 0.25 * (2.0 * a).cos());
