@@ -688,6 +688,43 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_grid_triangles_tile_the_face_in_its_orientation() {
+        // The grid's points in face_grid's order, as (u, v).
+        let mut uv = vec![];
+        for j in 0..=GRID {
+            for i in 0..=GRID - j {
+                uv.push([i as f64 / GRID as f64, j as f64 / GRID as f64]);
+            }
+        }
+        let triangles: Vec<[usize; 3]> = grid_triangles().collect();
+        assert_eq!(triangles.len(), GRID * GRID);
+        let mut area = 0.0;
+        let mut edges = std::collections::HashMap::new();
+        for t in &triangles {
+            let [a, b, c] = t.map(|k| uv[k]);
+            let signed = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+            assert!(signed > 0.0, "{t:?} turns against the face");
+            area += signed;
+            for k in 0..3 {
+                let (p, q) = (t[k], t[(k + 1) % 3]);
+                *edges.entry((p.min(q), p.max(q))).or_insert(0) += 1;
+            }
+        }
+        assert!((area - 0.5).abs() < 1e-12, "area {area}");
+        // Every edge inside the face is shared by two triangles, every edge on its
+        // sides by one.
+        let side = |a: [f64; 2], b: [f64; 2]| {
+            let diagonal = |p: [f64; 2]| (p[0] + p[1] - 1.0).abs() < 1e-12;
+            (a[1] == 0.0 && b[1] == 0.0)
+                || (a[0] == 0.0 && b[0] == 0.0)
+                || (diagonal(a) && diagonal(b))
+        };
+        for (&(p, q), &n) in &edges {
+            assert_eq!(n, if side(uv[p], uv[q]) { 1 } else { 2 }, "edge {p}-{q}");
+        }
+    }
+
+    #[test]
     fn nearest_is_the_brute_force_minimum() {
         // Points on a wavy ring and queries inside, on and outside it, with ties in x.
         let ring: Vec<[f64; 3]> = (0..400)
