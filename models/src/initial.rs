@@ -11,7 +11,7 @@ use soapfilm_core::boundary::{
 };
 use soapfilm_io::obj::{ObjFile, ObjMesh};
 
-use crate::resample;
+use crate::{region, resample};
 
 /// Loops of more points than this are not checked for crossing themselves or each other:
 /// the checks cost the product of the counts, about half a second at this size.
@@ -537,15 +537,53 @@ fn region(
         }
         c
     };
+    // A candidate whose limit folds is smoothed; still folded, it is kept only when no
+    // other lattice fits.
+    let mut folded = None;
+    let settle = |m: RegionMesh| -> (RegionMesh, bool) {
+        let mut corners = vec![];
+        for (l, c) in corner.iter().enumerate() {
+            for k in (0..c.len()).filter(|&k| c[k]) {
+                corners.push((m.firsts[l] + m.strides[l] * k) as u32);
+            }
+        }
+        let normal = vector_area(&loops[m.outer]);
+        if !region::folds(&m.mesh, &corners, normal) {
+            return (m, false);
+        }
+        let boundary: usize = loops.iter().zip(&m.strides).map(|(l, s)| l.len() * s).sum();
+        let mut smoothed = ObjMesh {
+            positions: m.mesh.positions.clone(),
+            faces: m.mesh.faces.clone(),
+        };
+        region::smooth(&mut smoothed, boundary, normal, region::SWEEPS);
+        if region::folds(&smoothed, &corners, normal) {
+            (m, true)
+        } else {
+            (
+                RegionMesh {
+                    mesh: smoothed,
+                    ..m
+                },
+                false,
+            )
+        }
+    };
     let first_error = match region_at(loops, name, max_vertices, outer_loop, "", &given) {
         Ok((mesh, firsts, outer)) => {
-            return Ok(RegionMesh {
+            match settle(RegionMesh {
                 mesh,
                 firsts,
                 outer,
                 strides: vec![1; loops.len()],
                 note: String::new(),
-            })
+            }) {
+                (m, false) => return Ok(m),
+                (m, true) => {
+                    folded = Some(m);
+                    anyhow!("{name}: the lattice region's limit surface folds")
+                }
+            }
         }
         Err((e, false, _)) => return Err(e),
         Err((e, true, _)) => e,
@@ -612,13 +650,18 @@ fn region(
             &outer_corners,
         ) {
             Ok((mesh, firsts, outer)) => {
-                return Ok(RegionMesh {
+                match settle(RegionMesh {
                     mesh,
                     firsts,
                     outer,
                     strides: factors,
                     note,
-                })
+                }) {
+                    (m, false) => return Ok(m),
+                    (m, true) => {
+                        folded.get_or_insert(m);
+                    }
+                }
             }
             Err((_, fits, why)) => {
                 first_refined.get_or_insert((note, why));
@@ -627,6 +670,9 @@ fn region(
                 }
             }
         }
+    }
+    if let Some(m) = folded {
+        return Ok(m);
     }
     // Say what the loops refined to the finest spacing met too (a fold, the limits),
     // not only the given points' refusal.
