@@ -480,7 +480,9 @@ const MAX_FACTOR: usize = 64;
 /// corners kept) by the whole factor that brings its spacing nearest the finest loop's,
 /// then nearest a half and a third of it ([`FINER`]), the first region that fits kept,
 /// within `max_vertices`. Corners (kinks and `# corners:`) are found on the given
-/// polygons.
+/// polygons. A candidate whose limit surface folds ([`region::folds`]: holes turned
+/// against the lattice) is smoothed ([`region::smooth`]); one still folded is kept only
+/// when no other candidate fits.
 fn region(
     file: &ObjFile,
     loops: &[Vec<[f64; 3]>],
@@ -548,26 +550,35 @@ fn region(
             }
         }
         let normal = vector_area(&loops[m.outer]);
-        if !region::folds(&m.mesh, &corners, normal) {
+        let planar = region::planar(loops, normal);
+        if !region::folds(&m.mesh, &corners, planar) {
             return (m, false);
         }
         let boundary: usize = loops.iter().zip(&m.strides).map(|(l, s)| l.len() * s).sum();
-        let mut smoothed = ObjMesh {
-            positions: m.mesh.positions.clone(),
-            faces: m.mesh.faces.clone(),
-        };
-        region::smooth(&mut smoothed, boundary, normal, region::SWEEPS);
-        if region::folds(&smoothed, &corners, normal) {
-            (m, true)
-        } else {
-            (
-                RegionMesh {
-                    mesh: smoothed,
-                    ..m
-                },
-                false,
-            )
+        for weight in region::FAN_WEIGHTS {
+            let mut smoothed = ObjMesh {
+                positions: m.mesh.positions.clone(),
+                faces: m.mesh.faces.clone(),
+            };
+            region::smooth(
+                &mut smoothed,
+                boundary,
+                &corners,
+                weight,
+                normal,
+                region::SWEEPS,
+            );
+            if !region::folds(&smoothed, &corners, planar) {
+                return (
+                    RegionMesh {
+                        mesh: smoothed,
+                        ..m
+                    },
+                    false,
+                );
+            }
         }
+        (m, true)
     };
     let first_error = match region_at(loops, name, max_vertices, outer_loop, "", &given) {
         Ok((mesh, firsts, outer)) => {

@@ -1,13 +1,15 @@
 //! Folds of a region's initial control mesh, and the smoothing that opens them.
 //!
 //! The lattice region ([`soapfilm_core::boundary::LatticeRegion`]) places its interior at
-//! the harmonic extension of the loops. Where a hole's lattice polygon turns away from
-//! the hole's corners (a square hole turned against the lattice), the vertices next to a
-//! corner crowd against the hole's side: every control face keeps its orientation, yet
-//! the limit surface folds there. [`folds`] finds such folds as the solver's checks do
-//! (a grid of limit points per face, at levels 0 and 1); [`smooth`] moves the interior
-//! so that the angles about each vertex's neighbours are even (angle-based smoothing),
-//! which opens the crowded corners.
+//! the harmonic extension of the loops. Where a hole's lattice polygon does not match
+//! the hole's shape (a square hole turned against the lattice is a squat or stretched
+//! hexagon in it), the vertices next to a corner crowd against the hole's side or fan
+//! out unevenly about the corner: every control face keeps its orientation, yet the
+//! limit surface folds there. [`folds`] finds such folds as the solver's checks do (a
+//! grid of limit points per face, at levels 0 and 1, seen along the outer loop's
+//! normal); [`smooth`] moves the interior so that the angles at each vertex's neighbours
+//! are even (angle-based smoothing) and, with a weight, the fan about each boundary
+//! corner shares the corner's angle evenly.
 
 use soapfilm_core::evaluate;
 use soapfilm_core::mesh::{ControlMesh, MeshLayout, TagOptions};
@@ -33,12 +35,17 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// Sweeps of [`smooth`] on a mesh that folds.
 pub(crate) const SWEEPS: usize = 200;
 
+/// The weights of the corners' even fans [`smooth`] is tried with, in turn (measured on
+/// two squares turned 30 degrees in a rectangle: 0.1 to 0.5 pass levels 0 and 1, 0 only
+/// level 0, 0.7 and 1 fold; turned 10 degrees, 0 folds and 1 passes).
+pub(crate) const FAN_WEIGHTS: [f64; 4] = [0.3, 1.0, 0.1, 0.0];
+
 /// Samples per face edge of the grid [`folds`] tests (as the solver's checks).
 const GRID: usize = 4;
 
-/// Whether the limit surface of `control` folds on the grid seen along `normal`: a grid
-/// triangle turned against it, or of no area.
-fn grid_folds(control: &ControlMesh<'_, f64>, normal: [f64; 3]) -> bool {
+/// Whether the limit surface of `control` folds on the grid: a grid triangle turned
+/// against the limit normals at its corners (as the solver's checks), or of no area.
+fn grid_folds(control: &ControlMesh<'_, f64>) -> bool {
     let at = |i: usize, j: usize| j * (GRID + 1) - j * j.saturating_sub(1) / 2 + i;
     for f in 0..control.face_count() {
         let mut grid = Vec::with_capacity((GRID + 1) * (GRID + 2) / 2);
@@ -48,7 +55,7 @@ fn grid_folds(control: &ControlMesh<'_, f64>, normal: [f64; 3]) -> bool {
                 let Ok(lp) = evaluate(control, f, u, v) else {
                     return true;
                 };
-                grid.push(lp.position);
+                grid.push((lp.position, cross(lp.du, lp.dv)));
             }
         }
         for j in 0..GRID {
@@ -60,7 +67,8 @@ fn grid_folds(control: &ControlMesh<'_, f64>, normal: [f64; 3]) -> bool {
                     [at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]
                 };
                 let [a, b, c] = t.map(|x| grid[x]);
-                let d = dot(cross(sub(b, a), sub(c, a)), normal);
+                let m = [0, 1, 2].map(|x| a.1[x] + b.1[x] + c.1[x]);
+                let d = dot(cross(sub(b.0, a.0), sub(c.0, a.0)), m);
                 if d <= 0.0 || d.is_nan() {
                     return true;
                 }
@@ -70,10 +78,13 @@ fn grid_folds(control: &ControlMesh<'_, f64>, normal: [f64; 3]) -> bool {
     false
 }
 
-/// Whether the limit surface of `mesh` (faces counter-clockwise about `normal`), with
-/// corners `corners`, folds seen along `normal` at level 0 or 1 (the solver's tags, a
-/// 4-per-edge grid of limit points per face); a mesh the core refuses folds too.
-pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], normal: [f64; 3]) -> bool {
+/// Whether the limit surface of `mesh`, with corners `corners`, folds at level 0, and
+/// with `refined` at level 1 too (the solver's tags and test: a 4-per-edge grid of limit
+/// points per face); a mesh the core refuses folds too. Level 1 is for planar regions:
+/// their initial mesh is already the film, so its folds stay, where a lifted film's
+/// flow moves the interior off them (roof-two-skylights' initial mesh folds at level 1,
+/// its solution does not).
+pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], refined: bool) -> bool {
     let tags = TagOptions {
         corners,
         ..Default::default()
@@ -86,8 +97,11 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], normal: [f64; 3]) -> bool {
     let Ok(base) = ControlMesh::new(&mut p, &mesh.faces, &mut w, &mut b, &mut s, &tags) else {
         return true;
     };
-    if grid_folds(&base, normal) {
+    if grid_folds(&base) {
         return true;
+    }
+    if !refined {
+        return false;
     }
     let size = refined_size(&base);
     let mut p1 = vec![[0.0f64; 3]; size.vertices];
@@ -104,16 +118,49 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], normal: [f64; 3]) -> bool {
         &mut b1,
         &mut s1,
     ) {
-        Ok(child) => grid_folds(&child, normal),
+        Ok(child) => grid_folds(&child),
         Err(_) => true,
     }
+}
+
+/// Whether every point of `loops` lies on one plane of normal `normal` (to 1e-9 of
+/// their extent).
+pub(crate) fn planar(loops: &[Vec<[f64; 3]>], normal: [f64; 3]) -> bool {
+    let nl = dot(normal, normal).sqrt();
+    if nl.is_nan() || nl <= 0.0 {
+        return false;
+    }
+    let n = normal.map(|x| x / nl);
+    let heights = loops.iter().flatten().map(|&p| dot(p, n));
+    let (lo, hi) = heights.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), h| {
+        (a.min(h), b.max(h))
+    });
+    let mut extent: f64 = 0.0;
+    for k in 0..3 {
+        let c = loops.iter().flatten().map(|p| p[k]);
+        let (a, b) = c.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+        extent = extent.max(b - a);
+    }
+    hi - lo <= 1e-9 * extent
 }
 
 /// Angle-based smoothing of the vertices from `first_interior` on (Zhou and Shimada):
 /// each moves to the mean, over its neighbours `w`, of the point at its distance from
 /// `w` on the bisector of the angle its two ring neighbours make at `w`, seen along
-/// `normal`; its height along `normal` goes to its neighbours' mean. `sweeps` sweeps.
-pub(crate) fn smooth(mesh: &mut ObjMesh, first_interior: usize, normal: [f64; 3], sweeps: usize) {
+/// `normal`; its height along `normal` goes to its neighbours' mean. A vertex in the fan
+/// of a boundary corner (`corners`) is drawn, with `fan_weight` times the bisectors'
+/// weight, to its place at even angles about the corner (at the corner's boundary edge
+/// length). `sweeps` Gauss-Seidel sweeps.
+pub(crate) fn smooth(
+    mesh: &mut ObjMesh,
+    first_interior: usize,
+    corners: &[u32],
+    fan_weight: f64,
+    normal: [f64; 3],
+    sweeps: usize,
+) {
     let nl = dot(normal, normal).sqrt();
     let n = normal.map(|x| x / nl);
     let helper = if n[0].abs() < 0.9 {
@@ -135,7 +182,7 @@ pub(crate) fn smooth(mesh: &mut ObjMesh, first_interior: usize, normal: [f64; 3]
                 f[(k + 1) % 3] as usize,
                 f[(k + 2) % 3] as usize,
             );
-            if x >= first_interior {
+            if x >= first_interior || corners.contains(&(x as u32)) {
                 next[x].push((a, b));
             }
         }
@@ -167,7 +214,51 @@ pub(crate) fn smooth(mesh: &mut ObjMesh, first_interior: usize, normal: [f64; 3]
         .collect();
     let flat = |p: [f64; 3]| [dot(p, u), dot(p, v), dot(p, n)];
     let mut q: Vec<[f64; 3]> = mesh.positions.iter().map(|&p| flat(p)).collect();
+    // Each boundary corner's fan, counter-clockwise from its boundary neighbour after it
+    // to the one before: (corner, fan, the corner's boundary edges' mean length).
+    let fans: Vec<(usize, Vec<usize>, f64)> = corners
+        .iter()
+        .map(|&c| c as usize)
+        .filter(|&c| c < first_interior && c < nv)
+        .filter_map(|c| {
+            let pairs = &next[c];
+            let &(start, _) = pairs
+                .iter()
+                .find(|&&(a, _)| pairs.iter().all(|&(_, b)| b != a))?;
+            let mut fan = vec![start];
+            let mut at = start;
+            while let Some(&(_, b)) = pairs.iter().find(|&&(a, _)| a == at) {
+                fan.push(b);
+                at = b;
+                if fan.len() > pairs.len() + 1 {
+                    return None;
+                }
+            }
+            let d = |w: usize| ((q[w][0] - q[c][0]).powi(2) + (q[w][1] - q[c][1]).powi(2)).sqrt();
+            let r = 0.5 * (d(fan[0]) + d(fan[fan.len() - 1]));
+            (fan.len() >= 3).then_some((c, fan, r))
+        })
+        .collect();
     for _ in 0..sweeps {
+        // The interior vertices of each corner's fan at even angles about it, at the
+        // corner's edge length: their sectors share the corner's angle evenly.
+        let mut even: Vec<Vec<[f64; 2]>> = vec![vec![]; nv];
+        for (c, fan, r) in &fans {
+            let o = q[*c];
+            let angle = |w: usize| (q[w][1] - o[1]).atan2(q[w][0] - o[0]);
+            let t0 = angle(fan[0]);
+            let mut span = angle(fan[fan.len() - 1]) - t0;
+            if span <= 0.0 {
+                span += 2.0 * std::f64::consts::PI;
+            }
+            let m = fan.len() - 1;
+            for (j, &w) in fan.iter().enumerate().take(m).skip(1) {
+                if w >= first_interior {
+                    let t = t0 + span * j as f64 / m as f64;
+                    even[w].push([o[0] + r * t.cos(), o[1] + r * t.sin()]);
+                }
+            }
+        }
         for x in first_interior..nv {
             let ring = &rings[x];
             let k = ring.len();
@@ -197,8 +288,14 @@ pub(crate) fn smooth(mesh: &mut ObjMesh, first_interior: usize, normal: [f64; 3]
                 sy += w[1] + r * t.sin();
                 sh += w[2];
             }
+            // A corner's even place weighs `fan_weight` times all the bisectors.
             let c = k as f64;
-            q[x] = [sx / c, sy / c, sh / c];
+            for e in &even[x] {
+                sx += fan_weight * c * e[0];
+                sy += fan_weight * c * e[1];
+            }
+            let w = c * (1.0 + fan_weight * even[x].len() as f64);
+            q[x] = [sx / w, sy / w, sh / c];
         }
     }
     for x in first_interior..nv {
