@@ -516,8 +516,8 @@ fn rectangle(
 /// exactly (knots split in 3: 120 points) to about the holes' spacing. Planar, the
 /// surface is the region: area 5.28 to the quadrature's error at the corners (measured
 /// 5.2800022; the rectangle alone spans 5.9999976 for 6), max |H| 0; so with the outer
-/// loop of 16 points, holes of unequal counts, turned 30 degrees (5.28054) or 0.15 from
-/// the outer loop. Smooth loops (an ellipse of 24 points around circles of 32 and 40)
+/// loop of 16 points, holes of unequal counts, turned 30 degrees (5.28000, smoothed:
+/// [`turned_holes_do_not_fold`]) or 0.15 from the outer loop. Smooth loops (an ellipse of 24 points around circles of 32 and 40)
 /// give the area between their splines to 1.4e-6. Lifted (heights 0.1 x y outside, 0.2 on
 /// the holes) it converges, interior max |H| at 10 % 0.113 (0.082 for the same curves at
 /// matched spacing).
@@ -606,6 +606,36 @@ fn holes_of_any_spacing_are_spanned() {
     let s = solve(&loops_file("lifted-holes.obj", &loops), &[]);
     let h = max_h_at(&s, 0.1);
     assert!(h < 0.2, "lifted: interior max |H| {h}: {s}");
+}
+
+/// Square holes turned against the lattice: the lattice region's harmonic interior
+/// crowded the vertices next to their corners, and the limit surface folded (turned 30
+/// degrees: 6 grid triangles in 4 faces, exit 4, area 5.28054 after the flow). Such meshes
+/// are now smoothed until their limit does not fold; planar, the film is the region to
+/// the quadrature's error, at levels 0 and 1.
+#[test]
+fn turned_holes_do_not_fold() {
+    let flat = |_: f64, _: f64| 0.0;
+    for turn in [30.0, 10.0, 15.0] {
+        let loops = [
+            rectangle((1.5, 1.0, 12, 8), (0.0, 0.0, 0.0), flat),
+            rectangle((0.3, 0.3, 8, 8), (-0.75, 0.0, turn), flat),
+            rectangle((0.3, 0.3, 8, 8), (0.75, 0.0, turn), flat),
+        ];
+        let file = loops_file(&format!("turned-{turn}.obj"), &loops);
+        for level in ["0", "1"] {
+            let s = solve(&file, &["--level", level]);
+            assert_eq!(
+                s["checks"]["passed"], true,
+                "turned {turn}, level {level}: {s}"
+            );
+            let area = s["area"].as_f64().unwrap();
+            assert!(
+                (area - 5.28).abs() < 1e-5,
+                "turned {turn}, level {level}: area {area}"
+            );
+        }
+    }
 }
 
 /// A hole outside the outer loop or across it, or holes across each other, get one line
