@@ -35,10 +35,12 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// Sweeps of [`smooth`] on a mesh that folds.
 pub(crate) const SWEEPS: usize = 200;
 
-/// The weights of the corners' even fans [`smooth`] is tried with, in turn (measured on
-/// two squares turned 30 degrees in a rectangle: 0.1 to 0.5 pass levels 0 and 1, 0 only
-/// level 0, 0.7 and 1 fold; turned 10 degrees, 0 folds and 1 passes).
-pub(crate) const FAN_WEIGHTS: [f64; 4] = [0.3, 1.0, 0.1, 0.0];
+/// The weights of the corners' even fans [`smooth`] is tried with, in turn, the first
+/// whose mesh does not fold kept. Measured on two squares in a 3 x 2 rectangle: turned
+/// 30 degrees, 0.1 to 0.5 pass levels 0 and 1, 0 only level 0, 0.7 and 1 fold; turned
+/// 10 degrees, 0 folds and 1 passes; turned 40 degrees (outer loop of 8 x 6 points,
+/// holes of 8 and 5 a side) only 0.2, 0.7 or 5 pass. A mesh none opens costs about 2 s.
+pub(crate) const FAN_WEIGHTS: [f64; 10] = [0.3, 1.0, 0.1, 0.0, 0.5, 2.0, 3.0, 0.2, 0.7, 5.0];
 
 /// Samples per face edge of the grid [`folds`] tests (as the solver's checks).
 const GRID: usize = 4;
