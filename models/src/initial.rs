@@ -550,8 +550,8 @@ fn region(
             }
         }
         let normal = vector_area(&loops[m.outer]);
-        let planar = region::planar(loops, normal);
-        if !region::folds(&m.mesh, &corners, planar) {
+        let levels = if region::planar(loops, normal) { 3 } else { 1 };
+        if !region::folds(&m.mesh, &corners, levels) {
             return (m, false);
         }
         let boundary: usize = loops.iter().zip(&m.strides).map(|(l, s)| l.len() * s).sum();
@@ -568,7 +568,7 @@ fn region(
                 normal,
                 region::SWEEPS,
             );
-            if !region::folds(&smoothed, &corners, planar) {
+            if !region::folds(&smoothed, &corners, levels) {
                 return (
                     RegionMesh {
                         mesh: smoothed,

@@ -80,13 +80,15 @@ fn grid_folds(control: &ControlMesh<'_, f64>) -> bool {
     false
 }
 
-/// Whether the limit surface of `mesh`, with corners `corners`, folds at level 0, and
-/// with `refined` at level 1 too (the solver's tags and test: a 4-per-edge grid of limit
-/// points per face); a mesh the core refuses folds too. Level 1 is for planar regions:
-/// their initial mesh is already the film, so its folds stay, where a lifted film's
-/// flow moves the interior off them (roof-two-skylights' initial mesh folds at level 1,
-/// its solution does not).
-pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], refined: bool) -> bool {
+/// Whether the limit surface of `mesh`, with corners `corners`, folds at one of the
+/// levels `0..levels` (at most 3; the solver's tags and test: a 4-per-edge grid of limit
+/// points per face); a mesh the core refuses folds too. Levels past 0 are for planar
+/// regions: their initial mesh is already the film, so its folds stay (a fold at level
+/// 2 of the initial mesh became one of the level-1 solution: two squares in an outer
+/// loop of 8 x 6 points, holes of 4 and 6 a side), where a lifted film's flow moves the
+/// interior off them (roof-two-skylights' initial mesh folds at level 1, its solution
+/// does not).
+pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], levels: usize) -> bool {
     let tags = TagOptions {
         corners,
         ..Default::default()
@@ -102,7 +104,7 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], refined: bool) -> bool {
     if grid_folds(&base) {
         return true;
     }
-    if !refined {
+    if levels < 2 {
         return false;
     }
     let size = refined_size(&base);
@@ -111,7 +113,7 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], refined: bool) -> bool {
     let mut w1 = vec![0u32; size.words()];
     let mut b1 = vec![0u8; size.bytes()];
     let mut s1 = vec![0.0f64; size.scalars()];
-    match refine(
+    let Ok(child) = refine(
         &base,
         Refinement::Loop,
         &mut p1,
@@ -119,8 +121,31 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], refined: bool) -> bool {
         &mut w1,
         &mut b1,
         &mut s1,
+    ) else {
+        return true;
+    };
+    if grid_folds(&child) {
+        return true;
+    }
+    if levels < 3 {
+        return false;
+    }
+    let size = refined_size(&child);
+    let mut p2 = vec![[0.0f64; 3]; size.vertices];
+    let mut f2 = vec![[0u32; 3]; size.faces];
+    let mut w2 = vec![0u32; size.words()];
+    let mut b2 = vec![0u8; size.bytes()];
+    let mut s2 = vec![0.0f64; size.scalars()];
+    match refine(
+        &child,
+        Refinement::Loop,
+        &mut p2,
+        &mut f2,
+        &mut w2,
+        &mut b2,
+        &mut s2,
     ) {
-        Ok(child) => grid_folds(&child),
+        Ok(c2) => grid_folds(&c2),
         Err(_) => true,
     }
 }
