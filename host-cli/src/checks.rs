@@ -668,7 +668,7 @@ pub fn failure_cause(what: &str, run: &FailedRun, boundary: &Boundary) -> String
                 None => "between the loops".into(),
             };
             return format!(
-                "the film breaks {between}: they are too far apart for this topology (its area, {area:.6}, {:.0}% of {separate:.6}, the least that films spanning each loop on its own take; no film of one piece spans them) [{what}]",
+                "the film breaks {between}: they are too far apart for this topology (its area, {area:.6}, reached {:.0}% of {separate:.6}, a lower bound of the areas of films spanning each loop on its own; no film of one piece spans them) [{what}]",
                 100.0 * area / separate
             );
         }
