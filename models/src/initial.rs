@@ -539,10 +539,10 @@ fn region(
         }
         c
     };
-    // A candidate whose limit folds is smoothed; still folded, it is kept only when no
-    // other lattice fits.
-    let mut folded = None;
-    let settle = |m: RegionMesh| -> (RegionMesh, bool) {
+    // A candidate whose limit folds is smoothed; one still folded is kept only when no
+    // other candidate folds at fewer levels. Each comes with the levels it is clean at.
+    let mut folded: Option<(RegionMesh, usize)> = None;
+    let settle = |m: RegionMesh| -> (RegionMesh, usize, bool) {
         let mut corners = vec![];
         for (l, c) in corner.iter().enumerate() {
             for k in (0..c.len()).filter(|&k| c[k]) {
@@ -551,10 +551,12 @@ fn region(
         }
         let normal = vector_area(&loops[m.outer]);
         let levels = if region::planar(loops, normal) { 3 } else { 1 };
-        if !region::folds(&m.mesh, &corners, levels) {
-            return (m, false);
+        let clean = region::clean_levels(&m.mesh, &corners, levels);
+        if clean == levels {
+            return (m, clean, true);
         }
         let boundary: usize = loops.iter().zip(&m.strides).map(|(l, s)| l.len() * s).sum();
+        let mut best: Option<(ObjMesh, usize)> = None;
         for weight in region::FAN_WEIGHTS {
             let mut smoothed = ObjMesh {
                 positions: m.mesh.positions.clone(),
@@ -568,17 +570,31 @@ fn region(
                 normal,
                 region::SWEEPS,
             );
-            if !region::folds(&smoothed, &corners, levels) {
+            let c = region::clean_levels(&smoothed, &corners, levels);
+            if c == levels {
                 return (
                     RegionMesh {
                         mesh: smoothed,
                         ..m
                     },
-                    false,
+                    c,
+                    true,
                 );
             }
+            if c > best.as_ref().map_or(clean, |b| b.1) {
+                best = Some((smoothed, c));
+            }
         }
-        (m, true)
+        match best {
+            Some((mesh, c)) => (RegionMesh { mesh, ..m }, c, false),
+            None => (m, clean, false),
+        }
+    };
+    // The better of two folded candidates: the one clean at more levels, else the first.
+    let keep = |folded: &mut Option<(RegionMesh, usize)>, m: RegionMesh, clean: usize| {
+        if folded.as_ref().is_none_or(|f| clean > f.1) {
+            *folded = Some((m, clean));
+        }
     };
     let first_error = match region_at(loops, name, max_vertices, outer_loop, "", &given) {
         Ok((mesh, firsts, outer)) => {
@@ -589,9 +605,9 @@ fn region(
                 strides: vec![1; loops.len()],
                 note: String::new(),
             }) {
-                (m, false) => return Ok(m),
-                (m, true) => {
-                    folded = Some(m);
+                (m, _, true) => return Ok(m),
+                (m, clean, false) => {
+                    keep(&mut folded, m, clean);
                     anyhow!("{name}: the lattice region's limit surface folds")
                 }
             }
@@ -668,9 +684,9 @@ fn region(
                     strides: factors,
                     note,
                 }) {
-                    (m, false) => return Ok(m),
-                    (m, true) => {
-                        folded.get_or_insert(m);
+                    (m, _, true) => return Ok(m),
+                    (m, clean, false) => {
+                        keep(&mut folded, m, clean);
                     }
                 }
             }
@@ -682,7 +698,7 @@ fn region(
             }
         }
     }
-    if let Some(m) = folded {
+    if let Some((m, _)) = folded {
         return Ok(m);
     }
     // Say what the loops refined to the finest spacing met too (a fold, the limits),

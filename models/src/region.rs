@@ -5,7 +5,7 @@
 //! the hole's shape (a square hole turned against the lattice is a squat or stretched
 //! hexagon in it), the vertices next to a corner crowd against the hole's side or fan
 //! out unevenly about the corner: every control face keeps its orientation, yet the
-//! limit surface folds there. [`folds`] finds such folds as the solver's checks do (a
+//! limit surface folds there. [`clean_levels`] finds such folds as the solver's checks do (a
 //! grid of limit points per face, at levels 0 and 1, seen along the outer loop's
 //! normal); [`smooth`] moves the interior so that the angles at each vertex's neighbours
 //! are even (angle-based smoothing) and, with a weight, the fan about each boundary
@@ -80,15 +80,15 @@ fn grid_folds(control: &ControlMesh<'_, f64>) -> bool {
     false
 }
 
-/// Whether the limit surface of `mesh`, with corners `corners`, folds at one of the
-/// levels `0..levels` (at most 3; the solver's tags and test: a 4-per-edge grid of limit
-/// points per face); a mesh the core refuses folds too. Levels past 0 are for planar
-/// regions: their initial mesh is already the film, so its folds stay (a fold at level
-/// 2 of the initial mesh became one of the level-1 solution: two squares in an outer
-/// loop of 8 x 6 points, holes of 4 and 6 a side), where a lifted film's flow moves the
-/// interior off them (roof-two-skylights' initial mesh folds at level 1, its solution
-/// does not).
-pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], levels: usize) -> bool {
+/// How many of the levels `0..levels` (at most 3) the limit surface of `mesh`, with
+/// corners `corners`, does not fold at, from level 0 on (the solver's tags and test: a
+/// 4-per-edge grid of limit points per face; a mesh the core refuses has none). Levels
+/// past 0 are for planar regions: their initial mesh is already the film, so its folds
+/// stay (a fold at level 2 of the initial mesh became one of the level-1 solution: two
+/// squares in an outer loop of 8 x 6 points, holes of 4 and 6 a side), where a lifted
+/// film's flow moves the interior off them (roof-two-skylights' initial mesh folds at
+/// level 1, its solution does not).
+pub(crate) fn clean_levels(mesh: &ObjMesh, corners: &[u32], levels: usize) -> usize {
     let tags = TagOptions {
         corners,
         ..Default::default()
@@ -99,13 +99,13 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], levels: usize) -> bool {
     let mut b = vec![0u8; l.bytes()];
     let mut s = vec![0.0f64; l.scalars()];
     let Ok(base) = ControlMesh::new(&mut p, &mesh.faces, &mut w, &mut b, &mut s, &tags) else {
-        return true;
+        return 0;
     };
-    if grid_folds(&base) {
-        return true;
+    if levels < 1 || grid_folds(&base) {
+        return 0;
     }
     if levels < 2 {
-        return false;
+        return 1;
     }
     let size = refined_size(&base);
     let mut p1 = vec![[0.0f64; 3]; size.vertices];
@@ -122,13 +122,13 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], levels: usize) -> bool {
         &mut b1,
         &mut s1,
     ) else {
-        return true;
+        return 1;
     };
     if grid_folds(&child) {
-        return true;
+        return 1;
     }
     if levels < 3 {
-        return false;
+        return 2;
     }
     let size = refined_size(&child);
     let mut p2 = vec![[0.0f64; 3]; size.vertices];
@@ -145,8 +145,8 @@ pub(crate) fn folds(mesh: &ObjMesh, corners: &[u32], levels: usize) -> bool {
         &mut b2,
         &mut s2,
     ) {
-        Ok(c2) => grid_folds(&c2),
-        Err(_) => true,
+        Ok(c2) if !grid_folds(&c2) => 3,
+        _ => 2,
     }
 }
 
