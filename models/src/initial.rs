@@ -480,9 +480,9 @@ const MAX_FACTOR: usize = 64;
 /// corners kept) by the whole factor that brings its spacing nearest the finest loop's,
 /// then nearest a half and a third of it ([`FINER`]), the first region that fits kept,
 /// within `max_vertices`. Corners (kinks and `# corners:`) are found on the given
-/// polygons. A candidate whose limit surface folds ([`region::folds`]: holes turned
-/// against the lattice) is smoothed ([`region::smooth`]); one still folded is kept only
-/// when no other candidate fits.
+/// polygons. A candidate whose limit surface folds ([`region::clean_levels`]: holes turned
+/// against the lattice) is smoothed ([`region::smooth`]); when none is clean, the first
+/// clean at the most levels is kept.
 fn region(
     file: &ObjFile,
     loops: &[Vec<[f64; 3]>],

@@ -9,7 +9,7 @@
 //! | [`on_curve`] | boundaries given as points on the curve: the B-spline control points whose limit passes through them |
 //! | [`initial`] | initial control meshes: a user's mesh as given, or a disk or annulus spanning boundary loops, corners at kinks |
 //! | [`resample`] | exact refinement of boundary control polygons: `k` times the points, the same limit curve |
-//! | `region` | folds of a region's initial mesh (limit points on its plane), and the relaxation that opens them |
+//! | `region` | folds of a region's initial mesh (the solver's grid of limit points), and the smoothing that opens them |
 //! | [`paper`] | the paper's nine models (Pan & Xu 2011, Table 4.1), the analytic ones with their exact surfaces |
 
 pub mod initial;

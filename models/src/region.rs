@@ -5,9 +5,9 @@
 //! the hole's shape (a square hole turned against the lattice is a squat or stretched
 //! hexagon in it), the vertices next to a corner crowd against the hole's side or fan
 //! out unevenly about the corner: every control face keeps its orientation, yet the
-//! limit surface folds there. [`clean_levels`] finds such folds as the solver's checks do (a
-//! grid of limit points per face, at levels 0 and 1, seen along the outer loop's
-//! normal); [`smooth`] moves the interior so that the angles at each vertex's neighbours
+//! limit surface folds there. [`clean_levels`] finds such folds as the solver's checks
+//! do (a grid of limit points per face turned against the limit normals; levels 0 to 2
+//! for planar regions, 0 for lifted ones); [`smooth`] moves the interior so that the angles at each vertex's neighbours
 //! are even (angle-based smoothing) and, with a weight, the fan about each boundary
 //! corner shares the corner's angle evenly.
 
@@ -42,7 +42,7 @@ pub(crate) const SWEEPS: usize = 200;
 /// holes of 8 and 5 a side) only 0.2, 0.7 or 5 pass. A mesh none opens costs about 2 s.
 pub(crate) const FAN_WEIGHTS: [f64; 10] = [0.3, 1.0, 0.1, 0.0, 0.5, 2.0, 3.0, 0.2, 0.7, 5.0];
 
-/// Samples per face edge of the grid [`folds`] tests (as the solver's checks).
+/// Samples per face edge of the grid [`clean_levels`] tests (as the solver's checks).
 const GRID: usize = 4;
 
 /// Whether the limit surface of `control` folds on the grid: a grid triangle turned
