@@ -472,8 +472,8 @@ fn summary_text(job: &Job, s: &Value, ex: &Extras) -> String {
         .as_f64()
         .map_or(f64::NAN, |c| c.clamp(-1.0, 1.0).acos().to_degrees());
     text += &format!(
-        "  checks passed: no folds (neighbouring normals at most {angle:.0} degrees apart), no degenerate samples, |H| x size {:.1} (limit {:.0})\n",
-        k["max_abs_h_times_size"].as_f64().unwrap_or(f64::NAN),
+        "  checks passed: no folds (neighbouring normals at most {angle:.0} degrees apart), no degenerate samples, |H| x size {:.1} away from corners (limit {:.0})\n",
+        k["max_abs_h_off_corners_times_size"].as_f64().unwrap_or(f64::NAN),
         k["blow_up_limit"].as_f64().unwrap_or(f64::NAN),
     );
     text += &format!(
