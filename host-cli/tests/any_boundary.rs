@@ -640,6 +640,34 @@ fn turned_holes_do_not_fold() {
     }
 }
 
+/// Turned holes in a coarse outer loop (4 points a side): no lattice fits the loops
+/// refined to the holes' spacing, but one fits with the outer loop alone refined (or every
+/// loop): refused before, now spanned.
+#[test]
+fn turned_holes_in_a_coarse_outer_loop_are_spanned() {
+    let flat = |_: f64, _: f64| 0.0;
+    for (turn, n1, n2) in [(20.0, 4, 6), (35.0, 4, 6), (45.0, 4, 6)] {
+        let loops = [
+            rectangle((1.5, 1.0, 4, 4), (0.0, 0.0, 0.0), flat),
+            rectangle((0.3, 0.3, n1, n1), (-0.75, 0.0, turn), flat),
+            rectangle((0.3, 0.3, n2, n2), (0.75, 0.0, turn), flat),
+        ];
+        let file = loops_file(&format!("coarse-turned-{turn}.obj"), &loops);
+        for level in ["0", "1"] {
+            let s = solve(&file, &["--level", level]);
+            assert_eq!(
+                s["checks"]["passed"], true,
+                "turned {turn}, level {level}: {s}"
+            );
+            let area = s["area"].as_f64().unwrap();
+            assert!(
+                (area - 5.28).abs() < 1e-5,
+                "turned {turn}, level {level}: area {area}"
+            );
+        }
+    }
+}
+
 /// A hole outside the outer loop or across it, or holes across each other, get one line
 /// naming the loop and why.
 #[test]

@@ -359,6 +359,10 @@ pub(crate) struct RegionMesh {
 /// its spacing over the step), the first that fits kept.
 const FINER: usize = 3;
 
+/// The largest factor the outer loop alone, the holes alone, or every loop is refined by
+/// after the [`FINER`] lattices.
+const MORE_FACTORS: usize = 4;
+
 /// The largest factor a loop is refined by.
 const MAX_FACTOR: usize = 64;
 
@@ -370,7 +374,8 @@ const MAX_FACTOR: usize = 64;
 /// for the others, as the lattice has one step per boundary point, each loop is refined
 /// exactly ([`resample::refine_loop_by`]: `k` times the points, the same limit curve,
 /// corners kept) by the whole factor that brings its spacing nearest the finest loop's,
-/// then nearest a half and a third of it ([`FINER`]), the first region that fits kept,
+/// then nearest a half and a third of it ([`FINER`]), then by 2 to [`MORE_FACTORS`] the
+/// outer loop alone, the holes alone and every loop, the first region that fits kept,
 /// within `max_vertices`. Corners (kinks and `# corners:`) are found on the given
 /// polygons. A candidate whose limit surface folds ([`clean_levels`]: holes turned
 /// against the lattice) is smoothed ([`smooth`]); when none is clean, the first
@@ -511,22 +516,38 @@ pub(crate) fn region(
         );
     }
     let mut first_refined = None;
+    // Each loop refined by the whole factor that brings its spacing nearest the lattice's
+    // (the finest loop's spacing over 1, 2, .. FINER); then the outer loop alone, the
+    // holes alone, and every loop, refined by 2 to MORE_FACTORS (a turned hole's lattice
+    // polygon may need a finer outer loop, or finer holes, than the spacings ask).
+    let mut candidates: Vec<Vec<usize>> = (1..=FINER)
+        .map(|finer| {
+            let step = finest / finer as f64;
+            spacing
+                .iter()
+                .map(|&s| {
+                    let k = (s / step).round();
+                    if k.is_finite() && k >= 1.0 {
+                        (k as usize).min(MAX_FACTOR)
+                    } else {
+                        1
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    for k in 2..=MORE_FACTORS {
+        let by = |outer_k: usize, hole_k: usize| -> Vec<usize> {
+            (0..loops.len())
+                .map(|l| if l == outer { outer_k } else { hole_k })
+                .collect()
+        };
+        candidates.push(by(k, 1));
+        candidates.push(by(1, k));
+        candidates.push(by(k, k));
+    }
     let mut tried: Vec<Vec<usize>> = vec![];
-    for finer in 1..=FINER {
-        // Each loop refined by the whole factor that brings its spacing nearest the
-        // lattice's: the finest loop's spacing over `finer`.
-        let step = finest / finer as f64;
-        let factors: Vec<usize> = spacing
-            .iter()
-            .map(|&s| {
-                let k = (s / step).round();
-                if k.is_finite() && k >= 1.0 {
-                    (k as usize).min(MAX_FACTOR)
-                } else {
-                    1
-                }
-            })
-            .collect();
+    for factors in candidates {
         if factors.iter().all(|&k| k == 1) || tried.contains(&factors) {
             continue;
         }
@@ -534,7 +555,7 @@ pub(crate) fn region(
         // A finer lattice only while it stays within the limits.
         let total: usize = loops.iter().zip(&factors).map(|(l, &k)| l.len() * k).sum();
         if total * total / 12 > max_vertices {
-            break;
+            continue;
         }
         let refined: Vec<Vec<[f64; 3]>> = loops
             .iter()
@@ -575,11 +596,8 @@ pub(crate) fn region(
                     }
                 }
             }
-            Err((_, fits, why)) => {
+            Err((_, _, why)) => {
                 first_refined.get_or_insert((note, why));
-                if !fits {
-                    break;
-                }
             }
         }
     }
